@@ -1,0 +1,43 @@
+"""``tmpjump build``: build the FMUs into ``build/fmus/``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from pathlib import Path
+
+from ..errors import TMPJumpError
+from ..fmubuild import TARGETS
+from ..paths import default_fmu_dir
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("build", help="build the FMUs (pythonfmu FMI 2 CS; native FMI 2/3 ME+CS)",
+                       description="Write build/fmus/python/*.fmu, build/fmus/fmi2/*.fmu and "
+                                   "build/fmus/fmi3/*.fmu. Re-running rebuilds them in place.")
+    p.add_argument("--target", choices=("all", *TARGETS), default="all", help="which FMUs (default all)")
+    p.add_argument("--out", type=Path, default=None, help="output directory (default build/fmus)")
+    p.set_defaults(handler=run)
+
+
+def build_fmus(target: str = "all", out_dir: Path | None = None) -> list[Path]:
+    """Build the FMUs of ``target`` ('all' or a key of TARGETS); returns the written paths."""
+    out_dir = out_dir or default_fmu_dir()
+    names = list(TARGETS) if target == "all" else [target]
+    written: list[Path] = []
+    for name in names:
+        try:
+            module = importlib.import_module(TARGETS[name])
+        except ModuleNotFoundError as exc:
+            if exc.name == TARGETS[name]:
+                raise TMPJumpError(f"build target '{name}' is not implemented in this checkout") from exc
+            raise TMPJumpError(f"build target '{name}' needs the Python package '{exc.name}', "
+                               "which is not installed (pip install -e .)") from exc
+        written += module.build(out_dir)
+    return written
+
+
+def run(args: argparse.Namespace) -> int:
+    for path in build_fmus(args.target, args.out):
+        print(path)
+    return 0

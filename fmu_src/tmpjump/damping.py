@@ -1,0 +1,20 @@
+"""Equivalent viscous damping from the efficiency ratio eta (MODEL.md, "Damping from eta", eqs. 12-13)."""
+
+from __future__ import annotations
+
+import math
+
+
+def damping_ratio(eta: float) -> float:
+    """Equivalent damping ratio zeta = 0.25 (1 - eta) / pi (dimensionless)."""
+    return 0.25 * (1.0 - eta) / math.pi
+
+
+def natural_frequency(k_eq: float, m1: float, m2: float) -> float:
+    """Equivalent natural frequency omega_n = sqrt(k_eq (m1 + m2) / (m1 m2)), rad/s."""
+    return math.sqrt(k_eq * (m1 + m2) / (m1 * m2))
+
+
+def damping_coefficient(eta: float, k_eq: float, m1: float, m2: float) -> float:
+    """Damping coefficient C = 2 (m1 + m2) zeta omega_n, N s/m (as printed, eq. 13)."""
+    return 2.0 * (m1 + m2) * damping_ratio(eta) * natural_frequency(k_eq, m1, m2)

@@ -1,0 +1,60 @@
+"""Exceptions raised by tmpjump.
+
+Every error a user can cause is a :class:`TMPJumpError`, a subclass of
+:class:`ValueError`, so callers that already guard against ``ValueError``
+keep working, and the CLI can turn any of them into one readable line.
+"""
+
+from __future__ import annotations
+
+
+class TMPJumpError(ValueError):
+    """Base class of every error caused by the values a user passed in."""
+
+
+class InvalidParameterError(TMPJumpError):
+    """A design, jumper or solver parameter is outside its allowed range.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, as in MODEL.md (``"alpha"``, ``"u_max"``, ...).
+    value : object
+        The rejected value, in the units the caller used.
+    allowed : str
+        The allowed range in words, e.g. ``"0 deg < alpha < 90 deg"``.
+    """
+
+    def __init__(self, name: str, value: object, allowed: str) -> None:
+        self.name = name
+        self.value = value
+        self.allowed = allowed
+        shown = value if isinstance(value, str) else repr(value)
+        super().__init__(f"invalid {name} = {shown}: allowed {allowed}")
+
+
+class FoldLimitError(TMPJumpError):
+    """The bellow reached a fold limit (theta_M -> 90 deg or 0 deg) where the model ends.
+
+    Parameters
+    ----------
+    time : float
+        Simulation time at which the limit was reached, s.
+    limit : str
+        ``"full stretch (theta_M = 90 deg)"`` or ``"fully folded (theta_M = 0 deg)"``.
+    u : float
+        Compression at the limit, m.
+    """
+
+    def __init__(self, time: float, limit: str, u: float) -> None:
+        self.time = time
+        self.limit = limit
+        self.u = u
+        super().__init__(
+            f"fold limit reached at t = {time:.6g} s: {limit} at compression u = {u * 1e3:.6g} mm; "
+            "the rigid-folding model ends there"
+        )
+
+
+class OutOfRangeError(TMPJumpError):
+    """A compression lies outside the bellow's reachable range."""

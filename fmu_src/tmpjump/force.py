@@ -1,0 +1,142 @@
+"""Force, tangent stiffness and stored energy of the TMP bellow (MODEL.md, "Force", "Energy metrics").
+
+``F(u)`` is the bellow's reaction force, N, positive when it pushes the two end masses apart
+(compression u > 0). Eq. 1 of the paper with the sub-fold factor written as
+d theta_S / d theta_M::
+
+    F(u) = -1 / (d cos theta_M) [ A_M (N-1)/N M_M(theta_M) + A_S theta_S'(theta_M) M_S(theta_S) ]
+
+Every function here is vectorised over ``u`` and raises
+:class:`~tmpjump.errors.OutOfRangeError` for a compression outside the reachable range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import quad
+
+from . import kinematics as kin
+from .crease import Crease
+from .design import TMPDesign
+
+FloatArray = NDArray[np.float64]
+
+SUB_FOLD_COEFFICIENT = 32.0
+"""A_S of eq. 1, as printed."""
+
+
+def main_crease(design: TMPDesign) -> Crease:
+    """The main-fold crease: k0 = kM_hat (l + m + c), rest theta_M0."""
+    return Crease(design.kM0, design.theta_M0, design.theta_1, design.theta_2, design.crease_law)
+
+
+def sub_crease(design: TMPDesign) -> Crease:
+    """The sub-fold crease: k0 = kS_hat d / sin(alpha), rest theta_S0 = theta_S(theta_M0)."""
+    return Crease(design.kS0, kin.theta_S0(design), design.theta_1, design.theta_2, design.crease_law)
+
+
+@dataclass(frozen=True)
+class FoldState:
+    """Fold angles and crease moments at a set of compressions (intermediate quantities of eq. 1)."""
+
+    theta_M: FloatArray
+    theta_S: FloatArray
+    theta_S_slope: FloatArray
+    moment_M: FloatArray
+    moment_S: FloatArray
+
+
+def fold_state(design: TMPDesign, u: ArrayLike) -> FoldState:
+    """Fold angles and crease moments at compression ``u`` (m)."""
+    thM = kin.theta_M(design, u)
+    thS = kin.theta_S(design, thM)
+    return FoldState(
+        theta_M=thM,
+        theta_S=thS,
+        theta_S_slope=kin.dtheta_S_dtheta_M(design, thM),
+        moment_M=main_crease(design).moment(thM),
+        moment_S=sub_crease(design).moment(thS),
+    )
+
+
+def force_parts(design: TMPDesign, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """The main-fold and sub-fold contributions to F(u), N; they sum to :func:`force`."""
+    st = fold_state(design, u)
+    lever = -1.0 / (design.d * np.cos(st.theta_M))
+    main = lever * design.main_fold_coefficient * (design.N - 1) / design.N * st.moment_M
+    sub = lever * SUB_FOLD_COEFFICIENT * st.theta_S_slope * st.moment_S
+    return main, sub
+
+
+def force(design: TMPDesign, u: ArrayLike) -> FloatArray:
+    """Bellow reaction force F(u), N (eq. 1)."""
+    main, sub = force_parts(design, u)
+    return main + sub
+
+
+def tangent_stiffness(design: TMPDesign, u: ArrayLike) -> FloatArray:
+    """Local stiffness k_t = dF/du, N/m, analytic.
+
+    With F = lever(theta_M) * Q(theta_M), lever = -1/(d cos theta_M) and
+    Q = a M_M + b theta_S' M_S: dF/du = (lever' Q + lever Q') d theta_M/du.
+    """
+    st = fold_state(design, u)
+    a = design.main_fold_coefficient * (design.N - 1) / design.N
+    b = SUB_FOLD_COEFFICIENT
+    cos_m, sin_m = np.cos(st.theta_M), np.sin(st.theta_M)
+    q = a * st.moment_M + b * st.theta_S_slope * st.moment_S
+    dq = (a * main_crease(design).moment_slope(st.theta_M)
+          + b * kin.d2theta_S_dtheta_M2(design, st.theta_M) * st.moment_S
+          + b * st.theta_S_slope**2 * sub_crease(design).moment_slope(st.theta_S))
+    lever = -1.0 / (design.d * cos_m)
+    dlever = -sin_m / (design.d * cos_m**2)
+    return (dlever * q + lever * dq) * kin.dtheta_M_du(design, st.theta_M)
+
+
+def stored_energy(design: TMPDesign, u: ArrayLike) -> FloatArray:
+    """Stored energy U(u) = integral of F from 0 to u, J, from the crease energies (closed form).
+
+    ``U = A_M (N-1) E_M(theta_M) + A_S N E_S(theta_S)``, with E the crease energy of
+    :meth:`tmpjump.crease.Crease.energy`.
+    """
+    st = fold_state(design, u)
+    return (design.main_fold_coefficient * (design.N - 1) * main_crease(design).energy(st.theta_M)
+            + SUB_FOLD_COEFFICIENT * design.N * sub_crease(design).energy(st.theta_S))
+
+
+def stored_energy_quadrature(design: TMPDesign, u: float, *, epsrel: float = 1e-13) -> float:
+    """U(u) by adaptive quadrature of F over [0, u], J: an independent check of :func:`stored_energy`.
+
+    The crease-law bounds are passed to the integrator as breakpoints, where F has kinks.
+    """
+    u = float(kin.check_reachable(design, u))
+    breaks = [float(kin.compression_at(design, th)) for th in breakpoint_angles(design)]
+    lo, hi = min(0.0, u), max(0.0, u)
+    points = sorted(p for p in breaks if lo < p < hi)
+    value, _ = quad(lambda x: float(force(design, x)), 0.0, u, points=points or None,
+                    epsabs=0.0, epsrel=epsrel, limit=200)
+    return value
+
+
+def breakpoint_angles(design: TMPDesign) -> list[float]:
+    """Main-fold angles (rad) where a crease enters or leaves its linear range."""
+    import math
+
+    angles = [design.theta_1, design.theta_2]
+    # theta_S = theta_x  <=>  tan(theta_M) = tan(theta_x) / cos(alpha)
+    for th in (design.theta_1, design.theta_2):
+        angles.append(math.atan(math.tan(th) / math.cos(design.alpha)))
+    return [a for a in angles if 0.0 < a < 0.5 * math.pi]
+
+
+def equivalent_stiffness(design: TMPDesign, u_max: float) -> float:
+    """k_eq = F(u_max) / u_max of the linear spring with the same force at u_max, N/m."""
+    return float(force(design, u_max)) / u_max
+
+
+def nonlinearity_ratio(design: TMPDesign, u_max: float) -> float:
+    """R_n = U(u_max) / (F(u_max) u_max / 2): stored energy over that of the equivalent linear spring."""
+    return float(stored_energy(design, u_max)) / (0.5 * float(force(design, u_max)) * u_max)

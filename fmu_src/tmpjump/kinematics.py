@@ -1,0 +1,118 @@
+"""Rigid-folding kinematics of the TMP bellow (MODEL.md, "Kinematics", eqs. 2-4 and 7).
+
+All functions are vectorised over the compression ``u`` (m) or the main-fold angle
+``theta_M`` (rad) and return NumPy arrays (0-d for scalar input).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .design import TMPDesign
+from .errors import InvalidParameterError, OutOfRangeError
+from .units import MM
+
+FloatArray = NDArray[np.float64]
+
+
+def sin_theta_M(design: TMPDesign, u: ArrayLike) -> FloatArray:
+    """sin(theta_M) = sin(theta_M0) - u / (N d) (eq. 2 with Delta y = u), dimensionless."""
+    return math.sin(design.theta_M0) - np.asarray(u, dtype=float) / (design.N * design.d)
+
+
+def check_reachable(design: TMPDesign, u: ArrayLike) -> FloatArray:
+    """Return ``u`` as an array, raising if any value lies outside the reachable range.
+
+    Raises
+    ------
+    OutOfRangeError
+        If some u is NaN, or outside (-N d (1 - sin theta_M0), N d sin theta_M0).
+    """
+    u_arr = np.asarray(u, dtype=float)
+    s = sin_theta_M(design, u_arr)
+    bad = ~((s > 0.0) & (s < 1.0))
+    if np.any(bad):
+        first = float(np.ravel(u_arr)[np.flatnonzero(np.ravel(bad))[0]])
+        lo, hi = design.full_stretch_compression, design.full_fold_compression
+        raise OutOfRangeError(
+            f"compression u = {first!r} m ({first / MM:.6g} mm) is outside the reachable range "
+            f"{lo / MM:.6g} mm < u < {hi / MM:.6g} mm (theta_M between 90 deg and 0 deg)")
+    return u_arr
+
+
+def theta_M(design: TMPDesign, u: ArrayLike) -> FloatArray:
+    """Main-fold angle theta_M(u), rad (eq. 2). Raises outside the reachable range."""
+    u_arr = check_reachable(design, u)
+    return np.arcsin(sin_theta_M(design, u_arr))
+
+
+def theta_G(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """Angle between the x axis and the main fold, 2 atan(tan(alpha) cos(theta_M)), rad (eq. 3)."""
+    return 2.0 * np.arctan(math.tan(design.alpha) * np.cos(np.asarray(thM, dtype=float)))
+
+
+def theta_S(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """Sub-fold angle, rad: tan(theta_S) = cos(alpha) tan(theta_M).
+
+    The same as eq. 4, acos(sin(theta_G/2)/sin(alpha)), but without its loss of precision
+    near theta_M -> 0; written with atan2 so that theta_M -> 90 deg is safe too.
+    """
+    th = np.asarray(thM, dtype=float)
+    return np.arctan2(math.cos(design.alpha) * np.sin(th), np.cos(th))
+
+
+def dtheta_S_dtheta_M(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """d theta_S / d theta_M = cos(alpha) / (cos^2 theta_M + cos^2 alpha sin^2 theta_M).
+
+    Equals the sub-fold factor cos^3(theta_G/2) sin(theta_M) / (cos(alpha) sin(theta_S)) of
+    eq. 1, without its 0/0 at theta_M -> 0.
+    """
+    th = np.asarray(thM, dtype=float)
+    return math.cos(design.alpha) / (1.0 - (math.sin(design.alpha) * np.sin(th)) ** 2)
+
+
+def d2theta_S_dtheta_M2(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """Second derivative of theta_S with respect to theta_M, 1/rad."""
+    th = np.asarray(thM, dtype=float)
+    s2a = math.sin(design.alpha) ** 2
+    denom = 1.0 - s2a * np.sin(th) ** 2
+    return math.cos(design.alpha) * s2a * np.sin(2.0 * th) / denom**2
+
+
+def theta_S0(design: TMPDesign) -> float:
+    """Resting sub-fold angle theta_S(theta_M0), rad."""
+    return float(theta_S(design, design.theta_M0))
+
+
+def dtheta_M_du(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """d theta_M / du = -1 / (N d cos theta_M), rad/m."""
+    return -1.0 / (design.N * design.d * np.cos(np.asarray(thM, dtype=float)))
+
+
+def compression_at(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """Compression u at main-fold angle theta_M: N d (sin theta_M0 - sin theta_M), m."""
+    return design.N * design.d * (math.sin(design.theta_M0) - np.sin(np.asarray(thM, dtype=float)))
+
+
+def folding_ratio(thM: ArrayLike) -> FloatArray:
+    """Folding ratio R_F = (90 deg - theta_M) / 90 deg at main-fold angle theta_M (eq. 7)."""
+    return (0.5 * math.pi - np.asarray(thM, dtype=float)) / (0.5 * math.pi)
+
+
+def compression_for_folding_ratio(design: TMPDesign, R_F: float) -> float:
+    """Compression u_max reaching the folding ratio R_F, N d (sin theta_M0 - sin((1 - R_F) 90 deg)), m.
+
+    Raises
+    ------
+    InvalidParameterError
+        Unless 1 - theta_M0/90 deg < R_F < 1 (a compression short of the fully folded state).
+    """
+    lowest = 1.0 - design.theta_M0 / (0.5 * math.pi)
+    if not (math.isfinite(R_F) and lowest < R_F < 1.0):
+        raise InvalidParameterError(
+            "folding_ratio", R_F,
+            f"{lowest:.6g} < R_F < 1 (compression from the resting theta_M0 short of full folding)")
+    return float(compression_at(design, (1.0 - R_F) * 0.5 * math.pi))
