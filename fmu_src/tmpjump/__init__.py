@@ -14,8 +14,8 @@ Everything is SI (m, kg, s, N, rad); see :mod:`tmpjump.units` for the conversion
 from .design import Jumper, TMPDesign
 from .dynamics import FLIGHT, GROUND, JumperSystem, LinearForceLaw, TMPForceLaw
 from .errors import FoldLimitError, InvalidParameterError, OutOfRangeError, TMPJumpError
-from .force import (equivalent_stiffness, force, force_parts, nonlinearity_ratio, stored_energy,
-                    tangent_stiffness)
+# The force *function* is not re-exported: it would shadow the module tmpjump.force.
+from .force import equivalent_stiffness, force_parts, nonlinearity_ratio, stored_energy, tangent_stiffness
 from .presets import PRESET_NAMES, preset_design, preset_jumper
 from .solver import JumpResult, NoLiftoffError, Simulation, SolverOptions, release_jump, simulate
 
@@ -25,6 +25,6 @@ __all__ = [
     "FLIGHT", "GROUND", "FoldLimitError", "InvalidParameterError", "JumpResult", "Jumper",
     "JumperSystem", "LinearForceLaw", "NoLiftoffError", "OutOfRangeError", "PRESET_NAMES",
     "Simulation", "SolverOptions", "TMPDesign", "TMPForceLaw", "TMPJumpError",
-    "equivalent_stiffness", "force", "force_parts", "nonlinearity_ratio", "preset_design",
+    "equivalent_stiffness", "force_parts", "nonlinearity_ratio", "preset_design",
     "preset_jumper", "release_jump", "simulate", "stored_energy", "tangent_stiffness",
 ]

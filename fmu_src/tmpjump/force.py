@@ -13,6 +13,7 @@ Every function here is vectorised over ``u`` and raises
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,11 +29,13 @@ SUB_FOLD_COEFFICIENT = 32.0
 """A_S of eq. 1, as printed."""
 
 
+@lru_cache(maxsize=1024)
 def main_crease(design: TMPDesign) -> Crease:
     """The main-fold crease: k0 = kM_hat (l + m + c), rest theta_M0."""
     return Crease(design.kM0, design.theta_M0, design.theta_1, design.theta_2, design.crease_law)
 
 
+@lru_cache(maxsize=1024)
 def sub_crease(design: TMPDesign) -> Crease:
     """The sub-fold crease: k0 = kS_hat d / sin(alpha), rest theta_S0 = theta_S(theta_M0)."""
     return Crease(design.kS0, kin.theta_S0(design), design.theta_1, design.theta_2, design.crease_law)

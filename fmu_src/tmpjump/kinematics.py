@@ -33,9 +33,13 @@ def check_reachable(design: TMPDesign, u: ArrayLike) -> FloatArray:
     """
     u_arr = np.asarray(u, dtype=float)
     s = sin_theta_M(design, u_arr)
-    bad = ~((s > 0.0) & (s < 1.0))
-    if np.any(bad):
-        first = float(np.ravel(u_arr)[np.flatnonzero(np.ravel(bad))[0]])
+    if s.ndim == 0:  # the integrators' hot path: one compression at a time
+        bad_any, first = not 0.0 < float(s) < 1.0, float(u_arr)
+    else:
+        bad = ~((s > 0.0) & (s < 1.0))
+        bad_any = bool(np.any(bad))
+        first = float(np.ravel(u_arr)[np.flatnonzero(np.ravel(bad))[0]]) if bad_any else 0.0
+    if bad_any:
         lo, hi = design.full_stretch_compression, design.full_fold_compression
         raise OutOfRangeError(
             f"compression u = {first!r} m ({first / MM:.6g} mm) is outside the reachable range "
