@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import quad
 
+from . import elementwise as ew
 from . import kinematics as kin
 from .crease import Crease
 from .design import TMPDesign
@@ -77,7 +78,7 @@ def force_parts(design: TMPDesign, u: ArrayLike) -> tuple[FloatArray, FloatArray
 def force(design: TMPDesign, u: ArrayLike) -> FloatArray:
     """Bellow reaction force F(u), N (eq. 1)."""
     main, sub = force_parts(design, u)
-    return main + sub
+    return main + sub + 0.0  # + 0.0: the resting state prints as 0, not -0
 
 
 def tangent_stiffness(design: TMPDesign, u: ArrayLike) -> FloatArray:
@@ -137,9 +138,9 @@ def breakpoint_angles(design: TMPDesign) -> list[float]:
 
 def equivalent_stiffness(design: TMPDesign, u_max: float) -> float:
     """k_eq = F(u_max) / u_max of the linear spring with the same force at u_max, N/m."""
-    return float(force(design, u_max)) / u_max
+    return ew.as_float(force(design, u_max)) / u_max
 
 
 def nonlinearity_ratio(design: TMPDesign, u_max: float) -> float:
     """R_n = U(u_max) / (F(u_max) u_max / 2): stored energy over that of the equivalent linear spring."""
-    return float(stored_energy(design, u_max)) / (0.5 * float(force(design, u_max)) * u_max)
+    return ew.as_float(stored_energy(design, u_max)) / (0.5 * ew.as_float(force(design, u_max)) * u_max)

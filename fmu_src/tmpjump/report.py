@@ -288,9 +288,14 @@ def _summary(comparisons: Sequence[ReadingComparison]) -> str:
 def write_paper_report(out_dir: str | Path, *, readings: Sequence[Reading] = READINGS, trends: bool = True,
                        trend_values: dict[str, Sequence[float]] | None = None) -> Path:
     """Compute and write ``paper_report.md`` with its figures into ``out_dir``; returns the Markdown path."""
+    comparisons = [paper_comparison(r, trends=trends, trend_values=trend_values) for r in readings]
+    return write_comparisons(comparisons, out_dir)
+
+
+def write_comparisons(comparisons: Sequence[ReadingComparison], out_dir: str | Path) -> Path:
+    """Write computed comparisons as ``paper_report.md`` plus figures (the file appears whole or not at all)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    comparisons = [paper_comparison(r, trends=trends, trend_values=trend_values) for r in readings]
     figures = {c.reading.key: _figures(c, out_dir) for c in comparisons}
     path = out_dir / "paper_report.md"
     tmp = path.with_suffix(".md.part")
