@@ -64,7 +64,7 @@ def test_report_file_has_every_reading_and_its_figures(tmp_path) -> None:
     text = path.read_text()
     for r in READINGS:
         assert f"## Reading `{r.key}`" in text
-        for fig in (f"force_curves_{r.key}.png", f"jump_nonlinear_{r.key}.png", f"jump_linear_{r.key}.png"):
+        for fig in (f"baseline_{r.key}.png", f"force_curves_{r.key}.png", f"jump_nonlinear_{r.key}.png", f"jump_linear_{r.key}.png"):
             assert (tmp_path / fig).stat().st_size > 1000
             assert f"]({fig})" in text
     assert "What is not reproduced" in text

@@ -52,6 +52,23 @@ def force_curve_figure(
     return _save(fig, path)
 
 
+def parts_figure(u: ArrayLike, curves: dict[str, ArrayLike], path: str | Path, *, title: str) -> Path:
+    """Several force curves over the same compressions (u in m, F in N); names with 'without' dashed."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    u_mm = np.asarray(u) * 1e3
+    for label, F in curves.items():
+        ax.plot(u_mm, np.asarray(F), lw=1.2 if "without" in label else 2, ls="--" if "without" in label else "-",
+                label=label)
+    ax.axhline(0, color="k", lw=0.6)
+    ax.axvline(0, color="k", lw=0.6)
+    ax.set_xlabel("compression u [mm] (negative: tension)")
+    ax.set_ylabel("force F [N]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
 def jump_figure(result: JumpResult, path: str | Path, *, linear: JumpResult | None = None,
                 title: str = "Release jump") -> Path:
     """The paper's time-response figure: y1, y2 and the centre of gravity against time.

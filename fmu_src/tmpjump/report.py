@@ -211,13 +211,28 @@ def _figures(cmp: ReadingComparison, out_dir: Path) -> list[Path]:
         jumper = cmp.reading.jumper(name)
         u = np.linspace(0.0, jumper.u_max, 400)
         curves.append((name, u, force(jumper.design, u)))
-    figs = [force_curve_figure(curves, out_dir / f"force_curves_{key}.png",
-                               title=f"Prototypes at 110 mm: {cmp.reading.label}")]
+    figs = [baseline_figure(cmp.reading, out_dir / f"baseline_{key}.png"),
+            force_curve_figure(curves, out_dir / f"force_curves_{key}.png",
+                               title=f"Prototypes at 110 mm, reading '{key}'")]
     for name in PROTOTYPES:
         tmp, lin = cmp.jumps[name]
         figs.append(jump_figure(tmp, out_dir / f"jump_{name}_{key}.png", linear=lin,
-                                title=f"{name} prototype: {cmp.reading.label}"))
+                                title=f"{name} prototype, reading '{key}'"))
     return figs
+
+
+def baseline_figure(reading: Reading, path: Path) -> Path:
+    """Fig. 2c: the baseline's force, its main- and sub-fold parts, with and without the stiffening."""
+    from .plotting import parts_figure
+
+    design = preset_design("baseline").replace(**reading.overrides)
+    # theta_1 -> 0 and theta_2 -> 90 deg switch the sec^2 stiffening off over the whole range.
+    plain = design.replace(theta_1=1e-9, theta_2=0.5 * math.pi - 1e-9)
+    u = np.linspace(0.8 * design.full_stretch_compression, compression_for_folding_ratio(design, 0.75), 400)
+    main, sub = force_parts(design, u)
+    return parts_figure(u, {"total": main + sub, "main folds": main, "sub-folds": sub,
+                            "total, without stiffening": force(plain, u)}, path,
+                        title=f"Section 2 baseline, reading '{reading.key}'")
 
 
 def render_markdown(comparisons: Sequence[ReadingComparison], figures: dict[str, list[Path]]) -> str:
