@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -219,11 +219,15 @@ def simulate(
     stops = sorted({b for b in history.breakpoints if t_start < b < t_end} | {t_end})
     t, switches, landings = t_start, 0, 0
     law = system.law
-    fold_events = []
+    # (event, name of the limit it watches): the model ends at either fold limit.
+    fold_limits: list[tuple[Callable, str]] = []
     if math.isfinite(law.u_lower):
-        fold_events.append(_event(lambda _t, y: system.compression(y) - law.u_lower, -1.0, True))
+        fold_limits.append((_event(lambda _t, y: system.compression(y) - law.u_lower, -1.0, True),
+                            "full stretch (theta_M = 90 deg)"))
     if math.isfinite(law.u_upper):
-        fold_events.append(_event(lambda _t, y: law.u_upper - system.compression(y), -1.0, True))
+        fold_limits.append((_event(lambda _t, y: law.u_upper - system.compression(y), -1.0, True),
+                            "fully folded (theta_M = 0 deg)"))
+    fold_events = [e for e, _ in fold_limits]
     n_fold = len(fold_events)
     liftoff = _event(lambda _t, y: system.liftoff_indicator(y), -1.0, True)
     landing = _event(lambda _t, y: y[0], -1.0, True)
@@ -241,17 +245,15 @@ def simulate(
         sim.segments.append(Segment(mode, sol.t, sol.y, sol.sol))
         if mode == FLIGHT:
             flight = sim.flights[-1]
-            highs = sol.y_events[n_fold + 1]
-            top = max([float(y[0]) for y in highs] + [flight.clearance])
-            # A flight cut by t_end before its apex still reports its highest point so far.
-            flight.clearance = max(top, float(np.max(sol.y[0])) if not len(highs) else top)
+            apexes = [float(y[0]) for y in sol.y_events[n_fold + 1]]
+            # A segment without an apex (cut by t_end or an input breakpoint) still contributes its
+            # highest point, so that an unfinished flight reports its clearance so far.
+            flight.clearance = max([flight.clearance, *(apexes or [float(np.max(sol.y[0]))])])
         t, x = float(sol.t[-1]), sol.y[:, -1].copy()
         if sol.status != 1:
             continue
-        for i in range(n_fold):
+        for i, (_, limit) in enumerate(fold_limits):
             if len(sol.t_events[i]):
-                limit = "full stretch (theta_M = 90 deg)" if law.u_lower == _fold_bound(fold_events, i, law) \
-                    else "fully folded (theta_M = 0 deg)"
                 raise FoldLimitError(t, limit, system.compression(x))
         switches += 1
         if switches > MAX_MODE_SWITCHES:
@@ -270,13 +272,6 @@ def simulate(
             mode = _take_off(sim, t, x)
     sim.final_state, sim.final_mode = x, mode
     return sim
-
-
-def _fold_bound(fold_events: list, i: int, law: Any) -> float:
-    """The compression bound that fold event ``i`` watches (stretch first when it exists)."""
-    if math.isfinite(law.u_lower):
-        return law.u_lower if i == 0 else law.u_upper
-    return law.u_upper
 
 
 def _take_off(sim: Simulation, t: float, x: FloatArray) -> int:
