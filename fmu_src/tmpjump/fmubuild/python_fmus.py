@@ -1,0 +1,299 @@
+"""Build the pythonfmu FMUs: ``python/TMPSpringDamper.fmu`` and ``python/TMPJumper.fmu`` (FMI 2 CS).
+
+Steps, for each model:
+
+1. stage the sources in a temporary directory: the slave script (``fmu_src/pythonfmu/<Model>.py``),
+   the shared slave modules ``tmpjump_slave.py`` and ``tmpjump_interface.py``, and a clean copy of
+   the ``tmpjump`` package (no byte code), so that the FMU carries every file of ours it needs and
+   runs wherever Python with numpy and scipy is installed;
+2. run ``python -m pythonfmu build`` on it in a subprocess (so that the builder's imports do not
+   leak into the calling process), with FMU state handling and serialization enabled;
+3. finish ``modelDescription.xml`` from the interface table of ``tmpjump_interface``: descriptions,
+   SI units with ``UnitDefinitions`` and display units, min/max, exact (repr) start values, and a
+   complete ``ModelStructure`` (pythonfmu writes no ``InitialUnknowns``, which fmpy's validator
+   rejects), a GUID derived from the content and no generation date;
+4. write the FMU as a reproducible zip (sorted entries, fixed time stamps): re-running the build
+   on the same sources gives byte-identical files;
+5. check the result with ``fmpy.validation.validate_fmu``; any problem fails the build.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import io
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Iterable
+
+from ..errors import TMPJumpError
+from ..paths import fmu_src_dir
+
+MODEL_NAMES: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
+SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py")
+BUILD_TIMEOUT_S = 600.0
+
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest zip time stamp: reproducible archives
+_GUID_NAMESPACE = uuid.UUID("6f0c0eb1-cde4-50d4-8a5e-7c3a2b1f0e11")
+
+
+def build(out_dir: Path) -> list[Path]:
+    """Build both pythonfmu FMUs into ``out_dir/python/``.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Root of the FMU outputs (``build/fmus`` by default).
+
+    Returns
+    -------
+    list of Path
+        ``out_dir/python/TMPSpringDamper.fmu`` and ``out_dir/python/TMPJumper.fmu``.
+
+    Raises
+    ------
+    TMPJumpError
+        If pythonfmu (with an export library for this platform) or fmpy is missing, if pythonfmu
+        fails, or if the finished FMU does not validate.
+    """
+    _check_tools()
+    target = Path(out_dir) / "python"
+    target.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    with tempfile.TemporaryDirectory(prefix="tmpjump-pythonfmu-") as tmp:
+        stage = _stage_sources(fmu_src_dir(), Path(tmp) / "stage")
+        interface = _load_interface(stage / "tmpjump_interface.py")
+        for name in MODEL_NAMES:
+            raw = _run_pythonfmu(stage, name, Path(tmp) / "raw")
+            fmu = target / f"{name}.fmu"
+            _write_fmu(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS))
+            _validate(fmu)
+            written.append(fmu)
+    return written
+
+
+# -- tools -------------------------------------------------------------------------------------
+def _check_tools() -> None:
+    """Raise TMPJumpError unless pythonfmu (with a binary for this platform) and fmpy are installed."""
+    if importlib.util.find_spec("pythonfmu") is None:
+        raise TMPJumpError("building the Python FMUs needs pythonfmu, which is not installed "
+                           "(pip install 'pythonfmu>=0.6.5,<0.7.1')")
+    from pythonfmu import FmuBuilder, __version__ as pythonfmu_version
+    from pythonfmu.osutil import get_platform
+
+    if not FmuBuilder.has_binary():
+        raise TMPJumpError(f"pythonfmu {pythonfmu_version} has no FMI export library for this platform "
+                           f"({get_platform()}); the Python FMUs cannot be built here")
+    if importlib.util.find_spec("fmpy") is None:
+        raise TMPJumpError("building the Python FMUs needs fmpy to validate them, which is not installed "
+                           "(pip install 'fmpy>=0.3.20,<0.4')")
+
+
+# -- staging and pythonfmu ---------------------------------------------------------------------
+def _stage_sources(src: Path, stage: Path) -> Path:
+    """Copy the slave scripts, the shared slave modules and the tmpjump package to ``stage``."""
+    slaves = src / "pythonfmu"
+    needed = [slaves / f"{n}.py" for n in MODEL_NAMES] + [slaves / m for m in SLAVE_MODULES]
+    missing = [str(p) for p in needed if not p.is_file()]
+    if missing:
+        raise TMPJumpError("the pythonfmu slave sources are incomplete: missing " + ", ".join(missing))
+    stage.mkdir(parents=True)
+    for path in needed:
+        shutil.copy2(path, stage / path.name)
+    shutil.copytree(src / "tmpjump", stage / "tmpjump",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo"))
+    return stage
+
+
+def _load_interface(path: Path) -> ModuleType:
+    """Import the staged interface table under a private module name."""
+    spec = importlib.util.spec_from_file_location("_tmpjump_fmu_interface_build", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while it executes
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.modules.pop(spec.name, None)
+    return module
+
+
+def _run_pythonfmu(stage: Path, name: str, raw_dir: Path) -> Path:
+    """Run ``pythonfmu build`` for one model in a subprocess; return the raw FMU."""
+    raw_dir.mkdir(exist_ok=True)
+    command = [sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / f"{name}.py"),
+               "-d", str(raw_dir), "--handle-state", "--serialize-state",
+               *[str(stage / m) for m in SLAVE_MODULES], str(stage / "tmpjump")]
+    env = dict(os.environ)
+    # The staged tmpjump, not an installed one, is what pythonfmu introspects and packs.
+    env["PYTHONPATH"] = os.pathsep.join([str(stage), *filter(None, [env.get("PYTHONPATH")])])
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    try:
+        done = subprocess.run(command, cwd=stage.parent, env=env, capture_output=True, text=True,
+                              timeout=BUILD_TIMEOUT_S)
+    except subprocess.TimeoutExpired as exc:
+        raise TMPJumpError(f"pythonfmu build of {name} did not finish within {BUILD_TIMEOUT_S:.0f} s") from exc
+    fmu = raw_dir / f"{name}.fmu"
+    if done.returncode != 0 or not fmu.is_file():
+        tail = (done.stderr or done.stdout).strip().splitlines()[-15:]
+        raise TMPJumpError(f"pythonfmu build of {name} failed (exit {done.returncode}): " + " | ".join(tail))
+    return fmu
+
+
+# -- modelDescription.xml ----------------------------------------------------------------------
+def _number(value: Any, kind: str) -> str:
+    """An XML number that reads back to the same value (repr of a double: shortest round trip)."""
+    if kind == "Boolean":
+        return "true" if value else "false"
+    if kind == "Integer":
+        return str(int(value))
+    x = float(value)
+    if not math.isfinite(x):
+        raise TMPJumpError(f"non-finite number {value!r} in the FMU interface table")
+    return repr(x)
+
+
+def _unit_definitions(variables: Iterable[Any], units: dict[str, Any]) -> ET.Element:
+    element = ET.Element("UnitDefinitions")
+    for name in sorted({v.unit for v in variables if v.unit}):
+        unit = units[name]
+        node = ET.SubElement(element, "Unit", name=unit.name)
+        ET.SubElement(node, "BaseUnit", {k: str(e) for k, e in unit.base})
+        for display, factor in unit.display:
+            ET.SubElement(node, "DisplayUnit", name=display, factor=repr(float(factor)))
+    return element
+
+
+def _finish_variable(node: ET.Element, spec: Any, units: dict[str, Any]) -> None:
+    """Give one ScalarVariable the attributes of its interface row."""
+    expected = {"causality": spec.causality, "variability": spec.variability}
+    for key, value in expected.items():
+        if node.get(key) != value:
+            raise TMPJumpError(f"pythonfmu wrote {key}={node.get(key)!r} for {spec.name}, expected {value!r}")
+    if spec.initial is None:
+        node.attrib.pop("initial", None)
+    else:
+        node.set("initial", spec.initial)
+    node.set("description", spec.description)
+    typed = node[0]
+    if typed.tag != spec.type:
+        raise TMPJumpError(f"pythonfmu wrote a {typed.tag} for {spec.name}, expected {spec.type}")
+    attributes: dict[str, str] = {}
+    if spec.unit:
+        if spec.unit not in units:
+            raise TMPJumpError(f"unit {spec.unit!r} of {spec.name} has no definition")
+        attributes["unit"] = spec.unit
+        if spec.display_unit:
+            if spec.display_unit not in dict(units[spec.unit].display):
+                raise TMPJumpError(f"display unit {spec.display_unit!r} of {spec.name} is not defined")
+            attributes["displayUnit"] = spec.display_unit
+    for key in ("min", "max"):
+        if getattr(spec, key) is not None:
+            attributes[key] = _number(getattr(spec, key), spec.type)
+    if spec.initial != "calculated" and spec.start is not None:
+        attributes["start"] = _number(spec.start, spec.type)
+    typed.attrib.clear()
+    typed.attrib.update(attributes)
+
+
+def _model_structure(variables: list[Any]) -> ET.Element:
+    """Outputs (with their direct input dependencies) and InitialUnknowns (FMI 2, 2.2.8)."""
+    index = {v.name: str(i + 1) for i, v in enumerate(variables)}
+    structure = ET.Element("ModelStructure")
+    outputs = ET.SubElement(structure, "Outputs")
+    for v in variables:
+        if v.causality == "output":
+            ET.SubElement(outputs, "Unknown", index=index[v.name],
+                          dependencies=" ".join(index[d] for d in v.depends_on))
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for v in variables:  # in index order, as the standard requires
+        if v.causality == "calculatedParameter" or (v.causality == "output" and v.initial == "calculated"):
+            ET.SubElement(initial, "Unknown", index=index[v.name])
+    return structure
+
+
+def finish_model_description(xml: bytes, variables: list[Any], units: dict[str, Any]) -> ET.Element:
+    """pythonfmu's modelDescription.xml completed from the interface table (GUID left to the caller).
+
+    Parameters
+    ----------
+    xml : bytes
+        The file written by pythonfmu.
+    variables : list of tmpjump_interface.Var
+        The FMU's interface in value-reference order.
+    units : dict
+        ``tmpjump_interface.UNITS``.
+    """
+    root = ET.fromstring(xml)
+    root.attrib.pop("generationDateAndTime", None)  # reproducible builds
+    root.set("generationTool", f"{root.get('generationTool', 'PythonFMU')} + tmpjump.fmubuild.python_fmus")
+    model_variables = root.find("ModelVariables")
+    nodes = [] if model_variables is None else list(model_variables)
+    names = [n.get("name") for n in nodes]
+    if names != [v.name for v in variables]:
+        raise TMPJumpError(f"pythonfmu wrote the variables {names}, expected {[v.name for v in variables]}")
+    for i, (node, spec) in enumerate(zip(nodes, variables)):
+        if node.get("valueReference") != str(i):
+            raise TMPJumpError(f"variable {spec.name} has value reference {node.get('valueReference')}, "
+                               f"expected {i}")
+        _finish_variable(node, spec, units)
+    children = list(root)
+    cosim = next(i for i, c in enumerate(children) if c.tag == "CoSimulation")
+    root.insert(cosim + 1, _unit_definitions(variables, units))
+    old = root.find("ModelStructure")
+    if old is not None:
+        root.remove(old)
+    root.append(_model_structure(variables))
+    return root
+
+
+def _xml_bytes(root: ET.Element) -> bytes:
+    ET.indent(root, "  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _finished_entries(raw_fmu: Path, variables: list[Any], units: dict[str, Any]) -> dict[str, bytes]:
+    """The archive members of the finished FMU: pythonfmu's files and the completed description."""
+    with zipfile.ZipFile(raw_fmu) as archive:
+        entries = {i.filename: archive.read(i) for i in archive.infolist()
+                   if not i.is_dir() and "__pycache__" not in i.filename and not i.filename.endswith(".pyc")}
+    root = finish_model_description(entries.pop("modelDescription.xml"), variables, units)
+    # GUID from the content: the same sources give the same GUID, any change gives another.
+    root.set("guid", "{00000000-0000-0000-0000-000000000000}")
+    digest = hashlib.sha256(_xml_bytes(root))
+    for name in sorted(entries):
+        digest.update(name.encode() + b"\0" + entries[name])
+    root.set("guid", "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}")
+    entries["modelDescription.xml"] = _xml_bytes(root)
+    return entries
+
+
+def _write_fmu(path: Path, entries: dict[str, bytes]) -> None:
+    """Write a reproducible zip (sorted names, fixed dates), replacing ``path`` atomically."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
+            archive.writestr(info, entries[name])
+    partial = path.with_name(path.name + ".partial")
+    partial.write_bytes(buffer.getvalue())
+    os.replace(partial, path)
+
+
+def _validate(fmu: Path) -> None:
+    from fmpy.validation import validate_fmu
+
+    problems = validate_fmu(str(fmu))
+    if problems:
+        raise TMPJumpError(f"{fmu.name} does not validate ({len(problems)} problems): " + "; ".join(problems))
