@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from . import elementwise as ew
+
 
 def damping_ratio(eta: float) -> float:
     """Equivalent damping ratio zeta = 0.25 (1 - eta) / pi (dimensionless)."""
@@ -12,7 +14,7 @@ def damping_ratio(eta: float) -> float:
 
 def natural_frequency(k_eq: float, m1: float, m2: float) -> float:
     """Equivalent natural frequency omega_n = sqrt(k_eq (m1 + m2) / (m1 m2)), rad/s."""
-    return math.sqrt(k_eq * (m1 + m2) / (m1 * m2))
+    return ew.sqrt(k_eq * (m1 + m2) / (m1 * m2))
 
 
 def damping_coefficient(eta: float, k_eq: float, m1: float, m2: float) -> float:

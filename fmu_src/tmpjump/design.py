@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Literal
 
+from . import elementwise as ew
 from .errors import InvalidParameterError
 from .units import DEG, GRAM, MM
 
@@ -195,7 +196,7 @@ class TMPDesign:
     @property
     def sub_fold_length(self) -> float:
         """Length of a sub-fold, d / sin(alpha), m."""
-        return self.d / math.sin(self.alpha)
+        return self.d / ew.sin(self.alpha)
 
     @property
     def kM0(self) -> float:
@@ -210,12 +211,12 @@ class TMPDesign:
     @property
     def resting_height(self) -> float:
         """Resting height H0 = N d sin(theta_M0), m."""
-        return self.N * self.d * math.sin(self.theta_M0)
+        return self.N * self.d * ew.sin(self.theta_M0)
 
     @property
     def full_stretch_compression(self) -> float:
         """Compression at full stretch (theta_M = 90 deg), -N d (1 - sin theta_M0), m (negative)."""
-        return -self.N * self.d * (1.0 - math.sin(self.theta_M0))
+        return -self.N * self.d * (1.0 - ew.sin(self.theta_M0))
 
     @property
     def full_fold_compression(self) -> float:

@@ -164,11 +164,18 @@ class JumperSystem:
                 + self.law.energy(self.compression(x)))
 
     # -- vector field ------------------------------------------------------------------------
-    def derivatives(self, x: FloatArray, mode: int, F_ext: float = 0.0) -> FloatArray:
-        """dx/dt in ``mode`` under the external force ``F_ext`` (N, downward on m2)."""
+    def derivatives(self, x: FloatArray, mode: int | NDArray[np.int_], F_ext: float = 0.0) -> FloatArray:
+        """dx/dt in ``mode`` under the external force ``F_ext`` (N, downward on m2).
+
+        For a batch of jumpers (:class:`~tmpjump.design_batch.JumperBatch`), ``x`` has shape
+        (4, n) and ``mode`` may be an integer array of n modes, one per jumper.
+        """
         j = self.jumper
         f = self.bellow_force(x)
         a2 = (f - F_ext) / j.m2 - j.g
+        if isinstance(mode, np.ndarray):  # a batch: m1 moves only where the jumper is airborne
+            airborne = mode == FLIGHT
+            return np.array([np.where(airborne, x[1], 0.0), np.where(airborne, -f / j.m1 - j.g, 0.0), x[3], a2])
         if mode == GROUND:
             return np.array([0.0, 0.0, x[3], a2])
         return np.array([x[1], -f / j.m1 - j.g, x[3], a2])
@@ -193,5 +200,10 @@ class JumperSystem:
         return np.array([0.0, 0.0, 0.0, -1.0 / self.jumper.m2])
 
     def release_state(self) -> FloatArray:
-        """At rest on the ground at the release compression u_max: [0, 0, H0 - u_max, 0]."""
-        return np.array([0.0, 0.0, self.jumper.H0 - self.jumper.u_max, 0.0])
+        """At rest on the ground at the release compression u_max: [0, 0, H0 - u_max, 0].
+
+        For a batch of jumpers, shape (4, n).
+        """
+        y2 = self.jumper.H0 - self.jumper.u_max
+        zero = np.zeros_like(y2) if isinstance(y2, np.ndarray) else 0.0
+        return np.array([zero, zero, y2, zero])

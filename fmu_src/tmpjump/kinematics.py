@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import elementwise as ew
 from .design import TMPDesign
 from .errors import InvalidParameterError, OutOfRangeError
 from .units import MM
@@ -20,7 +21,7 @@ FloatArray = NDArray[np.float64]
 
 def sin_theta_M(design: TMPDesign, u: ArrayLike) -> FloatArray:
     """sin(theta_M) = sin(theta_M0) - u / (N d) (eq. 2 with Delta y = u), dimensionless."""
-    return math.sin(design.theta_M0) - np.asarray(u, dtype=float) / (design.N * design.d)
+    return ew.sin(design.theta_M0) - np.asarray(u, dtype=float) / (design.N * design.d)
 
 
 def check_reachable(design: TMPDesign, u: ArrayLike) -> FloatArray:
@@ -55,7 +56,7 @@ def theta_M(design: TMPDesign, u: ArrayLike) -> FloatArray:
 
 def theta_G(design: TMPDesign, thM: ArrayLike) -> FloatArray:
     """Angle between the x axis and the main fold, 2 atan(tan(alpha) cos(theta_M)), rad (eq. 3)."""
-    return 2.0 * np.arctan(math.tan(design.alpha) * np.cos(np.asarray(thM, dtype=float)))
+    return 2.0 * np.arctan(ew.tan(design.alpha) * np.cos(np.asarray(thM, dtype=float)))
 
 
 def theta_S(design: TMPDesign, thM: ArrayLike) -> FloatArray:
@@ -65,7 +66,7 @@ def theta_S(design: TMPDesign, thM: ArrayLike) -> FloatArray:
     near theta_M -> 0; written with atan2 so that theta_M -> 90 deg is safe too.
     """
     th = np.asarray(thM, dtype=float)
-    return np.arctan2(math.cos(design.alpha) * np.sin(th), np.cos(th))
+    return np.arctan2(ew.cos(design.alpha) * np.sin(th), np.cos(th))
 
 
 def dtheta_S_dtheta_M(design: TMPDesign, thM: ArrayLike) -> FloatArray:
@@ -75,20 +76,20 @@ def dtheta_S_dtheta_M(design: TMPDesign, thM: ArrayLike) -> FloatArray:
     eq. 1, without its 0/0 at theta_M -> 0.
     """
     th = np.asarray(thM, dtype=float)
-    return math.cos(design.alpha) / (1.0 - (math.sin(design.alpha) * np.sin(th)) ** 2)
+    return ew.cos(design.alpha) / (1.0 - (ew.sin(design.alpha) * np.sin(th)) ** 2)
 
 
 def d2theta_S_dtheta_M2(design: TMPDesign, thM: ArrayLike) -> FloatArray:
     """Second derivative of theta_S with respect to theta_M, 1/rad."""
     th = np.asarray(thM, dtype=float)
-    s2a = math.sin(design.alpha) ** 2
+    s2a = ew.sin(design.alpha) ** 2
     denom = 1.0 - s2a * np.sin(th) ** 2
-    return math.cos(design.alpha) * s2a * np.sin(2.0 * th) / denom**2
+    return ew.cos(design.alpha) * s2a * np.sin(2.0 * th) / denom**2
 
 
 def theta_S0(design: TMPDesign) -> float:
     """Resting sub-fold angle theta_S(theta_M0), rad."""
-    return float(theta_S(design, design.theta_M0))
+    return ew.as_float(theta_S(design, design.theta_M0))
 
 
 def dtheta_M_du(design: TMPDesign, thM: ArrayLike) -> FloatArray:
@@ -98,7 +99,7 @@ def dtheta_M_du(design: TMPDesign, thM: ArrayLike) -> FloatArray:
 
 def compression_at(design: TMPDesign, thM: ArrayLike) -> FloatArray:
     """Compression u at main-fold angle theta_M: N d (sin theta_M0 - sin theta_M), m."""
-    return design.N * design.d * (math.sin(design.theta_M0) - np.sin(np.asarray(thM, dtype=float)))
+    return design.N * design.d * (ew.sin(design.theta_M0) - np.sin(np.asarray(thM, dtype=float)))
 
 
 def folding_ratio(thM: ArrayLike) -> FloatArray:
