@@ -31,6 +31,11 @@ class TMPSpringDamper(TMPSlave):
 
     MODEL = "TMPSpringDamper"
 
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._spring_cache_key: Optional[tuple] = None
+        self._spring_cache: dict[str, float] = {}
+
     def _configure(self, values: dict[str, Any]) -> SpringDamperModel:
         return SpringDamperModel(jumper_from_parameters(values))
 
@@ -40,22 +45,29 @@ class TMPSpringDamper(TMPSlave):
             return getattr(jumper, name)
         if name == "F_damper":
             return self._damper(jumper)
-        u = self._values["u"]
-        problem = self._input_problem("u", u)
-        if problem:
-            raise OutOfRangeError(problem)
-        design = jumper.design
-        if name == "F_spring":
-            return float(force(design, u))
+        spring = self._spring_outputs(jumper)
         if name == "F":
-            return float(force(design, u)) + self._damper(jumper)
-        if name == "theta_M":
-            return float(theta_M(design, u))
-        if name == "folding_ratio":
-            return float(folding_ratio(theta_M(design, u)))
-        if name == "energy":
-            return float(stored_energy(design, u))
-        raise KeyError(name)
+            return spring["F_spring"] + self._damper(jumper)
+        return spring[name]
+
+    def _spring_outputs(self, jumper: Jumper) -> dict[str, float]:
+        """F_spring, theta_M, folding_ratio and energy at the current u (cached: a master reads them together)."""
+        u = self._values["u"]
+        key = (self._config_key, u)
+        if self._spring_cache_key != key:
+            problem = self._input_problem("u", u)
+            if problem:
+                raise OutOfRangeError(problem)
+            design = jumper.design
+            angle = theta_M(design, u)
+            self._spring_cache = {
+                "F_spring": float(force(design, u)),
+                "theta_M": float(angle),
+                "folding_ratio": float(folding_ratio(angle)),
+                "energy": float(stored_energy(design, u)),
+            }
+            self._spring_cache_key = key
+        return self._spring_cache
 
     def _damper(self, jumper: Jumper) -> float:
         u_dot = self._values["u_dot"]
