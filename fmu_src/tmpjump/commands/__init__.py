@@ -10,4 +10,6 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.jump",
     "tmpjump.commands.report",
     "tmpjump.commands.build",
+    "tmpjump.commands.linearize",
+    "tmpjump.commands.validate",
 )

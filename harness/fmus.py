@@ -1,0 +1,151 @@
+"""What an FMU under test is: its model, FMI version, interfaces, and its parameter values.
+
+The harness reads this from the FMU's ``modelDescription.xml`` (through fmpy) and never from
+the project's source: an FMU is a black box with the interface of ARCHITECTURE.md.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import fmpy
+from fmpy.model_description import ModelDescription, ScalarVariable
+
+from tmpjump.design import CREASE_LAWS, Jumper
+from tmpjump.errors import TMPJumpError
+
+MODELS: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
+"""The model identifiers of ARCHITECTURE.md the harness knows how to validate."""
+
+PRESETS: tuple[str, ...] = ("nonlinear", "linear")
+"""The two prototypes of the paper; the FMUs' start values are the first."""
+
+DESIGN_PARAMETERS: tuple[str, ...] = (
+    "N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1", "theta_2",
+    "main_fold_coefficient", "crease_law", "eta", "m1", "m2", "u_max")
+JUMPER_PARAMETERS: tuple[str, ...] = ("u0", "g")
+
+
+class HarnessError(TMPJumpError):
+    """The harness cannot run on this input (not an FMU of ours, a tool missing, ...)."""
+
+
+@dataclass
+class FMUInfo:
+    """One FMU under test.
+
+    Attributes
+    ----------
+    path : Path
+        The .fmu file.
+    label : str
+        ``<kind>/<model>``, e.g. ``fmi2/TMPJumper`` or ``python/TMPSpringDamper``.
+    model : str
+        ``TMPSpringDamper`` or ``TMPJumper``.
+    description : ModelDescription
+        fmpy's reading of modelDescription.xml.
+    unzipdir : Path
+        The extracted FMU (removed by :meth:`cleanup`).
+    """
+
+    path: Path
+    label: str
+    model: str
+    description: ModelDescription
+    unzipdir: Path
+    variables: dict[str, ScalarVariable] = field(default_factory=dict)
+
+    @property
+    def fmi_major(self) -> int:
+        return int(self.description.fmiVersion.split(".")[0])
+
+    @property
+    def interfaces(self) -> tuple[str, ...]:
+        """``ME`` and/or ``CS``, as the FMU declares them."""
+        out = []
+        if self.description.modelExchange is not None:
+            out.append("ME")
+        if self.description.coSimulation is not None:
+            out.append("CS")
+        return tuple(out)
+
+    def has(self, name: str) -> bool:
+        return name in self.variables
+
+    def cleanup(self) -> None:
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def fmu_label(path: Path) -> str:
+    """``<parent folder>/<file stem>``: ``build/fmus/fmi3/TMPJumper.fmu`` -> ``fmi3/TMPJumper``."""
+    return f"{path.parent.name}/{path.stem}"
+
+
+def inspect_fmu(path: Path | str) -> FMUInfo:
+    """Read and extract one FMU.
+
+    Raises
+    ------
+    HarnessError
+        If the file is not a readable FMU, or its model is not one of :data:`MODELS`.
+    """
+    path = Path(path)
+    try:
+        description = fmpy.read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises plain Exceptions for unreadable archives
+        raise HarnessError(f"{path} is not a readable FMU: {exc}") from exc
+    ids = [i.modelIdentifier for i in (description.modelExchange, description.coSimulation) if i is not None]
+    model = description.modelName if description.modelName in MODELS else next((i for i in ids if i in MODELS), None)
+    if model is None:
+        raise HarnessError(f"{path}: model {description.modelName!r} is not one of {', '.join(MODELS)}")
+    unzipdir = Path(tempfile.mkdtemp(prefix=f"harness_{path.stem}_"))
+    fmpy.extract(str(path), str(unzipdir))
+    return FMUInfo(path=path, label=fmu_label(path), model=model, description=description, unzipdir=unzipdir,
+                   variables={v.name: v for v in description.modelVariables})
+
+
+def crease_law_value(info: FMUInfo, law: str) -> int:
+    """The FMU's value of ``crease_law``: an Enumeration item (native) or the Integer 0/1 (pythonfmu)."""
+    var = info.variables["crease_law"]
+    if var.type == "Enumeration" and var.declaredType is not None and var.declaredType.items:
+        for item in var.declaredType.items:
+            if item.name == law:
+                return int(item.value)
+        raise HarnessError(f"{info.label}: the crease_law enumeration has no item {law!r}")
+    return CREASE_LAWS.index(law)
+
+
+def parameter_values(info: FMUInfo, jumper: Jumper) -> dict[str, Any]:
+    """Every parameter of the interface that the FMU has, set to ``jumper``'s values (SI).
+
+    The jumper's initial compression ``u0`` is its release compression ``u_max``.
+    """
+    source = jumper.to_dict()
+    source["u0"] = jumper.u_max
+    names = DESIGN_PARAMETERS + (JUMPER_PARAMETERS if info.model == "TMPJumper" else ())
+    out: dict[str, Any] = {}
+    for name in names:
+        if not info.has(name):
+            continue
+        if name == "crease_law":
+            out[name] = crease_law_value(info, source[name])
+        elif name == "N":
+            out[name] = int(source[name])
+        else:
+            out[name] = float(source[name])
+    return out
+
+
+def open_fmus(paths: list[Path]) -> tuple[list[FMUInfo], list[tuple[Path, str]]]:
+    """Inspect every path; returns the FMUs and the (path, reason) of those that could not be read."""
+    infos, problems = [], []
+    for p in paths:
+        try:
+            infos.append(inspect_fmu(p))
+        except HarnessError as exc:
+            problems.append((Path(p), str(exc)))
+    return infos, problems

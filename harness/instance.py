@@ -1,0 +1,159 @@
+"""One FMU instance driven call by call through fmpy (FMI 2 or FMI 3, ME or CS).
+
+:func:`fmpy.simulate_fmu` runs whole simulations; this module is for the probes that need the
+individual calls: setting continuous states, reading derivatives and directional derivatives,
+one ``doStep`` per grid point. Names are resolved to value references from the FMU's own
+modelDescription; the FMI call statuses are checked by fmpy (an Error raises).
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+from fmpy import instantiate_fmu
+from fmpy.simulation import apply_start_values
+
+from .fmus import FMUInfo, HarnessError
+
+
+class Instance:
+    """An initialised FMU instance (ME: in continuous-time mode; CS: ready to step)."""
+
+    def __init__(self, info: FMUInfo, interface: str, fmu: Any) -> None:
+        self.info = info
+        self.interface = interface
+        self.fmu = fmu
+        self.fmi3 = info.fmi_major >= 3
+        md = info.description
+        self.state_refs = [d.variable.derivative.valueReference for d in md.derivatives] if interface == "ME" else []
+        self.derivative_refs = [d.variable.valueReference for d in md.derivatives] if interface == "ME" else []
+        self.state_names = [d.variable.derivative.name for d in md.derivatives] if interface == "ME" else []
+        self.n_states = len(self.state_refs)
+
+    # -- values ------------------------------------------------------------------------------
+    def refs(self, names: Sequence[str]) -> list[int]:
+        try:
+            return [self.info.variables[n].valueReference for n in names]
+        except KeyError as exc:
+            raise HarnessError(f"{self.info.label} has no variable {exc.args[0]!r}") from exc
+
+    def get(self, names: Sequence[str]) -> np.ndarray:
+        """Real (Float64) values of the named variables."""
+        vrs = self.refs(names)
+        values = self.fmu.getFloat64(vrs) if self.fmi3 else self.fmu.getReal(vrs)
+        return np.array(values, dtype=float)
+
+    def set(self, names: Sequence[str], values: Sequence[float]) -> None:
+        vrs = self.refs(names)
+        if self.fmi3:
+            self.fmu.setFloat64(vrs, [float(v) for v in values])
+        else:
+            self.fmu.setReal(vrs, [float(v) for v in values])
+
+    # -- model exchange ------------------------------------------------------------------------
+    def _need_me(self) -> None:
+        if self.interface != "ME":
+            raise HarnessError(f"{self.info.label}: this call needs the Model Exchange interface")
+
+    def states(self) -> np.ndarray:
+        self._need_me()
+        x = np.zeros(self.n_states)
+        self.fmu.getContinuousStates(x.ctypes.data_as(_double_p()), self.n_states)
+        return x
+
+    def set_states(self, x: Sequence[float]) -> None:
+        self._need_me()
+        arr = np.ascontiguousarray(x, dtype=float)
+        self.fmu.setContinuousStates(arr.ctypes.data_as(_double_p()), self.n_states)
+
+    def derivatives(self) -> np.ndarray:
+        self._need_me()
+        dx = np.zeros(self.n_states)
+        if self.fmi3:
+            self.fmu.getContinuousStateDerivatives(dx.ctypes.data_as(_double_p()), self.n_states)
+        else:
+            self.fmu.getDerivatives(dx.ctypes.data_as(_double_p()), self.n_states)
+        return dx
+
+    def directional_derivative(self, unknown_refs: Sequence[int], known_refs: Sequence[int],
+                               seed: Sequence[float]) -> np.ndarray:
+        """d(unknowns) for a change ``seed`` of the knowns (one column of a Jacobian for a unit seed)."""
+        values = self.fmu.getDirectionalDerivative(list(unknown_refs), list(known_refs), list(seed))
+        return np.array(values, dtype=float)
+
+    # -- co-simulation -------------------------------------------------------------------------
+    def do_step(self, t: float, h: float) -> None:
+        if self.interface != "CS":
+            raise HarnessError(f"{self.info.label}: doStep needs the Co-Simulation interface")
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+
+def _double_p() -> Any:
+    import ctypes
+
+    return ctypes.POINTER(ctypes.c_double)
+
+
+def _finish_initialization_me(fmu: Any, fmi3: bool) -> None:
+    """After exitInitializationMode (event mode): iterate the discrete states, enter continuous time."""
+    for _ in range(100):
+        if fmi3:
+            need_update = fmu.updateDiscreteStates()[0]
+        else:
+            need_update = fmu.newDiscreteStates()[0]
+        if not need_update:
+            break
+    else:
+        raise HarnessError("the FMU's event iteration at initialisation did not converge in 100 rounds")
+    fmu.enterContinuousTimeMode()
+
+
+@contextmanager
+def open_instance(info: FMUInfo, interface: str, start_values: dict[str, Any] | None = None,
+                  apply_defaults: bool = False, start_time: float = 0.0,
+                  tolerance: float | None = None) -> Iterator[Instance]:
+    """Instantiate and initialise the FMU; terminate and free it afterwards.
+
+    Parameters
+    ----------
+    info : FMUInfo
+    interface : {"ME", "CS"}
+    start_values : dict, optional
+        Variable name -> value (SI; enumerations as their integer value).
+    apply_defaults : bool
+        Also set every start value of modelDescription.xml first (as most importers do).
+    """
+    if interface not in info.interfaces:
+        raise HarnessError(f"{info.label} has no {interface} interface")
+    md = info.description
+    fmi3 = info.fmi_major >= 3
+    fmu = instantiate_fmu(str(info.unzipdir), md, fmi_type="ModelExchange" if interface == "ME" else "CoSimulation")
+    values: dict[str, Any] = {}
+    if apply_defaults:
+        values = {v.name: v.start for v in md.modelVariables
+                  if v.start is not None and v.causality in ("parameter", "input") and v.variability != "constant"}
+        values = {k: (int(v) if info.variables[k].type in ("Integer", "Enumeration", "Int32", "Int64")
+                      else (v in (True, "true", "1") if info.variables[k].type == "Boolean" else float(v)))
+                  for k, v in values.items()}
+    values.update(start_values or {})
+    try:
+        if fmi3:
+            apply_start_values(fmu, md, values)
+            fmu.enterInitializationMode(tolerance=tolerance, startTime=start_time)
+        else:
+            fmu.setupExperiment(tolerance=tolerance, startTime=start_time)
+            apply_start_values(fmu, md, values)
+            fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        if interface == "ME":
+            _finish_initialization_me(fmu, fmi3)
+        instance = Instance(info, interface, fmu)
+        yield instance
+        fmu.terminate()
+    finally:
+        try:
+            fmu.freeInstance()
+        except Exception:  # noqa: BLE001 - freeing after a failed call must not hide the first error
+            pass
