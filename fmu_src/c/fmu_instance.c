@@ -1,0 +1,859 @@
+/*
+ * fmu_instance.c -- the FMI machinery shared by FMI 2 and FMI 3; see fmu_instance.h.
+ *
+ * Rules kept here for both standards:
+ * - an illegal call sequence is answered with Error and a message naming the function, the
+ *   state and the interface; the instance stays in its state, so a master can recover;
+ * - a model failure (invalid parameters at the end of initialisation, a fold limit in Model
+ *   Exchange) is an Error that moves the instance to its error state, where only getters,
+ *   reset and freeInstance are allowed;
+ * - inputs must be finite: a NaN or inf input is rejected (not stored) with Error in Model
+ *   Exchange and Discard in Co-Simulation, so no output is ever computed from it;
+ * - messages with a status above OK are always sent to the logger; logEvents and logCalls
+ *   only when enabled through setDebugLogging.
+ */
+#include "fmu_instance.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define ALL_STATES 0x7f
+#define GET_STATES (TMP_STATE_INITIALIZATION | TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP \
+                    | TMP_STATE_TERMINATED | TMP_STATE_ERROR)
+#define RUN_STATES (TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP)
+
+static const char *const CATEGORY_OF_STATUS[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
+                                                 "logStatusError", "logStatusError"};
+
+/* ---- logging -------------------------------------------------------------------------------- */
+
+int tmp_log_enabled(const tmp_instance *inst, int category) {
+    return (inst->log_mask >> category) & 1u;
+}
+
+void tmp_log(tmp_instance *inst, tmp_fmi_status status, int category, const char *format, ...) {
+    va_list args;
+    const char *name;
+    if (!inst || !inst->sink) return;
+    if (status == TMP_FMI_OK && !tmp_log_enabled(inst, category)) return;
+    va_start(args, format);
+    vsnprintf(inst->scratch, sizeof inst->scratch, format, args);
+    va_end(args);
+    if (status != TMP_FMI_OK) {
+        name = CATEGORY_OF_STATUS[status <= TMP_FMI_FATAL ? status : TMP_FMI_ERROR];
+    } else {
+        name = ((size_t)category < inst->model->n_log_categories) ? inst->model->log_categories[category] : "logEvents";
+    }
+    inst->sink(inst, status, name, inst->scratch);
+}
+
+/* ---- state machine -------------------------------------------------------------------------- */
+
+const char *tmp_state_name(int state) {
+    switch (state) {
+        case TMP_STATE_INSTANTIATED: return "Instantiated";
+        case TMP_STATE_INITIALIZATION: return "Initialization Mode";
+        case TMP_STATE_EVENT: return "Event Mode";
+        case TMP_STATE_CONTINUOUS_TIME: return "Continuous-Time Mode";
+        case TMP_STATE_STEP: return "Step Mode";
+        case TMP_STATE_TERMINATED: return "Terminated";
+        case TMP_STATE_ERROR: return "Error (after an earlier error: only getters, reset and freeInstance)";
+        default: return "unknown";
+    }
+}
+
+int tmp_allowed(tmp_instance *inst, const char *function, int states, int interface) {
+    if (!inst) return 0;
+    if (interface >= 0 && inst->interface != interface) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: not available in %s: this instance was created for %s",
+                function, interface == TMP_MODEL_EXCHANGE ? "Co-Simulation" : "Model Exchange",
+                inst->interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation");
+        return 0;
+    }
+    if (!(inst->core.state & states)) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: illegal call sequence: not allowed in state %s",
+                function, tmp_state_name(inst->core.state));
+        return 0;
+    }
+    return 1;
+}
+
+/* A model failure: Error, and the instance goes to its error state. */
+static tmp_fmi_status fail(tmp_instance *inst, tmp_fmi_status status) {
+    if (status >= TMP_FMI_ERROR) inst->core.state = TMP_STATE_ERROR;
+    return status;
+}
+
+/* ---- variables ------------------------------------------------------------------------------ */
+
+static void *field_of(const tmp_instance *inst, const tmp_variable *v) {
+    return inst->data + v->offset;
+}
+
+static const tmp_variable *lookup(tmp_instance *inst, const char *function, unsigned vr) {
+    if (vr >= inst->model->n_variables) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: unknown value reference %u (this FMU has value references 0 to %u)", function, vr,
+                (unsigned)inst->model->n_variables - 1);
+        return NULL;
+    }
+    return &inst->model->variables[vr];
+}
+
+static void set_start_values(tmp_instance *inst) {
+    memset(inst->data, 0, inst->model->data_size);
+    for (size_t i = 0; i < inst->model->n_variables; i++) {
+        const tmp_variable *v = &inst->model->variables[i];
+        if (!v->has_start) continue;
+        if (v->type == TMP_TYPE_REAL) {
+            *(double *)field_of(inst, v) = v->start;
+        } else {
+            *(int *)field_of(inst, v) = (int)v->start;
+        }
+    }
+}
+
+/* Prepare the model if its parameters changed (during initialisation reads are lazy). */
+static tmp_fmi_status ensure_prepared(tmp_instance *inst) {
+    tmp_fmi_status st;
+    if (inst->core.prepared && !inst->core.parameters_dirty) return TMP_FMI_OK;
+    st = model_prepare(inst);
+    if (st != TMP_FMI_OK) return st;
+    inst->core.prepared = 1;
+    inst->core.parameters_dirty = 0;
+    inst->core.values_dirty = 1;
+    return TMP_FMI_OK;
+}
+
+/* Bring outputs, derivatives and event indicators up to date. */
+static tmp_fmi_status ensure_values(tmp_instance *inst) {
+    tmp_fmi_status st = ensure_prepared(inst);
+    if (st != TMP_FMI_OK) return st;
+    if (!inst->core.values_dirty) return TMP_FMI_OK;
+    st = model_update(inst);
+    if (st == TMP_FMI_OK) inst->core.values_dirty = 0;
+    return st;
+}
+
+/* Parameters and inputs are read as stored; everything else needs the model up to date. */
+static tmp_fmi_status ensure_for_read(tmp_instance *inst, const tmp_variable *v) {
+    if (v->causality == TMP_CAUSALITY_PARAMETER || v->causality == TMP_CAUSALITY_INPUT) return TMP_FMI_OK;
+    if (v->causality == TMP_CAUSALITY_INDEPENDENT) return TMP_FMI_OK;
+    return ensure_values(inst);
+}
+
+static const char *causality_name(int c) {
+    switch (c) {
+        case TMP_CAUSALITY_INDEPENDENT: return "the independent variable";
+        case TMP_CAUSALITY_PARAMETER: return "a parameter";
+        case TMP_CAUSALITY_CALCULATED_PARAMETER: return "a calculated parameter";
+        case TMP_CAUSALITY_INPUT: return "an input";
+        case TMP_CAUSALITY_OUTPUT: return "an output";
+        default: return "a local variable";
+    }
+}
+
+static const char *type_name(int t) {
+    switch (t) {
+        case TMP_TYPE_REAL: return "Real (Float64)";
+        case TMP_TYPE_INTEGER: return "Integer (Int32)";
+        case TMP_TYPE_BOOLEAN: return "Boolean";
+        default: return "Enumeration";
+    }
+}
+
+/* May variable v be set now? Logs why not. */
+static int settable(tmp_instance *inst, const char *function, const tmp_variable *v) {
+    const int state = inst->core.state;
+    if (v->causality == TMP_CAUSALITY_PARAMETER) {
+        if (state & (TMP_STATE_INSTANTIATED | TMP_STATE_INITIALIZATION)) return 1;
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: %s is a fixed parameter: it can only be set before the end of initialisation (now in %s)",
+                function, v->name, tmp_state_name(state));
+        return 0;
+    }
+    if (v->causality == TMP_CAUSALITY_INPUT) {
+        if (state & (TMP_STATE_INSTANTIATED | TMP_STATE_INITIALIZATION | RUN_STATES)) return 1;
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: input %s cannot be set in state %s", function,
+                v->name, tmp_state_name(state));
+        return 0;
+    }
+    tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %s is %s: it cannot be set", function, v->name,
+            causality_name(v->causality));
+    return 0;
+}
+
+/* Check a new value of v: bounds of parameters are checked later, inputs now. */
+static tmp_fmi_status accept_value(tmp_instance *inst, const char *function, const tmp_variable *v, double value) {
+    if (v->causality != TMP_CAUSALITY_INPUT) return TMP_FMI_OK;
+    if (!isfinite(value)) {
+        const tmp_fmi_status st = inst->interface == TMP_CO_SIMULATION ? TMP_FMI_DISCARD : TMP_FMI_ERROR;
+        tmp_log(inst, st, st == TMP_FMI_DISCARD ? TMP_LOG_STATUS_DISCARD : TMP_LOG_STATUS_ERROR,
+                "%s: input %s = %g rejected: inputs must be finite (the previous value is kept)", function,
+                v->name, value);
+        return st;
+    }
+    if (inst->core.prepared && !inst->core.parameters_dirty) return model_check_input(inst, v->vr, value);
+    return TMP_FMI_OK;
+}
+
+static void mark_changed(tmp_instance *inst, const tmp_variable *v) {
+    if (v->causality == TMP_CAUSALITY_PARAMETER) inst->core.parameters_dirty = 1;
+    inst->core.values_dirty = 1;
+}
+
+tmp_fmi_status tmp_get_reals(tmp_instance *inst, const char *function, const unsigned *vr, size_t n, double *out) {
+    if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        const tmp_variable *v = lookup(inst, function, vr[i]);
+        tmp_fmi_status st;
+        if (!v) return TMP_FMI_ERROR;
+        if (v->type != TMP_TYPE_REAL) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %s (value reference %u) is %s, not Real", function,
+                    v->name, v->vr, type_name(v->type));
+            return TMP_FMI_ERROR;
+        }
+        if ((st = ensure_for_read(inst, v)) != TMP_FMI_OK) return st;
+        out[i] = v->causality == TMP_CAUSALITY_INDEPENDENT ? inst->core.time : *(const double *)field_of(inst, v);
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_set_reals(tmp_instance *inst, const char *function, const unsigned *vr, size_t n,
+                             const double *values) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INSTANTIATED | TMP_STATE_INITIALIZATION | RUN_STATES, -1))
+        return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        const tmp_variable *v = lookup(inst, function, vr[i]);
+        tmp_fmi_status st;
+        if (!v) return TMP_FMI_ERROR;
+        if (v->type != TMP_TYPE_REAL) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %s (value reference %u) is %s, not Real", function,
+                    v->name, v->vr, type_name(v->type));
+            return TMP_FMI_ERROR;
+        }
+        if (!settable(inst, function, v)) return TMP_FMI_ERROR;
+        if ((st = accept_value(inst, function, v, values[i])) != TMP_FMI_OK) return st;
+        *(double *)field_of(inst, v) = values[i];
+        mark_changed(inst, v);
+    }
+    return TMP_FMI_OK;
+}
+
+static int type_ok(tmp_instance *inst, const char *function, const tmp_variable *v, unsigned types) {
+    if (types & (1u << v->type)) return 1;
+    tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %s (value reference %u) is %s: use the matching get/set function",
+            function, v->name, v->vr, type_name(v->type));
+    return 0;
+}
+
+tmp_fmi_status tmp_get_integers(tmp_instance *inst, const char *function, const unsigned *vr, size_t n,
+                                long long *out, unsigned types) {
+    if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        const tmp_variable *v = lookup(inst, function, vr[i]);
+        tmp_fmi_status st;
+        if (!v || !type_ok(inst, function, v, types)) return TMP_FMI_ERROR;
+        if ((st = ensure_for_read(inst, v)) != TMP_FMI_OK) return st;
+        out[i] = *(const int *)field_of(inst, v);
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_set_integers(tmp_instance *inst, const char *function, const unsigned *vr, size_t n,
+                                const long long *values, unsigned types) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INSTANTIATED | TMP_STATE_INITIALIZATION | RUN_STATES, -1))
+        return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        const tmp_variable *v = lookup(inst, function, vr[i]);
+        if (!v || !type_ok(inst, function, v, types)) return TMP_FMI_ERROR;
+        if (!settable(inst, function, v)) return TMP_FMI_ERROR;
+        if (values[i] < -2147483647LL || values[i] > 2147483647LL) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %s = %lld does not fit a 32-bit integer", function,
+                    v->name, values[i]);
+            return TMP_FMI_ERROR;
+        }
+        *(int *)field_of(inst, v) = (int)values[i];
+        mark_changed(inst, v);
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_get_booleans(tmp_instance *inst, const char *function, const unsigned *vr, size_t n, int *out) {
+    if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        const tmp_variable *v = lookup(inst, function, vr[i]);
+        tmp_fmi_status st;
+        if (!v || !type_ok(inst, function, v, 1u << TMP_TYPE_BOOLEAN)) return TMP_FMI_ERROR;
+        if ((st = ensure_for_read(inst, v)) != TMP_FMI_OK) return st;
+        out[i] = *(const int *)field_of(inst, v) != 0;
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_set_booleans(tmp_instance *inst, const char *function, const unsigned *vr, size_t n,
+                                const int *values) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INSTANTIATED | TMP_STATE_INITIALIZATION | RUN_STATES, -1))
+        return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        const tmp_variable *v = lookup(inst, function, vr[i]);
+        if (!v || !type_ok(inst, function, v, 1u << TMP_TYPE_BOOLEAN)) return TMP_FMI_ERROR;
+        if (!settable(inst, function, v)) return TMP_FMI_ERROR;
+        *(int *)field_of(inst, v) = values[i] != 0;
+        mark_changed(inst, v);
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_no_such_variables(tmp_instance *inst, const char *function, const unsigned *vr, size_t n) {
+    if (!inst) return TMP_FMI_ERROR;
+    if (n == 0) return TMP_FMI_OK;
+    if (vr[0] < inst->model->n_variables) {
+        const tmp_variable *v = &inst->model->variables[vr[0]];
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %s (value reference %u) is %s: use the matching get/set function",
+                function, v->name, vr[0], type_name(v->type));
+    } else {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: this FMU has no variables of this type (value reference %u)",
+                function, vr[0]);
+    }
+    return TMP_FMI_ERROR;
+}
+
+tmp_fmi_status tmp_unsupported(tmp_instance *inst, const char *function, const char *why) {
+    if (inst) tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: not supported by this FMU: %s", function, why);
+    return TMP_FMI_ERROR;
+}
+
+/* ---- life cycle ----------------------------------------------------------------------------- */
+
+static void reset_core(tmp_instance *inst) {
+    memset(&inst->core, 0, sizeof inst->core);
+    inst->core.state = TMP_STATE_INSTANTIATED;
+    inst->core.parameters_dirty = 1;
+    inst->core.values_dirty = 1;
+}
+
+tmp_instance *tmp_instance_new(const char *function, const char *name, int fmi_version, int interface,
+                               const char *token, int logging_on, tmp_log_sink sink, void *sink_context) {
+    tmp_instance *inst = (tmp_instance *)calloc(1, sizeof(tmp_instance));
+    if (!inst) return NULL;
+    inst->model = &tmp_model;
+    inst->fmi_version = fmi_version;
+    inst->interface = interface;
+    inst->sink = sink;
+    inst->sink_context = sink_context;
+    /* loggingOn at instantiation switches every category on (as nCategories = 0 would). */
+    inst->log_mask = logging_on ? ~0u : 0u;
+    inst->logging_on = logging_on ? 1 : 0;
+    {
+        const char *shown = name ? name : "";
+        inst->name = (char *)malloc(strlen(shown) + 1);
+        if (!inst->name) {
+            free(inst);
+            return NULL;
+        }
+        strcpy(inst->name, shown);
+    }
+    if (!token || strcmp(token, tmp_model.instantiation_token) != 0) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: wrong %s \"%s\": this binary of %s expects \"%s\" (the modelDescription.xml and the binary do not belong together)",
+                function, fmi_version == 2 ? "GUID" : "instantiationToken", token ? token : "(null)",
+                tmp_model.identifier, tmp_model.instantiation_token);
+        free(inst->name);
+        free(inst);
+        return NULL;
+    }
+    inst->data = (unsigned char *)calloc(1, tmp_model.data_size);
+    if (!inst->data) {
+        free(inst->name);
+        free(inst);
+        return NULL;
+    }
+    reset_core(inst);
+    set_start_values(inst);
+    model_reset(inst);
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s(instanceName=\"%s\", %s)", function, inst->name,
+            interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation");
+    return inst;
+}
+
+void tmp_instance_free(tmp_instance *inst) {
+    if (!inst) return;
+    free(inst->data);
+    free(inst->name);
+    free(inst);
+}
+
+tmp_fmi_status tmp_set_debug_logging(tmp_instance *inst, const char *function, int on, size_t n,
+                                     const char *const categories[]) {
+    unsigned mask = 0;
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (n == 0) {
+        /* FMI: with no categories named, loggingOn applies to all of them. */
+        mask = ~0u;
+    }
+    for (size_t i = 0; i < n; i++) {
+        size_t k = 0;
+        while (k < inst->model->n_log_categories &&
+               !(categories[i] && strcmp(categories[i], inst->model->log_categories[k]) == 0))
+            k++;
+        if (k == inst->model->n_log_categories) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                    "%s: unknown log category \"%s\" (the categories are those of the modelDescription.xml)", function,
+                    categories[i] ? categories[i] : "(null)");
+            return TMP_FMI_ERROR;
+        }
+        mask |= 1u << k;
+    }
+    inst->log_mask = on ? (inst->log_mask | mask) : (inst->log_mask & ~mask);
+    inst->logging_on = inst->log_mask != 0;
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_setup_experiment(tmp_instance *inst, const char *function, int tolerance_defined,
+                                    double tolerance, double start_time, int stop_time_defined, double stop_time) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INSTANTIATED, -1)) return TMP_FMI_ERROR;
+    if (!isfinite(start_time) || (stop_time_defined && !(isfinite(stop_time) && stop_time >= start_time)) ||
+        (tolerance_defined && !(isfinite(tolerance) && tolerance > 0.0))) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: invalid experiment: startTime = %g, stopTime = %g (defined: %d), tolerance = %g (defined: %d)",
+                function, start_time, stop_time, stop_time_defined, tolerance, tolerance_defined);
+        return TMP_FMI_ERROR;
+    }
+    inst->core.tolerance_defined = tolerance_defined ? 1 : 0;
+    inst->core.tolerance = tolerance;
+    inst->core.start_time = start_time;
+    inst->core.stop_time_defined = stop_time_defined ? 1 : 0;
+    inst->core.stop_time = stop_time;
+    inst->core.time = start_time;
+    inst->core.last_successful_time = start_time;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s(startTime=%g, stopTime=%g, tolerance=%g)", function, start_time,
+            stop_time_defined ? stop_time : INFINITY, tolerance_defined ? tolerance : 0.0);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_enter_initialization(tmp_instance *inst, const char *function) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INSTANTIATED, -1)) return TMP_FMI_ERROR;
+    inst->core.state = TMP_STATE_INITIALIZATION;
+    inst->core.time = inst->core.start_time;
+    inst->core.values_dirty = 1;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
+    return TMP_FMI_OK;
+}
+
+/* Parameters and inputs against the fixed bounds of the table (the model checks the rest). */
+static tmp_fmi_status check_bounds(tmp_instance *inst, const char *function) {
+    for (size_t i = 0; i < inst->model->n_variables; i++) {
+        const tmp_variable *v = &inst->model->variables[i];
+        double value;
+        if (v->causality != TMP_CAUSALITY_PARAMETER && v->causality != TMP_CAUSALITY_INPUT) continue;
+        value = v->type == TMP_TYPE_REAL ? *(const double *)field_of(inst, v) : (double)*(const int *)field_of(inst, v);
+        if (!isfinite(value) || (v->has_min && value < v->min) || (v->has_max && value > v->max)) {
+            char range[96];
+            if (v->has_min && v->has_max) {
+                snprintf(range, sizeof range, "%.17g <= %s <= %.17g", v->min, v->name, v->max);
+            } else if (v->has_min) {
+                snprintf(range, sizeof range, "%s >= %.17g", v->name, v->min);
+            } else if (v->has_max) {
+                snprintf(range, sizeof range, "%s <= %.17g", v->name, v->max);
+            } else {
+                snprintf(range, sizeof range, "a finite %s", v->name);
+            }
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: invalid %s %s = %.17g: allowed %s", function,
+                    v->causality == TMP_CAUSALITY_PARAMETER ? "parameter" : "input", v->name, value, range);
+            return TMP_FMI_ERROR;
+        }
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_exit_initialization(tmp_instance *inst, const char *function) {
+    tmp_fmi_status st;
+    if (!tmp_allowed(inst, function, TMP_STATE_INITIALIZATION, -1)) return TMP_FMI_ERROR;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
+    if ((st = check_bounds(inst, function)) != TMP_FMI_OK) return fail(inst, st);
+    if ((st = ensure_prepared(inst)) != TMP_FMI_OK) return fail(inst, st);
+    /* inputs set before the parameters were known are checked now */
+    for (size_t i = 0; i < inst->model->n_variables; i++) {
+        const tmp_variable *v = &inst->model->variables[i];
+        if (v->causality == TMP_CAUSALITY_INPUT && v->type == TMP_TYPE_REAL) {
+            if ((st = model_check_input(inst, v->vr, *(const double *)field_of(inst, v))) != TMP_FMI_OK)
+                return fail(inst, TMP_FMI_ERROR);
+        }
+    }
+    if ((st = ensure_values(inst)) != TMP_FMI_OK) return fail(inst, st);
+    inst->core.state = inst->interface == TMP_MODEL_EXCHANGE ? TMP_STATE_EVENT : TMP_STATE_STEP;
+    inst->core.last_successful_time = inst->core.time;
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_terminate(tmp_instance *inst, const char *function) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INITIALIZATION | RUN_STATES, -1)) return TMP_FMI_ERROR;
+    inst->core.state = TMP_STATE_TERMINATED;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_reset(tmp_instance *inst, const char *function) {
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    reset_core(inst);
+    set_start_values(inst);
+    model_reset(inst);
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
+    return TMP_FMI_OK;
+}
+
+/* ---- Model Exchange ------------------------------------------------------------------------- */
+
+tmp_fmi_status tmp_enter_event_mode(tmp_instance *inst, const char *function) {
+    if (!tmp_allowed(inst, function, TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME, TMP_MODEL_EXCHANGE))
+        return TMP_FMI_ERROR;
+    inst->core.state = TMP_STATE_EVENT;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s() at t = %.17g s", function, inst->core.time);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_update_discrete_states(tmp_instance *inst, const char *function, int *again, int *terminate,
+                                          int *nominals_changed, int *values_changed, int *next_time_defined,
+                                          double *next_time) {
+    tmp_fmi_status st;
+    int changed = 0, more = 0;
+    if (!tmp_allowed(inst, function, TMP_STATE_EVENT, TMP_MODEL_EXCHANGE)) return TMP_FMI_ERROR;
+    if ((st = ensure_values(inst)) != TMP_FMI_OK) return fail(inst, st);
+    st = model_event_update(inst, &changed, &more);
+    inst->core.values_dirty = 1;
+    if (again) *again = more;
+    if (terminate) *terminate = 0;
+    if (nominals_changed) *nominals_changed = 0;
+    if (values_changed) *values_changed = changed;
+    if (next_time_defined) *next_time_defined = 0;
+    if (next_time) *next_time = 0.0;
+    if (st != TMP_FMI_OK) return fail(inst, st);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_enter_continuous_time_mode(tmp_instance *inst, const char *function) {
+    if (!tmp_allowed(inst, function, TMP_STATE_EVENT, TMP_MODEL_EXCHANGE)) return TMP_FMI_ERROR;
+    inst->core.state = TMP_STATE_CONTINUOUS_TIME;
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_completed_integrator_step(tmp_instance *inst, const char *function, int *enter_event_mode,
+                                             int *terminate) {
+    if (!tmp_allowed(inst, function, TMP_STATE_CONTINUOUS_TIME, TMP_MODEL_EXCHANGE)) return TMP_FMI_ERROR;
+    if (enter_event_mode) *enter_event_mode = 0;
+    if (terminate) *terminate = 0;
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_set_time(tmp_instance *inst, const char *function, double time) {
+    if (!tmp_allowed(inst, function, TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME, TMP_MODEL_EXCHANGE))
+        return TMP_FMI_ERROR;
+    if (!isfinite(time)) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: time = %g is not finite", function, time);
+        return TMP_FMI_ERROR;
+    }
+    inst->core.time = time;
+    inst->core.values_dirty = 1;
+    return TMP_FMI_OK;
+}
+
+static int check_count(tmp_instance *inst, const char *function, size_t n, size_t expected, const char *what) {
+    if (n == expected) return 1;
+    tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: %zu %s requested, this FMU has %zu", function, n, what,
+            expected);
+    return 0;
+}
+
+tmp_fmi_status tmp_set_continuous_states(tmp_instance *inst, const char *function, const double *x, size_t n) {
+    if (!tmp_allowed(inst, function, TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME, TMP_MODEL_EXCHANGE))
+        return TMP_FMI_ERROR;
+    if (!check_count(inst, function, n, inst->model->n_states, "continuous states")) return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i])) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: state %s = %g rejected: states must be finite",
+                    function, inst->model->variables[inst->model->state_vrs[i]].name, x[i]);
+            return TMP_FMI_ERROR;
+        }
+    }
+    for (size_t i = 0; i < n; i++) {
+        *(double *)field_of(inst, &inst->model->variables[inst->model->state_vrs[i]]) = x[i];
+    }
+    inst->core.values_dirty = 1;
+    return TMP_FMI_OK;
+}
+
+/* Read a list of Real variables (states, derivatives, indicators) after bringing them up to date. */
+static tmp_fmi_status read_list(tmp_instance *inst, const char *function, const unsigned *vrs, size_t expected,
+                                double *out, size_t n, const char *what, int up_to_date) {
+    tmp_fmi_status st;
+    if (!tmp_allowed(inst, function, GET_STATES, TMP_MODEL_EXCHANGE)) return TMP_FMI_ERROR;
+    if (!check_count(inst, function, n, expected, what)) return TMP_FMI_ERROR;
+    if (up_to_date && (st = ensure_values(inst)) != TMP_FMI_OK) return st;
+    if (!up_to_date && (st = ensure_prepared(inst)) != TMP_FMI_OK) return st;
+    for (size_t i = 0; i < n; i++) out[i] = *(const double *)field_of(inst, &inst->model->variables[vrs[i]]);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_get_continuous_states(tmp_instance *inst, const char *function, double *x, size_t n) {
+    return read_list(inst, function, inst->model->state_vrs, inst->model->n_states, x, n, "continuous states", 0);
+}
+
+tmp_fmi_status tmp_get_derivatives(tmp_instance *inst, const char *function, double *dx, size_t n) {
+    return read_list(inst, function, inst->model->derivative_vrs, inst->model->n_states, dx, n, "derivatives", 1);
+}
+
+tmp_fmi_status tmp_get_event_indicators(tmp_instance *inst, const char *function, double *z, size_t n) {
+    return read_list(inst, function, inst->model->event_indicator_vrs, inst->model->n_event_indicators, z, n,
+                     "event indicators", 1);
+}
+
+tmp_fmi_status tmp_get_nominals(tmp_instance *inst, const char *function, double *x, size_t n) {
+    if (!tmp_allowed(inst, function, TMP_STATE_INSTANTIATED | GET_STATES, TMP_MODEL_EXCHANGE)) return TMP_FMI_ERROR;
+    if (!check_count(inst, function, n, inst->model->n_states, "nominals")) return TMP_FMI_ERROR;
+    for (size_t i = 0; i < n; i++) x[i] = inst->model->state_nominals[i];
+    return TMP_FMI_OK;
+}
+
+/* ---- Co-Simulation -------------------------------------------------------------------------- */
+
+tmp_fmi_status tmp_do_step(tmp_instance *inst, const char *function, double t, double h, double *last_time,
+                           int *terminate) {
+    tmp_fmi_status st;
+    double reached = inst ? inst->core.time : 0.0;
+    if (terminate) *terminate = 0;
+    if (last_time) *last_time = reached;
+    if (!tmp_allowed(inst, function, TMP_STATE_STEP, TMP_CO_SIMULATION)) return TMP_FMI_ERROR;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s(currentCommunicationPoint=%.17g, communicationStepSize=%.17g)",
+            function, t, h);
+    if (!(isfinite(t) && isfinite(h) && h >= 0.0)) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: invalid step: currentCommunicationPoint = %g, communicationStepSize = %g (must be finite, >= 0)",
+                function, t, h);
+        return TMP_FMI_ERROR;
+    }
+    if (fabs(t - inst->core.time) > 1e-9 * fmax(1.0, fabs(t))) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: currentCommunicationPoint = %.17g s does not match the FMU's time %.17g s", function, t,
+                inst->core.time);
+        return TMP_FMI_ERROR;
+    }
+    if (inst->core.terminated_by_model) {
+        if (terminate) *terminate = 1;
+        tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
+                "%s: the model ended at t = %.17g s (see the earlier message); reset the FMU or restore a state",
+                function, inst->core.time);
+        return TMP_FMI_DISCARD;
+    }
+    if (h == 0.0) return TMP_FMI_OK;
+    if ((st = ensure_prepared(inst)) != TMP_FMI_OK) return fail(inst, st);
+    st = model_do_step(inst, t + h, &reached);
+    inst->core.time = st == TMP_FMI_OK ? t + h : reached;
+    inst->core.last_successful_time = inst->core.time;
+    inst->core.values_dirty = 1;
+    if (last_time) *last_time = inst->core.time;
+    if (st == TMP_FMI_DISCARD) {
+        inst->core.terminated_by_model = 1;
+        if (terminate) *terminate = 1;
+    }
+    if (st >= TMP_FMI_ERROR) return fail(inst, st);
+    return st;
+}
+
+/* ---- derivatives ---------------------------------------------------------------------------- */
+
+static tmp_fmi_status jacobian_entry(tmp_instance *inst, const char *function, unsigned u, unsigned k, double *value) {
+    tmp_fmi_status st;
+    if (u >= inst->model->n_variables || k >= inst->model->n_variables) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: unknown value reference %u", function,
+                u >= inst->model->n_variables ? u : k);
+        return TMP_FMI_ERROR;
+    }
+    st = model_partial_derivative(inst, u, k, value);
+    if (st != TMP_FMI_OK) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: d(%s)/d(%s) is not available: the unknown must be a derivative or an output, the known a state or an input",
+                function, inst->model->variables[u].name, inst->model->variables[k].name);
+    }
+    return st;
+}
+
+tmp_fmi_status tmp_directional_derivative(tmp_instance *inst, const char *function, const unsigned *unknowns,
+                                          size_t n_unknowns, const unsigned *knowns, size_t n_knowns,
+                                          const double *seed, double *sensitivity) {
+    tmp_fmi_status st;
+    if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    if ((st = ensure_values(inst)) != TMP_FMI_OK) return st;
+    for (size_t i = 0; i < n_unknowns; i++) {
+        double sum = 0.0;
+        for (size_t j = 0; j < n_knowns; j++) {
+            double d;
+            if ((st = jacobian_entry(inst, function, unknowns[i], knowns[j], &d)) != TMP_FMI_OK) return st;
+            sum += d * seed[j];
+        }
+        sensitivity[i] = sum;
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_adjoint_derivative(tmp_instance *inst, const char *function, const unsigned *unknowns,
+                                      size_t n_unknowns, const unsigned *knowns, size_t n_knowns,
+                                      const double *seed, double *sensitivity) {
+    tmp_fmi_status st;
+    if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    if ((st = ensure_values(inst)) != TMP_FMI_OK) return st;
+    for (size_t j = 0; j < n_knowns; j++) {
+        double sum = 0.0;
+        for (size_t i = 0; i < n_unknowns; i++) {
+            double d;
+            if ((st = jacobian_entry(inst, function, unknowns[i], knowns[j], &d)) != TMP_FMI_OK) return st;
+            sum += seed[i] * d;
+        }
+        sensitivity[j] = sum;
+    }
+    return TMP_FMI_OK;
+}
+
+/* ---- FMU state ------------------------------------------------------------------------------ */
+
+#define SNAPSHOT_MAGIC 0x544d5046u /* "TMPF" */
+#define SERIAL_VERSION 1u
+
+typedef struct tmp_snapshot {
+    unsigned magic;
+    const tmp_model_info *model;
+    tmp_core core;
+    unsigned char data[]; /* model->data_size bytes */
+} tmp_snapshot;
+
+/* Header of a serialized state: magic, version, a hash of the token, and the sizes. */
+typedef struct tmp_serial_header {
+    char magic[8];
+    unsigned version;
+    unsigned token_hash;
+    unsigned core_size;
+    unsigned data_size;
+} tmp_serial_header;
+
+static unsigned token_hash(const char *s) {
+    unsigned h = 2166136261u; /* FNV-1a */
+    for (; *s; s++) h = (h ^ (unsigned char)*s) * 16777619u;
+    return h;
+}
+
+static const tmp_snapshot *valid_snapshot(tmp_instance *inst, const char *function, const void *state) {
+    const tmp_snapshot *s = (const tmp_snapshot *)state;
+    if (!s || s->magic != SNAPSHOT_MAGIC || s->model != inst->model) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: not an FMU state of %s", function, inst->model->identifier);
+        return NULL;
+    }
+    return s;
+}
+
+tmp_fmi_status tmp_get_fmu_state(tmp_instance *inst, const char *function, void **state) {
+    tmp_snapshot *s;
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (!state) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: the FMUState argument is NULL", function);
+        return TMP_FMI_ERROR;
+    }
+    if (*state) {
+        if (!(s = (tmp_snapshot *)valid_snapshot(inst, function, *state))) return TMP_FMI_ERROR;
+    } else {
+        s = (tmp_snapshot *)calloc(1, sizeof(tmp_snapshot) + inst->model->data_size);
+        if (!s) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: out of memory", function);
+            return TMP_FMI_ERROR;
+        }
+        s->magic = SNAPSHOT_MAGIC;
+        s->model = inst->model;
+        *state = s;
+    }
+    s->core = inst->core;
+    memcpy(s->data, inst->data, inst->model->data_size);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_set_fmu_state(tmp_instance *inst, const char *function, const void *state) {
+    const tmp_snapshot *s;
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (!(s = valid_snapshot(inst, function, state))) return TMP_FMI_ERROR;
+    inst->core = s->core;
+    memcpy(inst->data, s->data, inst->model->data_size);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_free_fmu_state(tmp_instance *inst, const char *function, void **state) {
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (!state || !*state) return TMP_FMI_OK;
+    if (!valid_snapshot(inst, function, *state)) return TMP_FMI_ERROR;
+    free(*state);
+    *state = NULL;
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_serialized_size(tmp_instance *inst, const char *function, const void *state, size_t *size) {
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (!valid_snapshot(inst, function, state)) return TMP_FMI_ERROR;
+    *size = sizeof(tmp_serial_header) + sizeof(tmp_core) + inst->model->data_size;
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_serialize(tmp_instance *inst, const char *function, const void *state, unsigned char *bytes,
+                             size_t size) {
+    const tmp_snapshot *s;
+    tmp_serial_header h;
+    const size_t need = sizeof h + sizeof(tmp_core) + inst->model->data_size;
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (!(s = valid_snapshot(inst, function, state))) return TMP_FMI_ERROR;
+    if (!bytes || size < need) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: buffer of %zu bytes, %zu needed", function, size, need);
+        return TMP_FMI_ERROR;
+    }
+    memset(&h, 0, sizeof h);
+    memcpy(h.magic, "TMPJUMP", 8);
+    h.version = SERIAL_VERSION;
+    h.token_hash = token_hash(inst->model->instantiation_token);
+    h.core_size = (unsigned)sizeof(tmp_core);
+    h.data_size = (unsigned)inst->model->data_size;
+    memcpy(bytes, &h, sizeof h);
+    memcpy(bytes + sizeof h, &s->core, sizeof(tmp_core));
+    memcpy(bytes + sizeof h + sizeof(tmp_core), s->data, inst->model->data_size);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_deserialize(tmp_instance *inst, const char *function, const unsigned char *bytes, size_t size,
+                               void **state) {
+    tmp_serial_header h;
+    tmp_snapshot *s;
+    const size_t need = sizeof h + sizeof(tmp_core) + inst->model->data_size;
+    if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
+    if (!bytes || !state || size != need) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: a serialized state of %s has %zu bytes, not %zu", function, inst->model->identifier, need, size);
+        return TMP_FMI_ERROR;
+    }
+    memcpy(&h, bytes, sizeof h);
+    if (memcmp(h.magic, "TMPJUMP", 8) != 0 || h.version != SERIAL_VERSION ||
+        h.token_hash != token_hash(inst->model->instantiation_token) || h.core_size != sizeof(tmp_core) ||
+        h.data_size != inst->model->data_size) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: these bytes are not a serialized state of this build of %s", function, inst->model->identifier);
+        return TMP_FMI_ERROR;
+    }
+    if (*state) {
+        if (!(s = (tmp_snapshot *)valid_snapshot(inst, function, *state))) return TMP_FMI_ERROR;
+    } else {
+        s = (tmp_snapshot *)calloc(1, sizeof(tmp_snapshot) + inst->model->data_size);
+        if (!s) return TMP_FMI_ERROR;
+        s->magic = SNAPSHOT_MAGIC;
+        s->model = inst->model;
+        *state = s;
+    }
+    memcpy(&s->core, bytes + sizeof h, sizeof(tmp_core));
+    memcpy(s->data, bytes + sizeof h + sizeof(tmp_core), inst->model->data_size);
+    return TMP_FMI_OK;
+}

@@ -1,0 +1,296 @@
+/*
+ * model_jumper.c -- TMPJumper: the two-mass TMP jumper with ground contact (MODEL.md, "Jump
+ * dynamics"), for Model Exchange and Co-Simulation. The hooks of fmu_model.h on top of the
+ * physics (tmp_physics.h) and the hybrid simulation (tmp_simulate.h).
+ *
+ * Model Exchange: four continuous states [y1, v1, y2, v2]; five event indicators (lift-off,
+ * landing, apex, full stretch, full folding); the event update switches the mode and resets
+ * v1 := 0 at landing, with the state moved just past the switching surface after lift-off
+ * (tmp_jumper_event_update). Co-Simulation: doStep runs the internal Dormand-Prince 5(4)
+ * integrator, which locates every event inside the step, so the accuracy does not depend on
+ * the communication step size.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "TMPJumper_variables.h"
+#include "fmu_model.h"
+#include "tmp_physics.h"
+#include "tmp_simulate.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+typedef struct model_data {
+    model_values v;          /* first: the variable table's offsets are relative to it */
+    tmp_jumper jumper;       /* validated parameters and derived constants */
+    tmp_jumper_sim sim;      /* sim.disc: mode and flights (both interfaces); the rest: CS engine */
+    tmp_ode_options ode;     /* CS integrator tolerances */
+    double A[4][4], B[4];    /* Jacobian at the last update */
+    double k_t;              /* spring stiffness dF/du at the last update, N/m */
+    double t_last_switch;    /* ME chatter guard */
+    int quick_switches;
+} model_data;
+
+#define DATA(inst) ((model_data *)(inst)->data)
+
+static const double model_state_nominals_[MODEL_NUMBER_OF_STATES] = {1.0, 1.0, 1.0, 1.0};
+
+const tmp_model_info tmp_model = {
+    MODEL_IDENTIFIER, MODEL_INSTANTIATION_TOKEN,
+    model_variables, MODEL_NUMBER_OF_VARIABLES,
+    model_state_vrs, model_derivative_vrs, model_state_nominals_, MODEL_NUMBER_OF_STATES,
+    model_event_indicator_vrs, MODEL_NUMBER_OF_EVENT_INDICATORS,
+    model_log_categories, MODEL_NUMBER_OF_LOG_CATEGORIES,
+    sizeof(model_data),
+};
+
+static void get_state(const model_values *v, double x[4]) {
+    x[0] = v->y1;
+    x[1] = v->v1;
+    x[2] = v->y2;
+    x[3] = v->v2;
+}
+
+static void put_state(model_values *v, const double x[4]) {
+    v->y1 = x[0];
+    v->v1 = x[1];
+    v->y2 = x[2];
+    v->v2 = x[3];
+}
+
+void model_reset(tmp_instance *inst) {
+    model_data *d = DATA(inst);
+    tmp_jumper_discrete_init(&d->sim.disc);
+    d->t_last_switch = -INFINITY;
+    d->quick_switches = 0;
+}
+
+tmp_fmi_status model_prepare(tmp_instance *inst) {
+    model_data *d = DATA(inst);
+    model_values *v = &d->v;
+    tmp_jumper_params p;
+    char message[300];
+    double x[4];
+    p.design.N = v->N;
+    p.design.alpha = v->alpha;
+    p.design.c = v->c;
+    p.design.d = v->d;
+    p.design.l = v->l;
+    p.design.m = v->m;
+    p.design.kM_hat = v->kM_hat;
+    p.design.kS_hat = v->kS_hat;
+    p.design.theta_M0 = v->theta_M0;
+    p.design.theta_1 = v->theta_1;
+    p.design.theta_2 = v->theta_2;
+    p.design.main_fold_coefficient = v->main_fold_coefficient;
+    p.design.crease_law = v->crease_law;
+    p.eta = v->eta;
+    p.m1 = v->m1;
+    p.m2 = v->m2;
+    p.u_max = v->u_max;
+    p.g = v->g;
+    p.liftoff = v->liftoff;
+    p.spring = TMP_SPRING_BELLOW;
+    if (tmp_jumper_init(&d->jumper, &p, message, sizeof message) != TMP_OK) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "parameters rejected: %s", message);
+        return TMP_FMI_ERROR;
+    }
+    {
+        const tmp_bellow *b = &d->jumper.bellow;
+        if (!(isfinite(v->u0) && v->u0 > b->u_lower && v->u0 < b->u_upper)) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                    "parameters rejected: invalid u0 = %.6g m (%.6g mm): allowed %.6g mm < u0 < %.6g mm (the reachable range)",
+                    v->u0, v->u0 * 1e3, b->u_lower * 1e3, b->u_upper * 1e3);
+            return TMP_FMI_ERROR;
+        }
+    }
+    v->H0 = d->jumper.H0;
+    v->k_eq = d->jumper.k_eq;
+    v->C = d->jumper.C;
+    /* At rest on the ground at u0; CS keeps the state in its engine, ME in the variables. */
+    tmp_sim_start(&d->sim, &d->jumper, inst->core.time, NULL, v->u0);
+    memcpy(x, d->sim.ode.x, sizeof x);
+    put_state(v, x);
+    d->ode = tmp_ode_default_options();
+    if (inst->core.tolerance_defined) {
+        /* The master's relative tolerance, kept within what the engine handles well. */
+        d->ode.rtol = fmin(fmax(inst->core.tolerance, 1e-13), 1e-3);
+        d->ode.atol = 1e-2 * d->ode.rtol;
+    }
+    model_reset(inst);
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS,
+            "initialised: H0 = %.9g m, F(u_max) = %.9g N, k_eq = %.9g N/m, C = %.9g N s/m, u0 = %.9g m",
+            d->jumper.H0, d->jumper.F_max, d->jumper.k_eq, d->jumper.C, v->u0);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status model_check_input(tmp_instance *inst, unsigned vr, double value) {
+    (void)inst;
+    (void)vr;
+    (void)value; /* F_ext: any finite force (finiteness is checked by the glue) */
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status model_update(tmp_instance *inst) {
+    model_data *d = DATA(inst);
+    model_values *v = &d->v;
+    const tmp_jumper *j = &d->jumper;
+    const tmp_jumper_discrete *disc = &d->sim.disc;
+    double x[4], dx[4], z[TMP_NUMBER_OF_EVENT_INDICATORS];
+    get_state(v, x);
+    v->time = inst->core.time;
+    v->u = tmp_jumper_compression(j, x);
+    v->F_spring = tmp_jumper_spring_force(j, v->u);
+    v->F_damper = tmp_jumper_damper_force(j, x);
+    v->R_ground = disc->mode == TMP_GROUND ? tmp_jumper_ground_reaction(j, x) : 0.0;
+    tmp_jumper_derivatives(j, x, disc->mode, v->F_ext, dx);
+    v->der_y1 = dx[0];
+    v->der_v1 = dx[1];
+    v->der_y2 = dx[2];
+    v->der_v2 = dx[3];
+    tmp_jumper_event_indicators(j, x, disc->mode, z);
+    v->liftoff_indicator = z[TMP_Z_LIFTOFF];
+    v->landing_indicator = z[TMP_Z_LANDING];
+    v->apex_indicator = z[TMP_Z_APEX];
+    v->stretch_indicator = z[TMP_Z_STRETCH];
+    v->fold_indicator = z[TMP_Z_FOLDED];
+    v->airborne = disc->mode == TMP_FLIGHT;
+    v->airtime = disc->airtime;
+    v->t_liftoff = disc->t_liftoff;
+    v->t_landing = disc->t_landing;
+    v->jumps = disc->jumps;
+    v->clearance = (disc->mode == TMP_FLIGHT && x[0] > disc->clearance) ? x[0] : disc->clearance;
+    tmp_jumper_jacobian(j, x, disc->mode, d->A, d->B);
+    d->k_t = tmp_jumper_spring_stiffness(j, v->u);
+    return TMP_FMI_OK;
+}
+
+static const char *limit_name(int which) {
+    return which == 1 ? "full stretch (theta_M = 90 deg)" : "fully folded (theta_M = 0 deg)";
+}
+
+static void log_events(tmp_instance *inst, double t, int events, const double x[4], const tmp_jumper_discrete *disc) {
+    if (!tmp_log_enabled(inst, TMP_LOG_EVENTS)) return;
+    if (events & TMP_EVENT_LANDING) {
+        tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "landing at t = %.12g s: airtime %.12g s, clearance %.12g m",
+                t, disc->airtime, disc->clearance);
+    }
+    if (events & TMP_EVENT_LIFTOFF) {
+        tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "lift-off at t = %.12g s (jump %d), y2 = %.12g m", t, disc->jumps,
+                x[2]);
+    }
+    if ((events & TMP_EVENT_APEX) && !(events & (TMP_EVENT_LANDING | TMP_EVENT_LIFTOFF))) {
+        tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "event in flight at t = %.12g s: y1 = %.12g m, v1 = %.6g m/s", t,
+                x[0], x[1]);
+    }
+}
+
+static void observe(void *context, double t, int events, const double x[4], const tmp_jumper_discrete *disc) {
+    log_events((tmp_instance *)context, t, events, x, disc);
+}
+
+tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *again) {
+    model_data *d = DATA(inst);
+    const double t = inst->core.time;
+    double x[4];
+    int events = 0, changed = 0, limit = 0, st;
+    const int mode_before = d->sim.disc.mode;
+    get_state(&d->v, x);
+    *again = 0;
+    st = tmp_jumper_event_update(&d->jumper, t, x, &d->sim.disc, &events, &changed, &limit);
+    if (st == TMP_ERR_FOLD_LIMIT) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
+                t, limit_name(limit), tmp_jumper_compression(&d->jumper, x) * 1e3);
+        return TMP_FMI_ERROR;
+    }
+    if (changed) put_state(&d->v, x);
+    *states_changed = changed;
+    log_events(inst, t, events, x, &d->sim.disc);
+    if (d->sim.disc.mode != mode_before || (events & TMP_EVENT_LANDING)) {
+        if (t - d->t_last_switch < TMP_CHATTER_WINDOW) {
+            if (++d->quick_switches > TMP_CHATTER_SWITCHES) {
+                tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                        "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
+                        TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, t);
+                return TMP_FMI_ERROR;
+            }
+        } else {
+            d->quick_switches = 0;
+        }
+        d->t_last_switch = t;
+    }
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached) {
+    model_data *d = DATA(inst);
+    tmp_sim_outcome out;
+    int st;
+    st = tmp_sim_advance(&d->sim, &d->jumper, t_end, d->v.F_ext, &d->ode, 0, &out, observe, inst);
+    put_state(&d->v, d->sim.ode.x);
+    *t_reached = out.t_stop;
+    switch (st) {
+        case TMP_OK:
+            return TMP_FMI_OK;
+        case TMP_ERR_FOLD_LIMIT:
+            tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
+                    "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
+                    out.t_stop, limit_name(out.which_limit), out.u_stop * 1e3);
+            return TMP_FMI_DISCARD;
+        case TMP_ERR_CHATTER:
+            tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
+                    "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
+                    TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, out.t_stop);
+            return TMP_FMI_DISCARD;
+        default:
+            tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
+                    "the internal integrator failed at t = %.9g s (step size below the resolution of time)", out.t_stop);
+            return TMP_FMI_DISCARD;
+    }
+}
+
+/* Index of a known (state or input) in [y1, v1, y2, v2, F_ext], or -1. */
+static int known_index(unsigned vr) {
+    switch (vr) {
+        case VR_y1: return 0;
+        case VR_v1: return 1;
+        case VR_y2: return 2;
+        case VR_v2: return 3;
+        case VR_F_ext: return 4;
+        default: return -1;
+    }
+}
+
+tmp_fmi_status model_partial_derivative(tmp_instance *inst, unsigned unknown, unsigned known, double *value) {
+    const model_data *d = DATA(inst);
+    const int k = known_index(known);
+    const double kt = d->k_t;
+    const double C = d->jumper.C;
+    /* d(f)/d(known) for the bellow force f = F(u) - C (v2 - v1) */
+    const double df[5] = {kt, C, -kt, -C, 0.0};
+    if (k < 0) return TMP_FMI_ERROR;
+    switch (unknown) {
+        case VR_der_y1: *value = k < 4 ? d->A[0][k] : d->B[0]; return TMP_FMI_OK;
+        case VR_der_v1: *value = k < 4 ? d->A[1][k] : d->B[1]; return TMP_FMI_OK;
+        case VR_der_y2: *value = k < 4 ? d->A[2][k] : d->B[2]; return TMP_FMI_OK;
+        case VR_der_v2: *value = k < 4 ? d->A[3][k] : d->B[3]; return TMP_FMI_OK;
+        case VR_y1: *value = k == 0; return TMP_FMI_OK;
+        case VR_v1: *value = k == 1; return TMP_FMI_OK;
+        case VR_y2: *value = k == 2; return TMP_FMI_OK;
+        case VR_v2: *value = k == 3; return TMP_FMI_OK;
+        case VR_u: *value = k == 0 ? 1.0 : (k == 2 ? -1.0 : 0.0); return TMP_FMI_OK;
+        case VR_F_spring: *value = (k == 0 || k == 2) ? df[k] : 0.0; return TMP_FMI_OK;
+        case VR_F_damper: *value = (k == 1 || k == 3) ? df[k] : 0.0; return TMP_FMI_OK;
+        case VR_R_ground: *value = d->sim.disc.mode == TMP_GROUND ? df[k] : 0.0; return TMP_FMI_OK;
+        case VR_clearance:
+            *value = (k == 0 && d->sim.disc.mode == TMP_FLIGHT && d->v.y1 > d->sim.disc.clearance) ? 1.0 : 0.0;
+            return TMP_FMI_OK;
+        case VR_airtime:
+        case VR_t_liftoff:
+        case VR_t_landing: *value = 0.0; return TMP_FMI_OK;
+        default: return TMP_FMI_ERROR;
+    }
+}

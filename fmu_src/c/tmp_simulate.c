@@ -1,0 +1,151 @@
+/*
+ * tmp_simulate.c -- the jumper's hybrid simulation; see tmp_simulate.h.
+ */
+#include "tmp_simulate.h"
+
+#include <math.h>
+#include <string.h>
+
+/* What the vector field and the event functions need besides (t, x). */
+typedef struct field_context {
+    const tmp_jumper *jumper;
+    int mode;
+    double F_ext;
+} field_context;
+
+static int field(void *context, double t, const double *x, double *dx) {
+    const field_context *c = (const field_context *)context;
+    (void)t;
+    for (int i = 0; i < 4; i++) {
+        if (!isfinite(x[i])) return 1;
+    }
+    tmp_jumper_derivatives(c->jumper, x, c->mode, c->F_ext, dx);
+    return 0;
+}
+
+static void indicators(void *context, double t, const double *x, double *z) {
+    const field_context *c = (const field_context *)context;
+    (void)t;
+    tmp_jumper_event_indicators(c->jumper, x, c->mode, z);
+}
+
+void tmp_sim_start(tmp_jumper_sim *s, const tmp_jumper *j, double t0, const double *x0, double u0) {
+    double x[4];
+    memset(s, 0, sizeof *s);
+    if (x0) {
+        memcpy(x, x0, sizeof x);
+    } else {
+        tmp_jumper_release_state(j, u0, x);
+    }
+    tmp_ode_start(&s->ode, 4, t0, x);
+    tmp_jumper_discrete_init(&s->disc);
+    s->t_last_switch = -INFINITY;
+}
+
+/* Apply the event update at (t, x); restart the integrator there. */
+static int handle_event(tmp_jumper_sim *s, const tmp_jumper *j, double t, double x[4], tmp_sim_outcome *out,
+                        tmp_sim_event_observer observer, void *observer_context) {
+    int events = 0, changed = 0, limit = 0;
+    const int mode_before = s->disc.mode;
+    const int st = tmp_jumper_event_update(j, t, x, &s->disc, &events, &changed, &limit);
+    tmp_ode_restart(&s->ode, t, x);
+    if (st == TMP_ERR_FOLD_LIMIT) {
+        s->ended = 1;
+        s->which_limit = limit;
+        out->which_limit = limit;
+        return st;
+    }
+    out->events |= events;
+    if (observer && events) observer(observer_context, t, events, x, &s->disc);
+    if (s->disc.mode != mode_before || (events & TMP_EVENT_LANDING)) {
+        if (t - s->t_last_switch < TMP_CHATTER_WINDOW) {
+            if (++s->quick_switches > TMP_CHATTER_SWITCHES) return TMP_ERR_CHATTER;
+        } else {
+            s->quick_switches = 0;
+        }
+        s->t_last_switch = t;
+    }
+    return TMP_OK;
+}
+
+static int finish(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out, int status) {
+    out->status = status;
+    out->t_stop = s->ode.t;
+    out->u_stop = tmp_jumper_compression(j, s->ode.x);
+    return status;
+}
+
+int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
+                    const tmp_ode_options *options, int stop_at_landing, tmp_sim_outcome *out,
+                    tmp_sim_event_observer observer, void *observer_context) {
+    field_context ctx;
+    double z0[TMP_NUMBER_OF_EVENT_INDICATORS], z1[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
+    int st;
+    out->status = TMP_OK;
+    out->events = 0;
+    out->which_limit = 0;
+    ctx.jumper = j;
+    ctx.F_ext = F_ext;
+    if (s->ended) {
+        out->which_limit = s->which_limit;
+        return finish(s, j, out, TMP_ERR_FOLD_LIMIT);
+    }
+    if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
+
+    /* An event may be due at the start: a release whose pull already exceeds m1 g lifts off at once. */
+    ctx.mode = s->disc.mode;
+    memcpy(x, s->ode.x, sizeof x);
+    tmp_jumper_event_indicators(j, x, ctx.mode, z0);
+    for (int i = 0; i < TMP_NUMBER_OF_EVENT_INDICATORS; i++) {
+        if (z0[i] <= 0.0 && !(i == TMP_Z_APEX)) {
+            st = handle_event(s, j, s->ode.t, x, out, observer, observer_context);
+            if (st != TMP_OK) return finish(s, j, out, st);
+            break;
+        }
+    }
+
+    while (s->ode.t < t_end) {
+        double t_event;
+        int which;
+        ctx.mode = s->disc.mode;
+        tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z0);
+        st = tmp_ode_step(&s->ode, field, &ctx, options, t_end);
+        if (st != 0) return finish(s, j, out, TMP_ERR_SOLVER);
+        if (!s->ode.have_dense) continue; /* a step onto t_end below the resolution of t */
+        tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z1);
+        which = tmp_ode_locate_event(&s->ode, indicators, &ctx, TMP_NUMBER_OF_EVENT_INDICATORS, z0, z1,
+                                     &t_event, x);
+        if (which < 0) continue;
+        st = handle_event(s, j, t_event, x, out, observer, observer_context);
+        if (st != TMP_OK) return finish(s, j, out, st);
+        if (stop_at_landing && (out->events & TMP_EVENT_LANDING)) break;
+    }
+    return finish(s, j, out, TMP_OK);
+}
+
+int tmp_jumper_release_jump(const tmp_jumper *j, const tmp_ode_options *options, double t_max,
+                            tmp_jump_result *r) {
+    tmp_jumper_sim sim;
+    tmp_sim_outcome out;
+    int st;
+    const double u = j->p.u_max;
+    tmp_sim_start(&sim, j, 0.0, NULL, u);
+    st = tmp_sim_advance(&sim, j, t_max, 0.0, options, 1, &out, NULL, NULL);
+
+    r->F_max = tmp_jumper_spring_force(j, u);
+    r->stored_energy = tmp_jumper_spring_energy(j, u);
+    r->R_n = r->stored_energy / (0.5 * r->F_max * u);
+    r->k_eq = j->k_eq;
+    r->C = j->C;
+    r->H0 = j->H0;
+    r->steps = (double)sim.ode.n_steps;
+    r->rhs_evaluations = (double)sim.ode.n_rhs;
+    r->t_liftoff = sim.disc.t_liftoff;
+    r->t_landing = sim.disc.t_landing;
+    r->airtime = sim.disc.airtime;
+    r->clearance = sim.disc.clearance;
+    if (st != TMP_OK) return st;
+    if (sim.disc.jumps == 0) return TMP_ERR_NO_LIFTOFF;
+    if (sim.disc.landings == 0) return TMP_ERR_NO_LANDING;
+    return TMP_OK;
+}

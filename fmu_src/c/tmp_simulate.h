@@ -1,0 +1,80 @@
+/*
+ * tmp_simulate.h -- the jumper as a hybrid system in time: the physics of tmp_physics.h
+ * integrated by tmp_ode.h, with lift-off, apexes, landing and the fold limits located inside
+ * each step (the Co-Simulation engine of the native TMPJumper FMU, and a batch engine for the
+ * paper's release experiment).
+ *
+ * The whole simulation state is one plain struct (no pointers): copying it is a snapshot.
+ */
+#ifndef TMP_SIMULATE_H
+#define TMP_SIMULATE_H
+
+#include "tmp_ode.h"
+#include "tmp_physics.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Mode switches closer together than TMP_CHATTER_WINDOW s, more than TMP_CHATTER_SWITCHES times
+ * in a row, are a chattering contact: the simulation stops with TMP_ERR_CHATTER. */
+#define TMP_CHATTER_WINDOW 1e-9
+#define TMP_CHATTER_SWITCHES 100
+
+typedef struct tmp_jumper_sim {
+    tmp_ode ode;                 /* time, continuous state [y1, v1, y2, v2], step size, dense output */
+    tmp_jumper_discrete disc;    /* mode and flight record */
+    double t_last_switch;        /* time of the last mode switch, s */
+    int quick_switches;          /* mode switches in a row closer than TMP_CHATTER_WINDOW */
+    int ended;                   /* a fold limit was reached: the model ended at ode.t */
+    int which_limit;             /* 1 full stretch, 2 fully folded (when ended) */
+} tmp_jumper_sim;
+
+/* What one call of tmp_sim_advance did. */
+typedef struct tmp_sim_outcome {
+    int status;       /* TMP_OK or an error code */
+    int events;       /* TMP_EVENT_* bits of every event in the call */
+    double t_stop;    /* time reached, s (t_end unless an error or a landing stopped the call) */
+    int which_limit;  /* with TMP_ERR_FOLD_LIMIT: 1 full stretch, 2 fully folded */
+    double u_stop;    /* compression at t_stop, m */
+} tmp_sim_outcome;
+
+/* Optional observer of the events (for logging): called after each event update. */
+typedef void (*tmp_sim_event_observer)(void *context, double t, int events, const double x[4],
+                                       const tmp_jumper_discrete *disc);
+
+/* Start at time t0 from state x0 (NULL: the release state at compression u0) on the ground. */
+void tmp_sim_start(tmp_jumper_sim *s, const tmp_jumper *j, double t0, const double *x0, double u0);
+
+/* Advance to t_end under the constant external force F_ext (N, downward on m2). Events inside
+ * the interval are located on the dense output and handled by tmp_jumper_event_update; with
+ * stop_at_landing the call returns right after the first landing (t_stop = landing time). */
+int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
+                    const tmp_ode_options *options, int stop_at_landing, tmp_sim_outcome *out,
+                    tmp_sim_event_observer observer, void *observer_context);
+
+/* Results of the paper's release experiment (from rest at u = u_max, F_ext = 0, until landing). */
+typedef struct tmp_jump_result {
+    double airtime;        /* landing minus lift-off time, s */
+    double clearance;      /* highest apex of y1 in flight, m */
+    double t_liftoff, t_landing;  /* s */
+    double F_max;          /* spring force at u_max, N */
+    double stored_energy;  /* spring energy at u_max, J */
+    double R_n;            /* nonlinearity ratio (1 for the linear spring) */
+    double k_eq;           /* equivalent linear stiffness, N/m */
+    double C;              /* damping coefficient, N s/m */
+    double H0;             /* resting height, m */
+    double steps;          /* accepted integrator steps */
+    double rhs_evaluations;
+} tmp_jump_result;
+
+/* Run the release jump of a validated jumper (its spring law: the bellow or the equivalent
+ * linear spring) until the first landing, giving up at t_max (s). Returns TMP_OK,
+ * TMP_ERR_NO_LIFTOFF, TMP_ERR_NO_LANDING, TMP_ERR_FOLD_LIMIT, TMP_ERR_CHATTER or TMP_ERR_SOLVER. */
+int tmp_jumper_release_jump(const tmp_jumper *j, const tmp_ode_options *options, double t_max,
+                            tmp_jump_result *result);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* TMP_SIMULATE_H */

@@ -1,0 +1,480 @@
+"""Generate the native FMUs' model descriptions and C variable headers from one table.
+
+The table is ``fmu_src/c/variables.py`` (loaded from the source tree, it is data, not part of
+the package). From it this module writes, for each model,
+
+* the FMI 2.0 ``modelDescription.xml`` (ModelExchange and CoSimulation in one file),
+* the FMI 3.0 ``modelDescription.xml`` and ``sources/buildDescription.xml``,
+* the C header ``<Model>_variables.h``: value references, the struct of all values, the
+  variable table the generic FMI glue uses for get/set, bounds and start values, the state,
+  derivative and event-indicator lists, the log categories and the instantiation token.
+
+Start values come from the ``nonlinear`` preset of :mod:`tmpjump.presets`, so nothing is typed
+twice. Output is deterministic (no time stamps): building twice gives identical files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import sys
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+from xml.sax.saxutils import escape, quoteattr
+
+from ..errors import TMPJumpError
+from ..paths import fmu_src_dir
+from ..presets import preset_jumper
+
+GENERATION_TOOL = "tmpjump native_codegen"
+TOKEN_NAMESPACE = uuid.UUID("5b0f4c1e-7d3a-4a53-9a0e-5d2c7f1b9e64")
+DEFAULT_TOLERANCE = 1e-10
+"""DefaultExperiment tolerance: importers (fmpy's CVode, the CS integrator) use it by default."""
+
+
+def load_table(path: Path | None = None) -> ModuleType:
+    """Load the variable table module ``fmu_src/c/variables.py``.
+
+    Raises
+    ------
+    TMPJumpError
+        If the file is missing (a package installed without its source tree).
+    """
+    path = path or fmu_src_dir() / "c" / "variables.py"
+    if not path.is_file():
+        raise TMPJumpError(f"the native FMUs' variable table {path} is missing")
+    name = "tmpjump_native_variables"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    assert spec.loader is not None
+    # dataclasses look their module up in sys.modules while the class is being made
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.modules.pop(name, None)
+    return module
+
+
+@dataclass(frozen=True)
+class ModelTable:
+    """One model's variables with their value references, FMI 2 indices and start values."""
+
+    model: str
+    table: ModuleType
+    variables: list[Any]
+    starts: dict[str, float | None]
+
+    @property
+    def vr(self) -> dict[str, int]:
+        """Value reference by name (the position in the model's list)."""
+        return {v.name: i for i, v in enumerate(self.variables)}
+
+    @property
+    def index(self) -> dict[str, int]:
+        """FMI 2 ScalarVariable index (1-based position) by name."""
+        return {v.name: i + 1 for i, v in enumerate(self.variables)}
+
+    def by_name(self, name: str) -> Any:
+        return self.variables[self.vr[name]]
+
+    @property
+    def states(self) -> list[Any]:
+        return [v for v in self.variables if v.state]
+
+    @property
+    def derivatives(self) -> list[Any]:
+        """Derivatives in the order of the states."""
+        by_state = {v.derivative_of: v for v in self.variables if v.derivative_of}
+        return [by_state[s.name] for s in self.states]
+
+    @property
+    def event_indicators(self) -> list[Any]:
+        return [v for v in self.variables if v.event_indicator]
+
+    @property
+    def token(self) -> str:
+        """Instantiation token: a UUID derived from the model's variable list (stable across builds)."""
+        text = self.model + "\n" + "\n".join(
+            f"{v.name}|{v.causality}|{v.variability}|{v.type}|{self.starts.get(v.name)}" for v in self.variables)
+        return "{" + str(uuid.uuid5(TOKEN_NAMESPACE, hashlib.sha256(text.encode()).hexdigest())) + "}"
+
+
+def model_table(model: str, table: ModuleType | None = None) -> ModelTable:
+    """The variables of ``model`` with start values resolved from the nonlinear preset."""
+    table = table or load_table()
+    variables = table.model_variables(model)
+    preset = preset_jumper("nonlinear").to_dict()
+    starts: dict[str, float | None] = {}
+    for v in variables:
+        starts[v.name] = _resolve_start(table, v, preset)
+    return ModelTable(model, table, variables, starts)
+
+
+def _resolve_start(table: ModuleType, v: Any, preset: dict[str, Any]) -> float | None:
+    start = v.start
+    if isinstance(start, str) and start.startswith("preset"):
+        key = start.split(":", 1)[1] if ":" in start else v.name
+        value = preset[key]
+        if v.type == "Enumeration":
+            items = table.ENUMERATIONS[v.declared_type][1]
+            names = {name: val for name, val, _ in items}
+            value = names[str(value).replace("-", "_")]
+        return float(value)
+    return None if start is None else float(start)
+
+
+# ---- formatting helpers ----------------------------------------------------------------------
+
+def _num(x: float) -> str:
+    """A float as the shortest text that reads back to the same double."""
+    if float(x).is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return repr(float(x))
+
+
+def _attrs(**kw: Any) -> str:
+    parts = []
+    for key, value in kw.items():
+        if value is None:
+            continue
+        if isinstance(value, bool):
+            value = "true" if value else "false"
+        elif isinstance(value, float):
+            value = _num(value)
+        parts.append(f"{key.rstrip('_')}={quoteattr(str(value))}")
+    return " ".join(parts)
+
+
+def _c_string(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_double(x: float | None) -> str:
+    if x is None:
+        return "0.0"
+    if math.isinf(x):
+        return "INFINITY" if x > 0 else "-INFINITY"
+    return repr(float(x))
+
+
+# ---- modelDescription.xml ----------------------------------------------------------------------
+
+def _unit_definitions(mt: ModelTable, fmi: int) -> list[str]:
+    used = sorted({v.unit for v in mt.variables if v.unit})
+    lines = ["  <UnitDefinitions>"]
+    for name in used:
+        base, displays = mt.table.UNITS[name]
+        lines.append(f"    <Unit {_attrs(name=name)}>")
+        lines.append(f"      <BaseUnit {_attrs(**{k: v for k, v in base.items()})}/>")
+        for dname, factor in displays.items():
+            if any(v.display_unit == dname for v in mt.variables):
+                lines.append(f"      <DisplayUnit {_attrs(name=dname, factor=float(factor))}/>")
+        lines.append("    </Unit>")
+    lines.append("  </UnitDefinitions>")
+    return lines
+
+
+def _type_definitions(mt: ModelTable, fmi: int) -> list[str]:
+    used = [t for t in mt.table.ENUMERATIONS if any(v.declared_type == t for v in mt.variables)]
+    if not used:
+        return []
+    lines = ["  <TypeDefinitions>"]
+    for name in used:
+        description, items = mt.table.ENUMERATIONS[name]
+        if fmi == 2:
+            lines.append(f"    <SimpleType {_attrs(name=name, description=description)}>")
+            lines.append("      <Enumeration>")
+            for item, value, desc in items:
+                lines.append(f"        <Item {_attrs(name=item, value=str(value), description=desc)}/>")
+            lines.append("      </Enumeration>")
+            lines.append("    </SimpleType>")
+        else:
+            lines.append(f"    <EnumerationType {_attrs(name=name, description=description)}>")
+            for item, value, desc in items:
+                lines.append(f"      <Item {_attrs(name=item, value=str(value), description=desc)}/>")
+            lines.append("    </EnumerationType>")
+    lines.append("  </TypeDefinitions>")
+    return lines
+
+
+def _log_categories(mt: ModelTable) -> list[str]:
+    lines = ["  <LogCategories>"]
+    for name, description in mt.table.LOG_CATEGORIES:
+        lines.append(f"    <Category {_attrs(name=name, description=description)}/>")
+    lines.append("  </LogCategories>")
+    return lines
+
+
+def _default_experiment(mt: ModelTable) -> str:
+    info = mt.table.MODELS[mt.model]
+    return "  <DefaultExperiment " + _attrs(startTime=0.0, stopTime=float(info["stop_time"]),
+                                            tolerance=DEFAULT_TOLERANCE, stepSize=float(info["step_size"])) + "/>"
+
+
+def _initial(v: Any) -> str | None:
+    """The explicit initial attribute (None where FMI forbids it: inputs in FMI 2, independent)."""
+    if v.causality in ("independent", "input"):
+        return None
+    if v.causality == "parameter":
+        return "exact"
+    return v.initial
+
+
+def _start_text(v: Any, value: float | None) -> str | None:
+    if value is None:
+        return None
+    if v.type == "Boolean":
+        return "true" if value else "false"
+    if v.type in ("Integer", "Enumeration"):
+        return str(int(value))
+    return _num(value)
+
+
+def _fmi2_variable(mt: ModelTable, v: Any) -> list[str]:
+    head = _attrs(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
+                  causality=v.causality, variability=v.variability, initial=_initial(v))
+    start = _start_text(v, mt.starts[v.name])
+    if v.type == "Real":
+        body = _attrs(declaredType=None, unit=v.unit, displayUnit=v.display_unit,
+                      min=None if v.min is None else float(v.min), max=None if v.max is None else float(v.max),
+                      nominal=None if v.nominal is None else float(v.nominal), start=start,
+                      derivative=str(mt.index[v.derivative_of]) if v.derivative_of else None)
+        element = f"<Real {body}/>" if body else "<Real/>"
+    elif v.type == "Integer":
+        body = _attrs(min=None if v.min is None else str(int(v.min)),
+                      max=None if v.max is None else str(int(v.max)), start=start)
+        element = f"<Integer {body}/>" if body else "<Integer/>"
+    elif v.type == "Boolean":
+        element = f"<Boolean {_attrs(start=start)}/>" if start is not None else "<Boolean/>"
+    else:
+        element = f"<Enumeration {_attrs(declaredType=v.declared_type, start=start)}/>"
+    return [f"    <!-- index {mt.index[v.name]} -->",
+            f"    <ScalarVariable {head}>", f"      {element}", "    </ScalarVariable>"]
+
+
+def _fmi3_variable(mt: ModelTable, v: Any) -> str:
+    tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}[v.type]
+    start = _start_text(v, mt.starts[v.name])
+    common = dict(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
+                  causality=v.causality, variability=v.variability, initial=_initial(v))
+    if v.type == "Real":
+        extra = dict(unit=v.unit, displayUnit=v.display_unit,
+                     min=None if v.min is None else float(v.min), max=None if v.max is None else float(v.max),
+                     nominal=None if v.nominal is None else float(v.nominal), start=start,
+                     derivative=str(mt.vr[v.derivative_of]) if v.derivative_of else None)
+    elif v.type == "Integer":
+        extra = dict(min=None if v.min is None else str(int(v.min)),
+                     max=None if v.max is None else str(int(v.max)), start=start)
+    elif v.type == "Enumeration":
+        extra = dict(declaredType=v.declared_type, start=start)
+    else:
+        extra = dict(start=start)
+    return f"    <{tag} {_attrs(**common, **extra)}/>"
+
+
+def _dependencies(mt: ModelTable, v: Any, key: dict[str, int]) -> str | None:
+    if v.depends is None:
+        return None
+    return " ".join(str(key[name]) for name in v.depends)
+
+
+def _initial_unknowns(mt: ModelTable) -> list[Any]:
+    """Outputs and states/derivatives computed at initialisation, and calculated parameters."""
+    out = []
+    for v in mt.variables:
+        computed = v.initial in ("calculated", "approx")
+        if (v.causality == "output" and computed) or v.causality == "calculatedParameter":
+            out.append(v)
+        elif (v.state or v.derivative_of) and computed:
+            out.append(v)
+    return out
+
+
+def _source_files(model: str) -> list[str]:
+    """The C files that make one model's binary (besides the FMI-version glue)."""
+    files = ["fmu_instance.c", "tmp_physics.c"]
+    if model == "TMPJumper":
+        files += ["tmp_ode.c", "tmp_simulate.c", "model_jumper.c"]
+    else:
+        files += ["model_springdamper.c"]
+    return files
+
+
+def source_files(model: str, fmi: int) -> list[str]:
+    """Every C source of an FMU of ``model`` for FMI ``fmi`` (2 or 3), in compile order."""
+    return [f"fmu_fmi{fmi}.c"] + _source_files(model)
+
+
+def model_description_fmi2(mt: ModelTable) -> str:
+    """The FMI 2.0 modelDescription.xml of one model (ME and CS)."""
+    info = mt.table.MODELS[mt.model]
+    caps = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True, providesDirectionalDerivative=True)
+    sources = ["      <File " + _attrs(name=f) + "/>" for f in source_files(mt.model, 2)]
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             "<fmiModelDescription " + _attrs(
+                 fmiVersion="2.0", modelName=mt.model, guid=mt.token, description=info["description"],
+                 generationTool=GENERATION_TOOL, variableNamingConvention="structured",
+                 numberOfEventIndicators=str(len(mt.event_indicators))) + ">",
+             "  <ModelExchange " + _attrs(modelIdentifier=mt.model, completedIntegratorStepNotNeeded=True,
+                                          **caps) + ">",
+             "    <SourceFiles>", *sources, "    </SourceFiles>",
+             "  </ModelExchange>",
+             "  <CoSimulation " + _attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
+                                         canInterpolateInputs=False, maxOutputDerivativeOrder="0", **caps) + ">",
+             "    <SourceFiles>", *sources, "    </SourceFiles>",
+             "  </CoSimulation>"]
+    lines += _unit_definitions(mt, 2) + _type_definitions(mt, 2) + _log_categories(mt)
+    lines.append(_default_experiment(mt))
+    lines.append("  <ModelVariables>")
+    for v in mt.variables:
+        lines += _fmi2_variable(mt, v)
+    lines.append("  </ModelVariables>")
+    lines.append("  <ModelStructure>")
+    outputs = [v for v in mt.variables if v.causality == "output"]
+    if outputs:
+        lines.append("    <Outputs>")
+        for v in outputs:
+            lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name]),
+                                                   dependencies=_dependencies(mt, v, mt.index)) + "/>")
+        lines.append("    </Outputs>")
+    if mt.derivatives:
+        lines.append("    <Derivatives>")
+        for v in mt.derivatives:
+            lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name]),
+                                                   dependencies=_dependencies(mt, v, mt.index)) + "/>")
+        lines.append("    </Derivatives>")
+    initial = sorted(_initial_unknowns(mt), key=lambda v: mt.index[v.name])
+    if initial:
+        lines.append("    <InitialUnknowns>")
+        for v in initial:
+            lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name])) + "/>")
+        lines.append("    </InitialUnknowns>")
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def model_description_fmi3(mt: ModelTable) -> str:
+    """The FMI 3.0 modelDescription.xml of one model (ME and CS)."""
+    info = mt.table.MODELS[mt.model]
+    caps = dict(canGetAndSetFMUState=True, canSerializeFMUState=True, providesDirectionalDerivatives=True,
+                providesAdjointDerivatives=True)
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             "<fmiModelDescription " + _attrs(
+                 fmiVersion="3.0", modelName=mt.model, instantiationToken=mt.token, description=info["description"],
+                 generationTool=GENERATION_TOOL, variableNamingConvention="structured") + ">",
+             "  <ModelExchange " + _attrs(modelIdentifier=mt.model, needsCompletedIntegratorStep=False, **caps) + "/>",
+             "  <CoSimulation " + _attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
+                                         maxOutputDerivativeOrder="0", hasEventMode=False,
+                                         providesIntermediateUpdate=False, mightReturnEarlyFromDoStep=False,
+                                         **caps) + "/>"]
+    lines += _unit_definitions(mt, 3) + _type_definitions(mt, 3) + _log_categories(mt)
+    lines.append(_default_experiment(mt))
+    lines.append("  <ModelVariables>")
+    lines += [_fmi3_variable(mt, v) for v in mt.variables]
+    lines.append("  </ModelVariables>")
+    lines.append("  <ModelStructure>")
+    for v in mt.variables:
+        if v.causality == "output":
+            lines.append("    <Output " + _attrs(valueReference=str(mt.vr[v.name]),
+                                                 dependencies=_dependencies(mt, v, mt.vr)) + "/>")
+    for v in mt.derivatives:
+        lines.append("    <ContinuousStateDerivative " + _attrs(valueReference=str(mt.vr[v.name]),
+                                                                dependencies=_dependencies(mt, v, mt.vr)) + "/>")
+    for v in _initial_unknowns(mt):
+        lines.append("    <InitialUnknown " + _attrs(valueReference=str(mt.vr[v.name])) + "/>")
+    for v in mt.event_indicators:
+        lines.append("    <EventIndicator " + _attrs(valueReference=str(mt.vr[v.name]),
+                                                       dependencies=_dependencies(mt, v, mt.vr)) + "/>")
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def build_description_fmi3(mt: ModelTable) -> str:
+    """sources/buildDescription.xml of the FMI 3 FMU: how to rebuild the binary from sources/."""
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             '<fmiBuildDescription fmiVersion="3.0">',
+             "  <BuildConfiguration " + _attrs(modelIdentifier=mt.model,
+                                               description="C99; link with the math library") + ">",
+             '    <SourceFileSet language="C99">']
+    lines += ["      <SourceFile " + _attrs(name=f) + "/>" for f in source_files(mt.model, 3)]
+    lines += ["    </SourceFileSet>",
+              '    <Library name="m" description="the C math library (libm)"/>',
+              "  </BuildConfiguration>",
+              "</fmiBuildDescription>"]
+    return "\n".join(lines) + "\n"
+
+
+# ---- the C header --------------------------------------------------------------------------------
+
+_C_TYPE = {"Real": "double", "Integer": "int", "Boolean": "int", "Enumeration": "int"}
+_C_TYPE_ENUM = {"Real": "TMP_TYPE_REAL", "Integer": "TMP_TYPE_INTEGER", "Boolean": "TMP_TYPE_BOOLEAN",
+                "Enumeration": "TMP_TYPE_ENUMERATION"}
+_C_CAUSALITY = {"independent": "TMP_CAUSALITY_INDEPENDENT", "parameter": "TMP_CAUSALITY_PARAMETER",
+                "calculatedParameter": "TMP_CAUSALITY_CALCULATED_PARAMETER", "input": "TMP_CAUSALITY_INPUT",
+                "output": "TMP_CAUSALITY_OUTPUT", "local": "TMP_CAUSALITY_LOCAL"}
+_C_VARIABILITY = {"fixed": "TMP_VARIABILITY_FIXED", "tunable": "TMP_VARIABILITY_TUNABLE",
+                  "discrete": "TMP_VARIABILITY_DISCRETE", "continuous": "TMP_VARIABILITY_CONTINUOUS"}
+
+
+def header_name(model: str) -> str:
+    """File name of the generated C header of ``model``."""
+    return f"{model}_variables.h"
+
+
+def variables_header(mt: ModelTable) -> str:
+    """The C header of one model: value references, values struct and the variable table."""
+    guard = f"{mt.model.upper()}_VARIABLES_H"
+    lines = [f"/* {header_name(mt.model)} -- generated by tmpjump.fmubuild.native_codegen from",
+             " * fmu_src/c/variables.py; do not edit (edit the table and rebuild). */",
+             f"#ifndef {guard}", f"#define {guard}", "",
+             "#include <math.h>", "#include <stddef.h>", "", '#include "fmu_model.h"', "",
+             f"#define MODEL_IDENTIFIER {_c_string(mt.model)}",
+             f"#define MODEL_INSTANTIATION_TOKEN {_c_string(mt.token)}",
+             f"#define MODEL_NUMBER_OF_VARIABLES {len(mt.variables)}",
+             f"#define MODEL_NUMBER_OF_STATES {len(mt.states)}",
+             f"#define MODEL_NUMBER_OF_EVENT_INDICATORS {len(mt.event_indicators)}",
+             f"#define MODEL_NUMBER_OF_LOG_CATEGORIES {len(mt.table.LOG_CATEGORIES)}", "",
+             "/* value references */", "enum model_value_reference {"]
+    lines += [f"    VR_{v.c_name} = {mt.vr[v.name]}," for v in mt.variables]
+    lines += ["};", "", "/* every variable's value, in value-reference order */", "typedef struct model_values {"]
+    lines += [f"    {_C_TYPE[v.type]} {v.c_name}; /* {v.name}{' [' + v.unit + ']' if v.unit else ''} */"
+              for v in mt.variables]
+    lines += ["} model_values;", "",
+              "static const tmp_variable model_variables[MODEL_NUMBER_OF_VARIABLES] = {"]
+    for v in mt.variables:
+        start = mt.starts[v.name]
+        lines.append(
+            f"    {{VR_{v.c_name}, {_c_string(v.name)}, {_C_TYPE_ENUM[v.type]}, {_C_CAUSALITY[v.causality]}, "
+            f"{_C_VARIABILITY[v.variability]}, offsetof(model_values, {v.c_name}), "
+            f"{int(start is not None)}, {_c_double(start)}, "
+            f"{int(v.min is not None)}, {_c_double(v.min)}, {int(v.max is not None)}, {_c_double(v.max)}}},")
+    lines.append("};")
+
+    def vr_array(name: str, items: list[Any]) -> None:
+        values = ", ".join(f"VR_{v.c_name}" for v in items) if items else "0"
+        note = "" if items else " /* none: C forbids empty arrays, the count is 0 */"
+        lines.append(f"static const unsigned {name}[{max(len(items), 1)}] = {{{values}}};{note}")
+
+    lines.append("")
+    vr_array("model_state_vrs", mt.states)
+    vr_array("model_derivative_vrs", mt.derivatives)
+    vr_array("model_event_indicator_vrs", mt.event_indicators)
+    cats = ", ".join(_c_string(name) for name, _ in mt.table.LOG_CATEGORIES)
+    lines += [f"static const char *const model_log_categories[MODEL_NUMBER_OF_LOG_CATEGORIES] = {{{cats}}};",
+              "", f"#endif /* {guard} */", ""]
+    return "\n".join(lines)
+
+
+def check_log_categories(table: ModuleType) -> None:
+    """The C glue indexes the first five categories by number (fmu_model.h, TMP_LOG_*)."""
+    expected = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logCalls"]
+    names = [name for name, _ in table.LOG_CATEGORIES]
+    if names[:len(expected)] != expected:
+        raise TMPJumpError(f"variables.py LOG_CATEGORIES must begin with {expected} (fmu_model.h relies on it)")
