@@ -9,7 +9,6 @@ driven by real importers: fmpy (``simulate_fmu`` and its FMU2Slave wrapper) and 
 
 from __future__ import annotations
 
-import ctypes
 import math
 import subprocess
 import sys
