@@ -12,4 +12,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.build",
     "tmpjump.commands.linearize",
     "tmpjump.commands.validate",
+    "tmpjump.commands.sweep",
 )

@@ -1,0 +1,79 @@
+"""Flags shared by the study commands (sweep, optimize, calibrate): batch tolerances, execution, outputs."""
+
+from __future__ import annotations
+
+import argparse
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
+from ..batch import BatchOptions
+from ..distributed import DEFAULT_CHUNK_SIZE
+from ..errors import InvalidParameterError
+from ..presets import preset_experiment
+
+
+def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--rtol`` / ``--atol`` of the batch engine."""
+    group = parser.add_argument_group("batch engine")
+    defaults = BatchOptions()
+    group.add_argument("--rtol", type=float, default=defaults.rtol,
+                       help=f"relative tolerance of the batch integrator (default {defaults.rtol:g})")
+    group.add_argument("--atol", type=float, default=defaults.atol,
+                       help=f"absolute tolerance, m and m/s (default {defaults.atol:g})")
+
+
+def batch_options(args: argparse.Namespace) -> BatchOptions:
+    """The batch options of the flags (validated)."""
+    return BatchOptions(rtol=args.rtol, atol=args.atol)
+
+
+def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
+    """Where the batches run: ``--scheduler``, ``--workers``, ``--serial``, ``--chunk-size``."""
+    group = parser.add_argument_group("execution (dask.distributed)")
+    where = group.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                       help="run on an existing dask cluster (e.g. tcp://10.0.0.5:8786)")
+    where.add_argument("--workers", type=int, default=None,
+                       help="start a local cluster of this many worker processes (default: one per core "
+                            "when the study has more than one chunk)")
+    where.add_argument("--serial", action="store_true", help="run every chunk in this process, no dask")
+    group.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE,
+                       help=f"designs per dask task (default {DEFAULT_CHUNK_SIZE})")
+    group.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def execution(args: argparse.Namespace) -> dict:
+    """Keyword arguments of :func:`tmpjump.distributed.evaluate` from the flags."""
+    if args.workers is not None and args.workers < 1:
+        raise InvalidParameterError("--workers", args.workers, "an integer >= 1")
+    if args.chunk_size < 1:
+        raise InvalidParameterError("--chunk-size", args.chunk_size, "an integer >= 1")
+    return {"scheduler": args.scheduler, "workers": args.workers, "serial": args.serial,
+            "chunk_size": args.chunk_size}
+
+
+@contextmanager
+def progress_bar(total: int, enabled: bool, what: str = "design") -> Iterator[Callable[[int], None]]:
+    """A tqdm bar on stderr (shown on a terminal only); yields its ``update``."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit=what, disable=None if enabled else True, leave=False, dynamic_ncols=True)
+    try:
+        yield bar.update
+    finally:
+        bar.close()
+
+
+def release_from_args(args: argparse.Namespace) -> tuple[str, float]:
+    """How far each design is compressed: ``("folding_ratio", R_F)`` or ``("compression", mm)``.
+
+    The flags ``--folding-ratio`` / ``--compression-mm``, else the preset's choice, else R_F = 0.75.
+    """
+    if getattr(args, "compression_mm", None) is not None:
+        return ("compression", float(args.compression_mm))
+    if getattr(args, "folding_ratio", None) is not None:
+        return ("folding_ratio", float(args.folding_ratio))
+    exp = preset_experiment(args.preset)
+    if "compression_mm" in exp:
+        return ("compression", float(exp["compression_mm"]))
+    return ("folding_ratio", float(exp.get("folding_ratio", 0.75)))

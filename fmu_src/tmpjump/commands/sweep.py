@@ -1,0 +1,220 @@
+"""``tmpjump sweep``: parametric studies on the batch engine (one parameter, a grid, or random designs)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..batch import METRIC_KEYS
+from ..errors import InvalidParameterError
+from ..force import force
+from ..study_io import csv_text, json_text, write_text_atomic
+from ..sweep import (PARAMETERS, PointResult, StudyBase, grid, parameter, parse_bounds, parse_values,
+                     random_points, run_study, study_bounds)
+from .design_args import add_design_arguments, jumper_from_args
+from .output import format_table
+from .study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
+                         release_from_args)
+
+EXAMPLES = """\
+examples:
+  tmpjump sweep --param alpha --values 30:70:5
+  tmpjump sweep --param N --values 6:10:1 --param d --values 20,30,40 --csv grid.csv
+  tmpjump sweep --samples 2000 --seed 1 --csv random.csv          (inside the study's bounds)
+  tmpjump sweep --samples 500 --param alpha --values 30:70 --param d --values 20:40 --json
+  tmpjump sweep --param alpha --values 30:70:10 --compression-mm 110 --plot-dir figs/
+
+parameters (user units): """ + ", ".join(
+    f"{p.name}" + (f" [{p.unit}]" if p.unit else "") for p in PARAMETERS.values()) + """
+(compression is the release compression u_max in mm; folding_ratio the release R_F)
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sweep", help="parametric study: F_max, energy, R_n, airtime, clearance and ratios to the linear spring",
+        description="Vary design parameters one at a time, on a grid, or at random inside bounds, and "
+                    "jump every design and its equivalent linear spring on the batch engine. A design "
+                    "that fails is a row with its reason. Results in SI units.",
+        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_design_arguments(p)
+    p.set_defaults(preset="parametric-base")
+    study = p.add_argument_group("study")
+    study.add_argument("--param", action="append", default=[], metavar="NAME",
+                       help="a parameter to vary (repeat for a grid); pairs with the next --values")
+    study.add_argument("--values", action="append", default=[], metavar="SPEC",
+                       help="START:STOP:STEP or V1,V2,... (user units); with --samples, LO:HI bounds")
+    study.add_argument("--samples", type=int, default=None, metavar="K",
+                       help="K random designs inside the bounds (--values LO:HI, default the study's bounds)")
+    study.add_argument("--seed", type=int, default=0, help="random seed of --samples (default 0)")
+    out = p.add_argument_group("output")
+    out.add_argument("--csv", metavar="FILE", type=Path, default=None, help="write every row to a CSV file")
+    out.add_argument("--json", action="store_true", help="print the study as one JSON object")
+    out.add_argument("--plot-dir", metavar="DIR", type=Path, default=None,
+                     help="write figures (force curves, jump trends or scatter plots) into DIR")
+    add_batch_arguments(p)
+    add_execution_arguments(p)
+    p.set_defaults(handler=run)
+
+
+# -- the points -------------------------------------------------------------------------------------
+def _axes(args: argparse.Namespace) -> list[tuple[str, str]]:
+    if len(args.param) != len(args.values):
+        raise InvalidParameterError("--param/--values", f"{len(args.param)} --param and {len(args.values)} --values",
+                                    "one --values after each --param")
+    return [(parameter(n).name, spec) for n, spec in zip(args.param, args.values)]
+
+
+def _check_fixed_flags(args: argparse.Namespace, names: Sequence[str]) -> None:
+    """A swept parameter must not also be fixed by its flag."""
+    release_flag = args.compression_mm is not None or args.folding_ratio is not None
+    for name in names:
+        p = PARAMETERS[name]
+        if p.kind == "release" and release_flag:
+            raise InvalidParameterError("--param", name, "a parameter not also fixed by --folding-ratio or "
+                                        "--compression-mm")
+        if p.kind != "release" and getattr(args, p.column, None) is not None:
+            raise InvalidParameterError("--param", name, f"a parameter not also fixed by its own flag "
+                                        f"(--{p.column.replace('_', '-')})")
+
+
+def study_points(args: argparse.Namespace, base: StudyBase) -> tuple[str, list[str], list[dict[str, float]]]:
+    """The kind of study ('grid' or 'samples'), its parameter names and its points (validated)."""
+    axes = _axes(args)
+    names = [n for n, _ in axes]
+    if len(set(names)) != len(names):
+        raise InvalidParameterError("--param", ", ".join(names), "each parameter at most once")
+    _check_fixed_flags(args, names)
+    if args.samples is not None:
+        if args.samples < 1:
+            raise InvalidParameterError("--samples", args.samples, "an integer >= 1")
+        bounds = {n: parse_bounds(n, spec) for n, spec in axes} if axes else study_bounds()
+        if not axes:
+            _check_fixed_flags(args, list(bounds))
+        for n, (lo, hi) in bounds.items():
+            base.check_values(n, [lo, hi])
+        return "samples", list(bounds), random_points(bounds, args.samples, args.seed)
+    if not axes:
+        raise InvalidParameterError("--param", "none", "at least one --param NAME --values SPEC, or --samples K")
+    value_axes = [(n, parse_values(n, spec)) for n, spec in axes]
+    for n, values in value_axes:
+        base.check_values(n, values)
+    return "grid", names, grid(value_axes)
+
+
+# -- outputs ----------------------------------------------------------------------------------------
+def _flat_row(row: PointResult, names: Sequence[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {"index": row.index}
+    out.update({PARAMETERS[n].column: row.point[n] for n in names})
+    out["folding_ratio_release"] = row.jumper.folding_ratio if row.jumper is not None else math.nan
+    out.update({k: row.metrics.get(k, math.nan) for k in METRIC_KEYS})
+    out["status"] = "ok" if row.ok else "failed"
+    out["error"] = row.error
+    return out
+
+
+def csv_columns(names: Sequence[str]) -> list[str]:
+    """Columns of the sweep CSV."""
+    return ["index", *(PARAMETERS[n].column for n in names), "folding_ratio_release", *METRIC_KEYS,
+            "status", "error"]
+
+
+def _series(rows: Sequence[PointResult]) -> dict[str, np.ndarray]:
+    get = {"airtime": "airtime_s", "airtime_linear": "airtime_linear_s", "clearance": "clearance_m",
+           "clearance_linear": "clearance_linear_m", "airtime_ratio": "airtime_ratio",
+           "clearance_ratio": "clearance_ratio"}
+    return {k: np.array([r.metrics.get(v, math.nan) for r in rows]) for k, v in get.items()}
+
+
+def _label(name: str, value: float) -> str:
+    p = PARAMETERS[name]
+    shown = f"{int(value)}" if p.integer else f"{value:g}"
+    return f"{name} = {shown}" + (f" {p.unit}" if p.unit else "")
+
+
+def write_figures(plot_dir: Path, kind: str, names: Sequence[str], rows: Sequence[PointResult]) -> list[Path]:
+    """The study's figures: Fig. 8/9 style for one or two parameters, scatter plots otherwise."""
+    from ..study_plots import force_curves_figure, jump_trends_figure, sample_scatter_figure
+
+    written = []
+    axis = lambda n: f"{n} [{PARAMETERS[n].unit}]" if PARAMETERS[n].unit else n  # noqa: E731
+    if kind == "grid" and len(names) <= 2:
+        curves = []
+        for r in rows:
+            if r.jumper is None or len(rows) > 24:
+                continue
+            u = np.linspace(0.0, r.jumper.u_max, 200)
+            label = ", ".join(_label(n, r.point[n]) for n in names)
+            rn = r.metrics.get("R_n", math.nan)
+            curves.append((f"{label} (R_n = {rn:.3f})", u, force(r.jumper.design, u)))
+        if curves:
+            written.append(force_curves_figure(curves, plot_dir / "force_curves.png",
+                                               title="Compression force per design (Fig. 8 style)"))
+        first = names[0]
+        if len(names) == 1:
+            groups = {"": list(rows)}
+        else:
+            second = names[1]
+            groups = {}
+            for r in rows:
+                groups.setdefault(_label(second, r.point[second]), []).append(r)
+        xs = sorted({r.point[first] for r in rows})
+        series = {}
+        for g, rs in groups.items():
+            by_x = {r.point[first]: r for r in rs}
+            series[g] = _series([by_x[x] for x in xs])
+        written.append(jump_trends_figure(axis(first), xs, series, plot_dir / "jump_trends.png",
+                                          title="Jumping performance (Fig. 9 style)"))
+    else:
+        columns = {axis(n): [r.point[n] for r in rows] for n in names}
+        s = _series(rows)
+        metrics = {"airtime [s]": s["airtime"], "clearance [m]": s["clearance"],
+                   "airtime ratio": s["airtime_ratio"],
+                   "R_n": np.array([r.metrics.get("R_n", math.nan) for r in rows])}
+        written.append(sample_scatter_figure(columns, metrics, plot_dir / "scatter.png",
+                                             title=f"{len(rows)} designs"))
+    return written
+
+
+def run(args: argparse.Namespace) -> int:
+    base_jumper = jumper_from_args(args)
+    base = StudyBase.from_jumper(base_jumper, release_from_args(args))
+    kind, names, points = study_points(args, base)
+    options = batch_options(args)
+    run_kw = execution(args)
+    with progress_bar(len(points), not args.no_progress) as update:
+        rows = run_study(base, points, options, progress=update, **run_kw)
+    flat = [_flat_row(r, names) for r in rows]
+    # Outputs only once everything is computed: nothing is half-written.
+    if args.csv is not None:
+        write_text_atomic(args.csv, csv_text(csv_columns(names), flat))
+    figures = write_figures(args.plot_dir, kind, names, rows) if args.plot_dir is not None else []
+    failed = sum(not r.ok for r in rows)
+    if args.json:
+        print(json_text({
+            "study": {"kind": kind, "parameters": names,
+                      "units": {PARAMETERS[n].column: PARAMETERS[n].unit for n in names},
+                      "release": dict([release_from_args(args)]), "base": base_jumper.to_dict(),
+                      "preset": args.preset, "designs": len(rows), "failed": failed,
+                      "batch": {"rtol": options.rtol, "atol": options.atol}},
+            "rows": [r.as_dict() for r in rows],
+            "files": {"csv": str(args.csv) if args.csv else None, "figures": [str(f) for f in figures]},
+        }), end="")
+        return 0
+    shown = flat[:40]
+    headers = ["#", *(PARAMETERS[n].column for n in names), "airtime [s]", "clearance [mm]", "airtime ratio",
+               "clearance ratio", "R_n", "F_max [N]", "error"]
+    table = [(r["index"], *(r[PARAMETERS[n].column] for n in names), r["airtime_s"], r["clearance_m"] * 1e3,
+              r["airtime_ratio"], r["clearance_ratio"], r["R_n"], r["F_max_N"], r["error"]) for r in shown]
+    print(format_table(headers, table))
+    if len(flat) > len(shown):
+        print(f"... {len(flat) - len(shown)} more rows" + (f" in {args.csv}" if args.csv else " (use --csv FILE)"))
+    print(f"\n{len(rows)} designs, {failed} failed; release: "
+          + ("R_F = %g" % base.release[1] if base.release[0] == "folding_ratio" else "u_max = %g mm" % base.release[1]))
+    for path in ([args.csv] if args.csv else []) + figures:
+        print(f"wrote {path}")
+    return 0

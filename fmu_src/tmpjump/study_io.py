@@ -1,0 +1,147 @@
+"""Files of the design studies: atomic writes of CSV, JSON and figures; reading a user's CSV.
+
+"Atomic": every file is written to a temporary file in the same directory and renamed onto its
+name only when complete, so that a failing or interrupted command leaves no half-written
+output (and an older complete file stays as it was).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+from .errors import TMPJumpError
+
+
+class StudyInputError(TMPJumpError):
+    """A study's input file is missing or malformed."""
+
+
+LINE = "__line__"
+"""Key of a CSV row's line number in the rows of :func:`read_csv_table`."""
+
+
+@contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
+    """A temporary path next to ``path``; renamed onto ``path`` when the block ends without error."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix or target.suffix, dir=target.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else repr(value)
+    return value
+
+
+def csv_text(columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> str:
+    """A CSV table (header line, full float precision, empty cells for NaN)."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _cell(row.get(k, "")) for k in columns})
+    return buf.getvalue()
+
+
+def json_clean(obj: Any) -> Any:
+    """NumPy values to plain Python; non-finite floats to None (strict JSON)."""
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): json_clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_clean(obj.tolist())
+    if isinstance(obj, np.generic):
+        return json_clean(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def json_text(obj: Any) -> str:
+    """Strict JSON (NaN as null), indented."""
+    return json.dumps(json_clean(obj), indent=2) + "\n"
+
+
+def read_csv_table(path: str | Path, required: Sequence[Sequence[str]]) -> tuple[list[str], list[dict[str, str]]]:
+    """The header and rows of a user's CSV file.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    required : sequence of column sets
+        The header must contain every column of at least one of these sets.
+
+    Raises
+    ------
+    StudyInputError
+        If the file is missing, unreadable, empty, or lacks the required columns.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise StudyInputError(f"CSV file {str(p)!r} does not exist")
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyInputError(f"cannot read CSV file {str(p)!r}: {exc}") from exc
+    if not text.strip():
+        raise StudyInputError(f"CSV file {str(p)!r} is empty")
+    reader = csv.DictReader(io.StringIO(text))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    reader.fieldnames = header
+    if not any(all(c in header for c in cols) for cols in required):
+        wanted = " or ".join("(" + ", ".join(cols) + ")" for cols in required)
+        raise StudyInputError(f"CSV file {str(p)!r} has columns {', '.join(header) or 'none'}; "
+                              f"it needs the columns {wanted}")
+    rows = []
+    for row in reader:
+        if not any((v or "").strip() for k, v in row.items() if k is not None):
+            continue  # a blank line
+        if None in row or any(v is None for v in row.values()):
+            raise StudyInputError(f"CSV file {str(p)!r}, line {reader.line_num}: "
+                                  f"{len(header)} cells expected")
+        cleaned = {k: (v or "").strip() for k, v in row.items()}
+        cleaned[LINE] = str(reader.line_num)
+        rows.append(cleaned)
+    if not rows:
+        raise StudyInputError(f"CSV file {str(p)!r} has a header but no data rows")
+    return header, rows
+
+
+def csv_float(row: dict[str, str], column: str, path: str | Path) -> float:
+    """A finite number from a CSV cell, or a clear error naming the file, line and column."""
+    text, line = row.get(column, ""), row.get(LINE, "?")
+    try:
+        value = float(text)
+    except ValueError:
+        raise StudyInputError(f"CSV file {str(path)!r}, line {line}, column {column}: "
+                              f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise StudyInputError(f"CSV file {str(path)!r}, line {line}, column {column}: {text!r} is not finite")
+    return value

@@ -1,0 +1,109 @@
+"""Figures of the design studies, in the style of the paper's Fig. 8 and Fig. 9 (matplotlib, no screen).
+
+Plotting only: the data come from :mod:`tmpjump.sweep` (the commands assemble them). Every
+figure is written atomically (:func:`tmpjump.study_io.atomic_path`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
+
+from .study_io import atomic_path  # noqa: E402
+
+
+def _save(fig: "plt.Figure", path: str | Path) -> Path:
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format=Path(path).suffix.lstrip(".") or "png")
+    plt.close(fig)
+    return Path(path)
+
+
+def force_curves_figure(curves: Sequence[tuple[str, ArrayLike, ArrayLike]], path: str | Path, *,
+                        title: str = "TMP force-displacement") -> Path:
+    """Fig. 8 style: one compression force curve per design, from 0 to its u_max.
+
+    Parameters
+    ----------
+    curves : sequence of (label, u, F)
+        Compression (m) and force (N); the label names the design (and its R_n).
+    path : path
+        PNG file.
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    colours = plt.cm.viridis(np.linspace(0.0, 0.9, max(1, len(curves))))
+    for (label, u, F), colour in zip(curves, colours):
+        ax.plot(np.asarray(u) * 1e3, np.asarray(F), lw=1.8, color=colour, label=label)
+    ax.set_xlabel("compression u [mm]")
+    ax.set_ylabel("force F [N]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2 if len(curves) > 6 else 1)
+    return _save(fig, path)
+
+
+def jump_trends_figure(x_label: str, x: ArrayLike, series: Mapping[str, Mapping[str, ArrayLike]],
+                       path: str | Path, *, title: str = "Jumping performance") -> Path:
+    """Fig. 9 style: airtime, clearance and their ratios to the equivalent linear spring against a parameter.
+
+    Parameters
+    ----------
+    x_label : str
+        The parameter and its unit.
+    x : array_like
+        Parameter values.
+    series : mapping
+        Group label (one line per group, e.g. per value of a second parameter; ``""`` for one)
+        -> mapping with ``airtime``, ``airtime_linear``, ``clearance``, ``clearance_linear``,
+        ``airtime_ratio``, ``clearance_ratio`` (SI, NaN where a design failed).
+    """
+    fig, axes = plt.subplots(3, 1, figsize=(6.0, 8.4), sharex=True)
+    xs = np.asarray(x, dtype=float)
+    for k, (group, s) in enumerate(series.items()):
+        colour = f"C{k % 10}"
+        tag = f" ({group})" if group else ""
+        axes[0].plot(xs, np.asarray(s["airtime"]), "o-", color=colour, label=f"TMP{tag}")
+        axes[0].plot(xs, np.asarray(s["airtime_linear"]), "s--", color=colour, mfc="none", label=f"linear{tag}")
+        axes[1].plot(xs, np.asarray(s["clearance"]) * 1e3, "o-", color=colour, label=f"TMP{tag}")
+        axes[1].plot(xs, np.asarray(s["clearance_linear"]) * 1e3, "s--", color=colour, mfc="none",
+                     label=f"linear{tag}")
+        axes[2].plot(xs, np.asarray(s["airtime_ratio"]), "o-", color=colour, label=f"airtime{tag}")
+        axes[2].plot(xs, np.asarray(s["clearance_ratio"]), "^:", color=colour, label=f"clearance{tag}")
+    axes[0].set_ylabel("airtime [s]")
+    axes[1].set_ylabel("clearance [mm]")
+    axes[2].set_ylabel("TMP / equivalent linear")
+    axes[2].axhline(1.0, color="k", lw=0.6)
+    axes[2].set_xlabel(x_label)
+    axes[0].set_title(title)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def sample_scatter_figure(columns: Mapping[str, ArrayLike], metrics: Mapping[str, ArrayLike],
+                          path: str | Path, *, title: str = "Random designs") -> Path:
+    """Each metric against each sampled parameter (one column per parameter, one row per metric)."""
+    names, rows = list(columns), list(metrics)
+    fig, axes = plt.subplots(len(rows), len(names), figsize=(2.6 * len(names) + 1, 2.2 * len(rows) + 0.6),
+                             squeeze=False, sharey="row")
+    for i, metric in enumerate(rows):
+        y = np.asarray(metrics[metric], dtype=float)
+        for j, name in enumerate(names):
+            ax = axes[i][j]
+            ax.plot(np.asarray(columns[name], dtype=float), y, ".", ms=4, alpha=0.7)
+            ax.grid(True, alpha=0.3)
+            if i == len(rows) - 1:
+                ax.set_xlabel(name)
+            if j == 0:
+                ax.set_ylabel(metric)
+    fig.suptitle(title)
+    return _save(fig, path)
