@@ -23,3 +23,20 @@ def native_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
     out = tmp_path_factory.mktemp("fmus")
     return {f"{p.parent.name}/{p.stem}": p for p in build_fmus("native", out)}
+
+
+@pytest.fixture(scope="session")
+def native_physics_library(tmp_path_factory: pytest.TempPathFactory):
+    """The C physics as a shared library (tmpjump.fmubuild.native_fmus.build_physics_library), ctypes-bound."""
+    from tmpjump.fmubuild.native_fmus import build_physics_library, load_physics_library
+
+    return load_physics_library(build_physics_library(tmp_path_factory.mktemp("native-lib")))
+
+
+@pytest.fixture(scope="session")
+def native_jump_references() -> dict:
+    """The reference solver's release jump (tmpjump.solver.release_jump) of both prototypes, by preset."""
+    from tmpjump.presets import preset_jumper
+    from tmpjump.solver import release_jump
+
+    return {name: release_jump(preset_jumper(name)) for name in ("nonlinear", "linear")}

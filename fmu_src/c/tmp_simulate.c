@@ -144,6 +144,9 @@ int tmp_jumper_release_jump(const tmp_jumper *j, const tmp_ode_options *options,
     r->t_landing = sim.disc.t_landing;
     r->airtime = sim.disc.airtime;
     r->clearance = sim.disc.clearance;
+    r->t_stop = out.t_stop;
+    r->u_stop = out.u_stop;
+    r->which_limit = out.which_limit;
     if (st != TMP_OK) return st;
     if (sim.disc.jumps == 0) return TMP_ERR_NO_LIFTOFF;
     if (sim.disc.landings == 0) return TMP_ERR_NO_LANDING;

@@ -66,6 +66,9 @@ typedef struct tmp_jump_result {
     double H0;             /* resting height, m */
     double steps;          /* accepted integrator steps */
     double rhs_evaluations;
+    double t_stop;         /* where the simulation stopped, s (the landing, or a failure) */
+    double u_stop;         /* compression there, m */
+    int which_limit;       /* after TMP_ERR_FOLD_LIMIT: 1 full stretch, 2 fully folded */
 } tmp_jump_result;
 
 /* Run the release jump of a validated jumper (its spring law: the bellow or the equivalent

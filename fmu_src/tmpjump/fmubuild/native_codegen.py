@@ -75,9 +75,19 @@ class ModelTable:
         return {v.name: i for i, v in enumerate(self.variables)}
 
     @property
+    def fmi2_variables(self) -> list[Any]:
+        """The variables of the FMI 2 description: all but the independent ``time``.
+
+        FMI 2 makes the independent variable optional, and the FMI Library (libcosim's parser)
+        rejects one without a start value, which the standard forbids it to have; its value
+        reference stays reserved, so the C table is the same for FMI 2 and FMI 3.
+        """
+        return [v for v in self.variables if v.causality != "independent"]
+
+    @property
     def index(self) -> dict[str, int]:
-        """FMI 2 ScalarVariable index (1-based position) by name."""
-        return {v.name: i + 1 for i, v in enumerate(self.variables)}
+        """FMI 2 ScalarVariable index (1-based position in the FMI 2 list) by name."""
+        return {v.name: i + 1 for i, v in enumerate(self.fmi2_variables)}
 
     def by_name(self, name: str) -> Any:
         return self.variables[self.vr[name]]
@@ -331,7 +341,7 @@ def model_description_fmi2(mt: ModelTable) -> str:
     lines += _unit_definitions(mt, 2) + _type_definitions(mt, 2) + _log_categories(mt)
     lines.append(_default_experiment(mt))
     lines.append("  <ModelVariables>")
-    for v in mt.variables:
+    for v in mt.fmi2_variables:
         lines += _fmi2_variable(mt, v)
     lines.append("  </ModelVariables>")
     lines.append("  <ModelStructure>")
@@ -348,7 +358,7 @@ def model_description_fmi2(mt: ModelTable) -> str:
             lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name]),
                                                    dependencies=_dependencies(mt, v, mt.index)) + "/>")
         lines.append("    </Derivatives>")
-    initial = sorted(_initial_unknowns(mt), key=lambda v: mt.index[v.name])
+    initial = sorted((v for v in _initial_unknowns(mt) if v.name in mt.index), key=lambda v: mt.index[v.name])
     if initial:
         lines.append("    <InitialUnknowns>")
         for v in initial:

@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import tempfile
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from ..errors import TMPJumpError
@@ -165,12 +166,12 @@ def build(out_dir: Path) -> list[Path]:
     fmi_header_dir()
     table = codegen.load_table(c_source_dir() / "variables.py")
     codegen.check_log_categories(table)
-    written: list[Path] = []
+    jobs = [(model, fmi) for fmi in (2, 3) for model in MODELS]
     with tempfile.TemporaryDirectory(prefix="tmpjump-native-") as work:
-        for fmi in (2, 3):
-            for model in MODELS:
-                written.append(build_fmu(model, fmi, out_dir, Path(work), table))
-    return written
+        # gcc runs in subprocesses: threads compile the four binaries in parallel
+        with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
+            futures = [pool.submit(build_fmu, model, fmi, out_dir, Path(work), table) for model, fmi in jobs]
+            return [f.result() for f in futures]
 
 
 def build_physics_library(out_dir: Path) -> Path:
