@@ -40,9 +40,9 @@ def chunked(items: Sequence[T], chunk_size: int) -> list[list[T]]:
     return [list(items[i:i + chunk_size]) for i in range(0, len(items), chunk_size)]
 
 
-def evaluate_chunk(jumpers: list[Jumper], options: BatchOptions) -> BatchEvaluation:
+def evaluate_chunk(jumpers: list[Jumper], options: BatchOptions, linear: bool = True) -> BatchEvaluation:
     """One chunk on the batch engine (the task a dask worker runs)."""
-    return evaluate_jumpers(jumpers, options)
+    return evaluate_jumpers(jumpers, options, linear=linear)
 
 
 def default_workers() -> int:
@@ -86,11 +86,11 @@ def remote_client(address: str) -> Iterator["distributed.Client"]:  # noqa: F821
 
 
 def evaluate_on_client(client, chunks: list[list[Jumper]], options: BatchOptions,
-                       progress: Callable[[int], None] | None = None) -> list[BatchEvaluation]:
+                       progress: Callable[[int], None] | None = None, linear: bool = True) -> list[BatchEvaluation]:
     """Every chunk as one dask task on ``client``; results in chunk order."""
     from distributed import as_completed
 
-    futures = [client.submit(evaluate_chunk, chunk, options, pure=False) for chunk in chunks]
+    futures = [client.submit(evaluate_chunk, chunk, options, linear, pure=False) for chunk in chunks]
     order = {f.key: i for i, f in enumerate(futures)}
     results: list[BatchEvaluation | None] = [None] * len(chunks)
     for future in as_completed(futures):
@@ -109,6 +109,7 @@ def evaluate(
     workers: int | None = None,
     serial: bool = False,
     progress: Callable[[int], None] | None = None,
+    linear: bool = True,
 ) -> BatchEvaluation:
     """TMP and equivalent-linear release jumps of ``jumpers``, chunked, serial or on dask.
 
@@ -128,6 +129,8 @@ def evaluate(
         Run every chunk in this process (no dask).
     progress : callable, optional
         Called with the number of designs of each finished chunk.
+    linear : bool
+        Also jump with the equivalent linear springs (else their columns stay NaN).
 
     Returns
     -------
@@ -143,16 +146,16 @@ def evaluate(
     if serial or not use_dask:
         parts = []
         for chunk in chunks:
-            parts.append(evaluate_chunk(chunk, options))
+            parts.append(evaluate_chunk(chunk, options, linear))
             if progress is not None:
                 progress(len(chunk))
         return BatchEvaluation.concatenate(parts)
     if scheduler is not None:
         with remote_client(scheduler) as client:
-            return BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options, progress))
+            return BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options, progress, linear))
     count = workers if workers is not None else min(default_workers(), len(chunks))
     with local_client(count) as client:
-        return BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options, progress))
+        return BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options, progress, linear))
 
 
 def chunk_count(n: int, chunk_size: int = DEFAULT_CHUNK_SIZE) -> int:

@@ -197,21 +197,28 @@ class StudyBase:
         InvalidParameterError
             If the point's design or experiment is invalid.
         """
-        design_changes, experiment = {}, {"eta": self.eta, "m1": self.m1, "m2": self.m2}
+        experiment = {"eta": self.eta, "m1": self.m1, "m2": self.m2}
         release = self.release
         for name, value in point.items():
             p = parameter(name)
-            if p.kind == "design":
-                design_changes[p.name] = int(value) if p.integer and value == round(value) else value * p.to_si
-            elif p.kind == "experiment":
+            if p.kind == "experiment":
                 experiment[p.name] = value * p.to_si
-            else:
+            elif p.kind == "release":
                 release = (p.name, value)
-        design = self.design.replace(**design_changes) if design_changes else self.design
+        design = self.design_for(point)
         kind, value = release
         u_max = compression_from(design, **({"folding_ratio": value} if kind == "folding_ratio"
                                             else {"compression_mm": value}))
         return Jumper(design=design, u_max=u_max, g=self.g, liftoff=self.liftoff, **experiment)  # type: ignore
+
+    def design_for(self, point: dict[str, float]) -> TMPDesign:
+        """The base design with the point's design parameters (user units) applied (validated)."""
+        changes = {}
+        for name, value in point.items():
+            p = parameter(name)
+            if p.kind == "design":
+                changes[p.name] = int(value) if p.integer and value == round(value) else value * p.to_si
+        return self.design.replace(**changes) if changes else self.design
 
     def check_values(self, name: str, values: Sequence[float]) -> None:
         """Reject values outside the parameter's own allowed range (one clear error).

@@ -13,4 +13,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.linearize",
     "tmpjump.commands.validate",
     "tmpjump.commands.sweep",
+    "tmpjump.commands.optimize",
 )
