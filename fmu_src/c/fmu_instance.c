@@ -68,8 +68,9 @@ const char *tmp_state_name(int state) {
 int tmp_allowed(tmp_instance *inst, const char *function, int states, int interface) {
     if (!inst) return 0;
     if (interface >= 0 && inst->interface != interface) {
-        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: not available in %s: this instance was created for %s",
-                function, interface == TMP_MODEL_EXCHANGE ? "Co-Simulation" : "Model Exchange",
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: a %s function, not available to this instance, which was created for %s", function,
+                interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation",
                 inst->interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation");
         return 0;
     }

@@ -193,34 +193,28 @@ int main(int argc, char **argv) {
     if (!status && release_jump(&f, c, h, vr, result) != 0) status = 1;
 
     if (!status) {
-        /* FMU state: snapshot, serialize, deserialize, restore, step, compare with a replay */
+        /* FMU state: snapshot after the landing, serialize it, read it back, step on from it twice:
+         * the two continuations must be bit-identical; a NaN input in between is refused */
         fmi2FMUstate saved = NULL, restored = NULL;
         size_t size = 0;
-        fmi2Byte *bytes;
-        double t = result[3], y_first[4], y_second[4];
-        fmi2ValueReference vr4[4] = {vr[0], vr[1], vr[2], vr[3]};
-        double nan_input = NAN;
-        t = ceil(t / h) * h;
-        (void)t;
-        if (f.get_state(c, &saved) != fmi2OK || f.serialized_size(c, saved, &size) != fmi2OK) status = fail("getFMUstate");
-        bytes = (fmi2Byte *)malloc(size);
+        fmi2Byte *bytes = NULL;
+        const double now = ceil(result[3] / h) * h; /* the communication point after the landing */
+        const double nan_input = NAN;
+        double first[4], second[4];
+        if (f.get_state(c, &saved) != fmi2OK || f.serialized_size(c, saved, &size) != fmi2OK)
+            status = fail("getFMUstate");
+        if (!status && !(bytes = (fmi2Byte *)malloc(size))) status = fail("out of memory");
         if (!status && (f.serialize(c, saved, bytes, size) != fmi2OK || f.deserialize(c, bytes, size, &restored) != fmi2OK))
             status = fail("serialize/deserialize");
         free(bytes);
         if (!status && f.set_real(c, &vr_F_ext, 1, &nan_input) == fmi2OK) status = fail("a NaN input was accepted");
-        if (!status && f.set_state(c, restored) != fmi2OK) status = fail("setFMUstate");
-        if (!status) {
-            double now = 0.0;
-            fmi2Real tl;
-            f.get_real(c, &vr[3], 1, &tl);
-            now = ceil(result[3] / h) * h;
-            if (f.do_step(c, now, 0.05, fmi2False) != fmi2OK || f.get_real(c, vr4, 4, y_first) != fmi2OK)
-                status = fail("doStep after setFMUstate");
-            if (!status && (f.set_state(c, saved) != fmi2OK || f.do_step(c, now, 0.05, fmi2False) != fmi2OK ||
-                            f.get_real(c, vr4, 4, y_second) != fmi2OK))
-                status = fail("replay");
-            if (!status && memcmp(y_first, y_second, sizeof y_first) != 0) status = fail("replay not bit-identical");
-        }
+        if (!status && (f.set_state(c, restored) != fmi2OK || f.do_step(c, now, 0.05, fmi2False) != fmi2OK ||
+                        f.get_real(c, vr, 4, first) != fmi2OK))
+            status = fail("doStep after setFMUstate");
+        if (!status && (f.set_state(c, saved) != fmi2OK || f.do_step(c, now, 0.05, fmi2False) != fmi2OK ||
+                        f.get_real(c, vr, 4, second) != fmi2OK))
+            status = fail("replay");
+        if (!status && memcmp(first, second, sizeof first) != 0) status = fail("replay not bit-identical");
         f.free_state(c, &saved);
         f.free_state(c, &restored);
     }
