@@ -22,8 +22,8 @@ from fmpy.validation import validate_fmu
 
 from tmpjump.dynamics import JumperSystem
 from tmpjump.history import StepSequence
-from tmpjump.presets import preset_jumper
-from tmpjump.solver import simulate
+from tmpjump.presets import preset_design, preset_jumper
+from tmpjump.solver import release_jump, simulate
 
 KEYS = ("fmi2/TMPSpringDamper", "fmi2/TMPJumper", "fmi3/TMPSpringDamper", "fmi3/TMPJumper")
 PLATFORM = {"fmi2": "linux64", "fmi3": "x86_64-linux"}
@@ -140,6 +140,16 @@ def test_interface_follows_the_architecture(native_fmus, fmi) -> None:
             assert float(by_name["u0"].start) == pytest.approx(jumper_values["u_max"])
 
 
+def test_a_missing_compiler_is_a_clear_error(monkeypatch, tmp_path) -> None:
+    from tmpjump.errors import TMPJumpError
+    from tmpjump.fmubuild import native_fmus as builder
+
+    monkeypatch.setenv("CC", "no-such-compiler-tmpjump")
+    with pytest.raises(TMPJumpError, match="needs a C compiler: 'no-such-compiler-tmpjump' was not found"):
+        builder.build(tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
 def test_code_generation_is_deterministic() -> None:
     from tmpjump.fmubuild import native_codegen as cg
 
@@ -199,6 +209,21 @@ def test_co_simulation_release_jump_matches_reference_at_any_step(native_fmus, n
     assert flight["clearance"] == pytest.approx(ref.clearance, rel=1e-6)
     assert flight["t_liftoff"] == pytest.approx(ref.t_liftoff, rel=1e-6)
     assert flight["t_landing"] == pytest.approx(ref.t_landing, rel=1e-6)
+
+
+@pytest.mark.parametrize("option, start, jumper", [
+    ("tangent crease law", {"crease_law": 1},
+     lambda: preset_jumper("nonlinear", design=preset_design("nonlinear", crease_law="tangent"))),
+    ("spring-only lift-off", {"liftoff": 1}, lambda: preset_jumper("nonlinear", liftoff="spring-only")),
+])
+def test_model_options_set_through_their_enumerations(native_fmus, option, start, jumper) -> None:
+    ref = release_jump(jumper())
+    for key, fmi_type, step in (("fmi3/TMPJumper", "ModelExchange", 1e-3), ("fmi2/TMPJumper", "CoSimulation", 1e-2)):
+        result = simulate_fmu(str(native_fmus[key]), fmi_type=fmi_type, start_values=start, output=OUT,
+                              stop_time=np.ceil((ref.t_landing + 1e-3) / step) * step, output_interval=step)
+        flight = first_flight(result)
+        assert flight["airtime"] == pytest.approx(ref.airtime, rel=1e-6), (option, key)
+        assert flight["clearance"] == pytest.approx(ref.clearance, rel=1e-6), (option, key)
 
 
 @pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])

@@ -1,0 +1,175 @@
+"""Speed of the native C FMUs, side by side with the pythonfmu FMU, and of the C physics itself.
+
+Run from a checkout (builds the FMUs into a temporary directory unless --fmu-dir holds them)::
+
+    python benchmarks/bench_native_fmu.py [--repeat 5] [--fmu-dir build/fmus] [--json]
+
+Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter``):
+
+* the standard release jump (nonlinear preset, stop at 0.63 s) through ``fmpy.simulate_fmu`` in
+  Co-Simulation at a 1 ms communication step, with the native FMI 2 FMU and with the pythonfmu FMU
+  (``build/fmus/python/TMPJumper.fmu``, ``tmpjump build --target python``), and their ratio;
+* the native FMU through fmpy at 10 and 50 ms, in Model Exchange (fmpy's CVode, tolerance 1e-10),
+  FMI 2 and FMI 3, and a bare FMU2Slave doStep loop at 1 ms (fmpy's recording left out);
+* the whole release jump inside C (``tmp_release_jump`` of the physics library, no FMI) and the
+  reference solver (``tmpjump.solver.release_jump``) for scale;
+* one force evaluation F(u) in C, and one F, dF/du and U(u) together, averaged over 10^6 points.
+
+Absolute times depend on the machine; the ratios much less.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+STOP = 0.63  # s: the nonlinear preset's release jump lands at 0.6085 s and hops again at 0.6576 s
+
+
+def best_of(repeat: int, run: Callable[[], Any]) -> tuple[float, Any]:
+    """Smallest wall time of ``repeat`` runs, and the last result."""
+    times, result = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - t0)
+    return min(times), result
+
+
+def fmpy_jump(fmu: Path, fmi_type: str, step: float) -> tuple[float, float]:
+    from fmpy import simulate_fmu
+
+    r = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=STOP, output_interval=step,
+                     step_size=step if fmi_type == "CoSimulation" else None)
+    return float(r["airtime"][-1]), float(r["clearance"][-1])
+
+
+def bare_do_steps(fmu: Path, step: float) -> float:
+    """doStep from 0 to STOP through fmpy's FMU2Slave, reading only the airtime at the end."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    unzipped = extract(str(fmu))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="TMPJumper", instanceName="bench")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    t, n = 0.0, int(round(STOP / step))
+    for _ in range(n):
+        slave.doStep(t, step)
+        t += step
+    vr = next(v.valueReference for v in md.modelVariables if v.name == "airtime")
+    (airtime,) = slave.getReal([vr])
+    slave.terminate()
+    slave.freeInstance()
+    return airtime
+
+
+def physics_library(work: Path):
+    from tmpjump.fmubuild.native_fmus import build_physics_library, load_physics_library
+
+    return load_physics_library(build_physics_library(work))
+
+
+def jumper_params(lib) -> np.ndarray:
+    from tmpjump.presets import preset_jumper
+
+    values = preset_jumper("nonlinear").to_dict()
+    values["crease_law"] = 0
+    values["liftoff"] = 0
+    return np.array([float(values[n]) for n in lib.tmp_param_names().decode().split(",")])
+
+
+def force_cost(lib, repeat: int, full: bool) -> float:
+    """Seconds per evaluation over 10^6 compressions of the nonlinear design."""
+    dp = ctypes.POINTER(ctypes.c_double)
+    p = jumper_params(lib)
+    u = np.linspace(-0.03, 0.2, 1_000_000)
+    F, k, U = np.empty_like(u), np.empty_like(u), np.empty_like(u)
+    extra = (k.ctypes.data_as(dp), U.ctypes.data_as(dp)) if full else (None, None)
+    elapsed, _ = best_of(repeat, lambda: lib.tmp_bellow_curve(p.ctypes.data_as(dp), u.size, u.ctypes.data_as(dp),
+                                                                F.ctypes.data_as(dp), *extra, None, None, None, 0))
+    return elapsed / u.size
+
+
+def c_release_jump(lib) -> float:
+    dp = ctypes.POINTER(ctypes.c_double)
+    p, out = jumper_params(lib), np.empty(12)
+    assert lib.tmp_release_jump(p.ctypes.data_as(dp), 0, 0.0, 0.0, 0.0, out.ctypes.data_as(dp), None, 0) == 0
+    return float(out[0])
+
+
+def fmu_paths(fmu_dir: Path | None, work: Path) -> dict[str, Path]:
+    """The native and pythonfmu TMPJumper FMUs: from --fmu-dir if there, else built into work."""
+    from tmpjump.commands.build import build_fmus
+
+    wanted = {"fmi2": "fmi2/TMPJumper.fmu", "fmi3": "fmi3/TMPJumper.fmu", "python": "python/TMPJumper.fmu"}
+    paths = {k: fmu_dir / v for k, v in wanted.items()} if fmu_dir else {}
+    if not all(p.is_file() for p in paths.values()) or not paths:
+        out = work / "fmus"
+        build_fmus("native", out)
+        try:
+            build_fmus("python", out)
+        except Exception as exc:  # the pythonfmu target belongs to another module; report, do not fail
+            print(f"(pythonfmu FMU not built: {exc})", file=sys.stderr)
+        paths = {k: out / v for k, v in wanted.items()}
+    return {k: p for k, p in paths.items() if p.is_file()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=5, help="runs per measurement (best is kept)")
+    parser.add_argument("--fmu-dir", type=Path, default=None, help="directory with fmi2/, fmi3/, python/ FMUs")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    args = parser.parse_args(argv)
+    from tmpjump.presets import preset_jumper
+    from tmpjump.solver import release_jump
+
+    rows: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="bench-native-") as tmp:
+        work = Path(tmp)
+        fmus = fmu_paths(args.fmu_dir, work)
+        lib = physics_library(work)
+        native = fmus["fmi2"]
+        rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "CoSimulation", 1e-3))
+        if "python" in fmus:
+            rows["pythonfmu CS 1 ms (fmpy.simulate_fmu)"], _ = best_of(
+                max(1, min(args.repeat, 3)), lambda: fmpy_jump(fmus["python"], "CoSimulation", 1e-3))
+        rows["native FMI2 CS 10 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "CoSimulation", 1e-2))
+        rows["native FMI2 CS 50 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "CoSimulation", 5e-2))
+        rows["native FMI3 CS 1 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], "CoSimulation", 1e-3))
+        rows["native FMI2 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "ModelExchange", 1e-3))
+        rows["native FMI3 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], "ModelExchange", 1e-3))
+        rows["native FMI2 CS 1 ms, bare doStep loop"], _ = best_of(args.repeat, lambda: bare_do_steps(native, 1e-3))
+        rows["release jump in C (tmp_release_jump)"], _ = best_of(args.repeat, lambda: c_release_jump(lib))
+        rows["reference solver (tmpjump.solver.release_jump)"], _ = best_of(
+            max(1, min(args.repeat, 2)), lambda: release_jump(preset_jumper("nonlinear")))
+        rows["one force evaluation F(u) in C"] = force_cost(lib, args.repeat, full=False)
+        rows["one F, dF/du and U(u) in C"] = force_cost(lib, args.repeat, full=True)
+    python_key = "pythonfmu CS 1 ms (fmpy.simulate_fmu)"
+    ratio = rows[python_key] / rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"] if python_key in rows else None
+    if args.json:
+        print(json.dumps({"seconds": rows, "pythonfmu_over_native_cs_1ms": ratio}, indent=2))
+        return 0
+    width = max(len(k) for k in rows)
+    for key, value in rows.items():
+        shown = f"{value * 1e9:10.1f} ns" if value < 1e-5 else f"{value * 1e3:10.2f} ms"
+        print(f"{key:<{width}}  {shown}")
+    if ratio is not None:
+        print(f"\nsame co-simulation (fmpy, CS, 1 ms): the native FMU is {ratio:.0f}x faster than the pythonfmu FMU"
+              f" (goal >= 20x)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
