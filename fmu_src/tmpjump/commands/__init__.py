@@ -14,4 +14,5 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.validate",
     "tmpjump.commands.sweep",
     "tmpjump.commands.optimize",
+    "tmpjump.commands.calibrate",
 )

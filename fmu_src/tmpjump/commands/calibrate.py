@@ -1,0 +1,138 @@
+"""``tmpjump calibrate``: least-squares fit of model options/parameters to the paper's tables or a CSV."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from ..calibrate import SPECS, ForceTarget, calibrate, csv_targets, paper_targets, reproduce_tables
+from ..errors import InvalidParameterError
+from ..study_io import json_text, write_text_atomic
+from .design_args import add_design_arguments, design_from_args, jumper_from_args
+from .output import format_table
+from .study_args import add_batch_arguments, batch_options
+
+# Flags that set a particular design, meaningless for the two prototypes of the paper's tables.
+_GEOMETRY_FLAGS = ("N", "alpha_deg", "c_mm", "d_mm", "l_mm", "m_mm", "kM_hat", "kS_hat", "eta", "m1_g", "m2_g",
+                   "compression_mm", "folding_ratio")
+_OPTION_FIELDS = {"theta_M0_deg": "theta_M0", "theta_1_deg": "theta_1", "theta_2_deg": "theta_2",
+                  "main_fold_coefficient": "main_fold_coefficient", "crease_law": "crease_law"}
+
+EXAMPLES = """\
+examples:
+  tmpjump calibrate --target analytical --fit theta_M0,main_fold_coefficient
+  tmpjump calibrate --target experimental --fit theta_M0,main_fold_coefficient --crease-law tangent
+  tmpjump calibrate --csv my_curve.csv --preset nonlinear --fit kM_hat,kS_hat     (columns u_mm,F_N[,F_sd_N])
+  tmpjump calibrate --csv my_jumps.csv --fit eta      (columns airtime_s,clearance_m[,airtime_sd_s,clearance_sd_m,
+                                                        preset,compression_mm])
+"""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "calibrate", help="fit model options/parameters to the paper's jumping table or to measured data",
+        description="Least-squares fit (scipy least_squares, bounded) of chosen parameters: model options shared "
+                    "by all targets (" + ", ".join(k for k, s in SPECS.items() if s.shared) + ") and design "
+                    "parameters fitted per design (" + ", ".join(k for k, s in SPECS.items() if not s.shared)
+                    + "). Reports fitted values with Jacobian-based standard errors, residuals, and how the "
+                      "calibrated model reproduces both rows of the paper's jumping table.",
+        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    target = p.add_mutually_exclusive_group(required=True)
+    target.add_argument("--target", choices=("analytical", "experimental"),
+                        help="the paper's jumping table: analytical or experimental row, both prototypes")
+    target.add_argument("--csv", type=Path, default=None, metavar="FILE",
+                        help="measured force-displacement points or jump metrics of the design of the flags")
+    p.add_argument("--fit", default="theta_M0,main_fold_coefficient",
+                   help="comma-separated parameters (default theta_M0,main_fold_coefficient); angles in deg")
+    p.add_argument("--max-evaluations", type=int, default=60,
+                   help="residual evaluations of the least-squares solver (default 60)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--out", type=Path, default=None, help="also write the JSON to this file")
+    add_design_arguments(p)
+    add_batch_arguments(p)
+    p.set_defaults(handler=run)
+
+
+def _targets(args: argparse.Namespace) -> list:
+    if args.target is not None:
+        given = [f for f in _GEOMETRY_FLAGS if getattr(args, f, None) is not None]
+        if given:
+            raise InvalidParameterError("--" + given[0].replace("_", "-"), getattr(args, given[0]),
+                                        "no design flags with --target (the paper's two prototypes are fixed; "
+                                        "only the model options --theta-M0-deg, --theta-1-deg, --theta-2-deg, "
+                                        "--main-fold-coefficient, --crease-law apply)")
+        design = design_from_args(argparse.Namespace(**{**vars(args), "preset": "nonlinear"}))
+        options = {f: getattr(design, f) for dest, f in _OPTION_FIELDS.items() if getattr(args, dest, None) is not None}
+        return paper_targets(args.target, options)
+    return csv_targets(args.csv, jumper_from_args(args))
+
+
+def run(args: argparse.Namespace) -> int:
+    names = [n.strip() for n in args.fit.split(",") if n.strip()]
+    targets = _targets(args)
+    options = batch_options(args)
+    result = calibrate(targets, names, options=options, max_evaluations=args.max_evaluations)
+    tables = reproduce_tables(result, options)
+    kind = "force-displacement" if isinstance(targets[0], ForceTarget) else "jump metrics"
+    data_rows = []
+    col = 0
+    for t in targets:
+        if isinstance(t, ForceTarget):
+            for i in range(t.u.size):
+                data_rows.append({"target": t.label, "quantity": f"F(u = {t.u[i] * 1e3:g} mm) [N]",
+                                  "data": float(result.data[col]), "model": float(result.model[col]),
+                                  "residual": float(result.residuals[col])})
+                col += 1
+        else:
+            for q in ("airtime [s]", "clearance [m]"):
+                data_rows.append({"target": t.label, "quantity": q, "data": float(result.data[col]),
+                                  "model": float(result.model[col]), "residual": float(result.residuals[col])})
+                col += 1
+    payload = {
+        "targets": {"kind": kind, "source": args.target or str(args.csv), "count": len(targets)},
+        "fitted": result.fitted(),
+        "residuals": {"weighting": "(model - data) / sd" if result.weighted else
+                      ("(model - data) / data" if kind == "jump metrics" else "model - data [N]"),
+                      "values": data_rows, "cost": result.cost, "dof": result.dof},
+        "standard_errors": "absolute (residuals divided by known spreads)" if result.weighted else
+                           ("scaled by the residual variance" if result.dof > 0 else
+                            "undefined (no more data than parameters)"),
+        "paper_tables": tables,
+        "solver": {"method": "scipy.optimize.least_squares (trf)", "evaluations": result.evaluations,
+                   "message": result.message},
+    }
+    if args.out is not None:
+        write_text_atomic(args.out, json_text(payload))
+    if args.json:
+        print(json_text(payload), end="")
+        return 0
+    print(format_table(["parameter", "start", "fitted", "standard error", "unit"],
+                       [(n, f["start"], f["value"], f["standard_error"], f["unit"]) for n, f in result.fitted().items()]))
+    print()
+    shown = data_rows[:30]
+    print(format_table(["target", "quantity", "data", "model", "residual"],
+                       [(r["target"], r["quantity"], r["data"], r["model"], r["residual"]) for r in shown]))
+    if len(data_rows) > len(shown):
+        print(f"... {len(data_rows) - len(shown)} more data points")
+    print(f"\nresiduals: {payload['residuals']['weighting']}; cost {result.cost:.6g}, {result.dof} degrees of freedom; "
+          f"standard errors {payload['standard_errors']}")
+    print("\nthe calibrated model against both rows of the paper's jumping table:")
+    rows = []
+    for r in tables:
+        a, e = r["analytical"], r["experimental"]
+        rows.append((r["prototype"], r["airtime_s"], a["airtime_s"], _pct(a["airtime_rel"]), e["airtime_s"],
+                     _sd(e["airtime_z"]), r["clearance_m"] * 1e3,
+                     a["clearance_m"] * 1e3, _pct(a["clearance_rel"]), e["clearance_m"] * 1e3, _sd(e["clearance_z"]),
+                     r["note"] or ""))
+    print(format_table(["prototype", "airtime [s]", "analytical", "diff", "experimental", "in sd",
+                        "clearance [mm]", "analytical", "diff", "experimental", "in sd", "note"], rows))
+    return 0
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:+.2f} %" if math.isfinite(x) else "-"
+
+
+def _sd(x: float) -> str:
+    return f"{x:+.2f}" if math.isfinite(x) else "-"
