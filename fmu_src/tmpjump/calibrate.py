@@ -227,6 +227,7 @@ class Calibration:
     options: BatchOptions = field(default_factory=BatchOptions)
     relative_step: float = 1e-5
     evaluations: int = 0
+    _cache: dict = field(default_factory=dict, repr=False)  # parameter vector -> model values
 
     @property
     def data_count(self) -> int:
@@ -239,7 +240,20 @@ class Calibration:
                    for t in self.targets)
 
     def model(self, vectors: np.ndarray) -> np.ndarray:
-        """Model values (rows: vectors; columns: data, in target order), NaN where not computable."""
+        """Model values (rows: vectors; columns: data, in target order), NaN where not computable.
+
+        Vectors seen before are not recomputed (the solver asks for the residuals and the
+        Jacobian at the same point).
+        """
+        keys = [np.asarray(v, dtype=float).tobytes() for v in vectors]
+        todo = [i for i, key in enumerate(keys) if key not in self._cache]
+        if todo:
+            fresh = self._compute(vectors[todo])
+            for i, row in zip(todo, fresh):
+                self._cache[keys[i]] = row
+        return np.array([self._cache[key] for key in keys])
+
+    def _compute(self, vectors: np.ndarray) -> np.ndarray:
         k = vectors.shape[0]
         out = np.full((k, self.data_count), np.nan)
         jumpers, where = [], []
@@ -344,7 +358,7 @@ def calibrate(targets: Sequence[Target], names: Sequence[str], *, options: Batch
     lower = np.array([p.spec.bounds[0] for p in params])
     upper = np.array([p.spec.bounds[1] for p in params])
     x0 = np.clip(start, lower, upper)
-    if not np.all(np.isfinite(cal.residuals(x0)) & (np.abs(cal.residuals(x0)) < FAILED_RESIDUAL)):
+    if not np.all(np.abs(cal.residuals(x0)) < FAILED_RESIDUAL):
         raise TMPJumpError("the model cannot be evaluated at the starting values (a design fails); "
                            "change the design or the parameters to fit")
     result = least_squares(cal.residuals, x0, jac=cal.jacobian, bounds=(lower, upper), method="trf",

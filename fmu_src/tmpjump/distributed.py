@@ -30,6 +30,9 @@ DEFAULT_CHUNK_SIZE = 1000
 design (2 cores, measured in benchmarks/bench_batch.py), so chunks of about a thousand keep the
 fixed part below half and the dask overhead (milliseconds per task) negligible."""
 
+CONNECT_TIMEOUT = "10s"
+"""How long to wait for a dask scheduler given by address."""
+
 T = TypeVar("T")
 
 
@@ -76,7 +79,7 @@ def remote_client(address: str) -> Iterator["distributed.Client"]:  # noqa: F821
     from distributed import Client
 
     try:
-        client = Client(address, timeout="10s")
+        client = Client(address, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
         raise TMPJumpError(f"cannot connect to the dask scheduler at {address!r}: {exc}") from exc
     try:

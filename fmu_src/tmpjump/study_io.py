@@ -52,7 +52,7 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
 
 def _cell(value: Any) -> Any:
     if isinstance(value, float):
-        return "" if not math.isfinite(value) else repr(value)
+        return "" if not math.isfinite(value) else repr(float(value))  # float(): no "np.float64(...)"
     return value
 
 

@@ -1,0 +1,96 @@
+"""Calibration (tmpjump.calibrate, tmpjump calibrate).
+
+Expected values: synthetic data from independent computations (tests/oracle_model.py for
+force-displacement points, the reference solver for jump metrics), which a fit must recover.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import oracle_model as om
+from helpers import oracle_params
+from tmpjump.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
+from tmpjump.cli import main
+from tmpjump.errors import InvalidParameterError
+from tmpjump.presets import preset_design, preset_jumper
+from tmpjump.solver import release_jump
+
+
+@pytest.fixture()
+def force_csv(tmp_path):
+    """F(u) of the nonlinear geometry with kM_hat = 0.025, kS_hat = 0.08, computed by the oracle."""
+    design = preset_design("nonlinear").replace(kM_hat=0.025, kS_hat=0.08)
+    p = oracle_params(design)
+    path = tmp_path / "curve.csv"
+    lines = ["u_mm,F_N"] + [f"{float(u)!r},{om.force(p, float(u) * 1e-3)!r}" for u in np.linspace(5.0, 110.0, 15)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_crease_stiffnesses_are_recovered_from_force_points(force_csv):
+    targets = csv_targets(force_csv, preset_jumper("nonlinear"))
+    result = calibrate(targets, ["kM_hat", "kS_hat"])
+    fitted = result.fitted()
+    assert fitted["kM_hat"]["value"] == pytest.approx(0.025, rel=1e-6)
+    assert fitted["kS_hat"]["value"] == pytest.approx(0.08, rel=1e-6)
+    assert fitted["kS_hat"]["start"] == pytest.approx(0.0946)
+    assert np.max(np.abs(result.residuals)) < 1e-6  # N
+    assert result.dof == 13 and all(0 <= f["standard_error"] < 1e-6 for f in fitted.values())
+
+
+def test_eta_is_recovered_from_jump_metrics_of_the_reference_solver():
+    truth = preset_jumper("nonlinear").replace(eta=0.8)
+    ref = release_jump(truth)
+    target = JumpTarget("nonlinear", preset_jumper("nonlinear"), ref.airtime, ref.clearance)
+    result = calibrate([target], ["eta"], max_evaluations=20)
+    assert result.fitted()["eta"]["value"] == pytest.approx(0.8, abs=2e-5)
+    assert np.max(np.abs(result.residuals)) < 1e-6  # relative
+
+
+def test_design_parameters_are_fitted_per_design_and_options_once():
+    targets = paper_targets("experimental")
+    names = [p.name for p in fit_parameters(["theta_M0", "kS_hat"], targets)]
+    assert names == ["theta_M0", "kS_hat[nonlinear]", "kS_hat[linear]"]
+    with pytest.raises(InvalidParameterError, match="--fit"):
+        fit_parameters(["gamma"], targets)
+
+
+def test_paper_table_fit_command_reports_both_rows(capsys):
+    assert main(["calibrate", "--target", "analytical", "--fit", "main_fold_coefficient", "--max-evaluations", "2",
+                 "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    f = payload["fitted"]["main_fold_coefficient"]
+    assert f["start"] == 32.0 and f["value"] < 32.0  # the printed A_M = 32 jumps far too high
+    assert [r["prototype"] for r in payload["paper_tables"]] == ["nonlinear", "linear"]
+    for row in payload["paper_tables"]:
+        assert row["analytical"]["airtime_s"] in (0.495, 0.484) and math.isfinite(row["experimental"]["airtime_z"])
+    assert payload["residuals"]["weighting"] == "(model - data) / data"
+
+
+@pytest.mark.parametrize("content, argv, words", [
+    (None, ["--fit", "kS_hat"], "does not exist"),
+    ("u_mm,F_N\n10,abc\n", ["--fit", "kS_hat"], "not a number"),
+    ("height,force\n1,2\n", ["--fit", "kS_hat"], "needs the columns"),
+    ("u_mm,F_N\n10,1.0\n", ["--fit", "eta"], "eta only changes jumps"),
+    ("u_mm,F_N\n10,1.0\n", ["--fit", "gamma"], "--fit"),
+    ("u_mm,F_N\n500,1.0\n", ["--fit", "kS_hat"], "reachable range"),
+])
+def test_calibrate_csv_bad_input(tmp_path, capsys, content, argv, words):
+    path = tmp_path / "data.csv"
+    if content is not None:
+        path.write_text(content)
+    out = tmp_path / "result.json"
+    assert main(["calibrate", "--csv", str(path), *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and words in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_paper_targets_refuse_design_flags(capsys):
+    assert main(["calibrate", "--target", "analytical", "--alpha-deg", "40"]) == 2
+    assert "no design flags with --target" in capsys.readouterr().err

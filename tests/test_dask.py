@@ -1,0 +1,74 @@
+"""Studies on a real dask.distributed cluster equal the serial run exactly (tmpjump.distributed).
+
+The cluster is a LocalCluster of two worker processes talking over loopback TCP, the way
+``--scheduler ADDRESS`` reaches a remote one.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tmpjump.cli import main
+from tmpjump.distributed import chunked, evaluate
+from tmpjump.errors import InvalidParameterError, TMPJumpError
+from tmpjump.presets import preset_jumper
+from tmpjump.sweep import StudyBase, random_points, study_bounds
+
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, silence_logs=40) as lc:
+        yield lc
+
+
+@pytest.fixture(scope="module")
+def jumpers():
+    base = StudyBase.from_jumper(preset_jumper("parametric-base"), ("folding_ratio", 0.75))
+    return [base.jumper(p) for p in random_points(study_bounds(), 6, seed=11)]
+
+
+def _same(a, b) -> None:
+    for name in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    for which in ("tmp", "linear"):
+        for name in ("airtime", "clearance", "t_liftoff", "t_landing", "steps"):
+            np.testing.assert_array_equal(getattr(getattr(a, which), name), getattr(getattr(b, which), name))
+    assert a.error == b.error
+
+
+def test_a_cluster_run_equals_the_serial_run_exactly(cluster, jumpers):
+    serial = evaluate(jumpers, chunk_size=2, serial=True)
+    seen = []
+    remote = evaluate(jumpers, chunk_size=2, scheduler=cluster.scheduler_address, progress=seen.append)
+    _same(serial, remote)
+    assert sorted(seen) == [2, 2, 2]  # three tasks
+    assert np.all(np.isfinite(serial.tmp.airtime))
+    # and both workers took part
+    with distributed.Client(cluster.scheduler_address) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+
+
+def test_sweep_command_on_the_cluster_equals_the_serial_command(cluster, capsys):
+    argv = ["sweep", "--param", "alpha", "--values", "40:70:10", "--chunk-size", "2", "--no-progress", "--json"]
+    assert main(argv + ["--serial"]) == 0
+    serial = json.loads(capsys.readouterr().out)["rows"]
+    assert main(argv + ["--scheduler", cluster.scheduler_address]) == 0
+    remote = json.loads(capsys.readouterr().out)["rows"]
+    assert remote == serial
+
+
+def test_chunks_and_bad_execution_settings(monkeypatch):
+    assert chunked(list(range(5)), 2) == [[0, 1], [2, 3], [4]]
+    with pytest.raises(InvalidParameterError):
+        chunked([1], 0)
+    with pytest.raises(InvalidParameterError, match="not both"):
+        evaluate([preset_jumper("nonlinear")], scheduler="tcp://127.0.0.1:1", workers=2)
+    monkeypatch.setattr("tmpjump.distributed.CONNECT_TIMEOUT", "1s")  # nothing listens on port 9
+    with pytest.raises(TMPJumpError, match="cannot connect"):
+        evaluate([preset_jumper("nonlinear")], scheduler="tcp://127.0.0.1:9")

@@ -1,0 +1,135 @@
+"""The appendix optimisation and the jump optimisation (tmpjump.optimize_linear, tmpjump.optimize_jump).
+
+Expected values: the objective and the force constraint recomputed with tests/oracle_model.py;
+known properties of the problems (c, l, m enter only through their sum; a force limit binds;
+airtime falls with alpha, Section 4); the reference solver at the optimum.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import oracle_model as om
+from helpers import oracle_params, relative_error
+from tmpjump.cli import main
+from tmpjump.optimize_jump import JumpProblem, ReleaseLimits, maximise
+from tmpjump.optimize_linear import Problem, nonlinear_target, optimise_reading, search
+from tmpjump.paper import LINEAR_TMP_OPTIMA
+from tmpjump.presets import preset_jumper
+from tmpjump.readings import reading
+from tmpjump.solver import release_jump
+from tmpjump.sweep import StudyBase
+
+MAIN_FOLD_8 = reading("main-fold-8")
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return Problem(nonlinear_target(MAIN_FOLD_8), 8, MAIN_FOLD_8)
+
+
+def test_objective_of_the_papers_design_equals_an_independent_evaluation(problem):
+    row = LINEAR_TMP_OPTIMA[0]
+    values = dict(alpha_deg=row.alpha_deg, c_mm=row.c_mm, d_mm=row.d_mm, l_mm=row.l_mm, m_mm=row.m_mm)
+    design = problem.design(values)
+    p = oracle_params(design)
+    u = np.linspace(0.0, 0.110, 2000)
+    F_target = om.force(oracle_params(nonlinear_design()), 0.110)
+    assert problem.target.F_target == pytest.approx(F_target, rel=1e-10)
+    expected = sum(abs(om.force(p, x) - F_target * x / 0.110) for x in u)
+    assert problem.error(design) == pytest.approx(expected, rel=1e-9)
+
+
+def nonlinear_design():
+    from tmpjump.presets import preset_design
+
+    return preset_design("nonlinear").replace(**MAIN_FOLD_8.overrides)
+
+
+def test_scaling_meets_the_force_constraint_exactly(problem):
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        values = dict(alpha_deg=rng.uniform(30, 70), c_mm=rng.uniform(20, 40), d_mm=rng.uniform(20, 40),
+                      l_mm=rng.uniform(20, 40), m_mm=rng.uniform(20, 40))
+        scaled, _ = problem.constrained(values)
+        F_end = om.force(oracle_params(problem.design(scaled)), 0.110)
+        assert F_end == pytest.approx(problem.target.F_target, rel=1e-9)
+        # only c, l, m change, by one common factor
+        ratios = [scaled[k] / values[k] for k in ("c_mm", "l_mm", "m_mm")]
+        assert ratios == pytest.approx([ratios[0]] * 3, rel=1e-12)
+        assert scaled["d_mm"] == values["d_mm"] and scaled["alpha_deg"] == values["alpha_deg"]
+
+
+def test_powell_and_nelder_mead_agree_on_the_error_and_on_c_plus_l_plus_m(problem):
+    start = problem.objective(np.full(5, 0.5))
+    found = [search(problem, method, max_evaluations=1200) for method in ("Powell", "Nelder-Mead")]
+    for r in found:
+        assert r.feasible and r.F_u_max_N == pytest.approx(problem.target.F_target, rel=1e-9)
+        assert r.error_N < start
+        assert 30 <= r.alpha_deg <= 70 and all(20 - 1e-9 <= v <= 40 + 1e-9 for v in (r.c_mm, r.d_mm, r.l_mm, r.m_mm))
+    a, b = found
+    assert a.error_N == pytest.approx(b.error_N, rel=1e-3)
+    assert a.c_mm + a.l_mm + a.m_mm == pytest.approx(b.c_mm + b.l_mm + b.m_mm, rel=1e-3)
+
+
+def test_enumerating_N_keeps_the_best_feasible_search():
+    res = optimise_reading(MAIN_FOLD_8, N_values=(7, 8), methods=("Powell",), max_evaluations=300)
+    assert {r.N for r in res.runs} == {7, 8}
+    assert res.best["Powell"].error_N == min(r.error_N for r in res.runs if r.feasible)
+    assert [row.error_N for row, _, _ in res.paper] == [205.1, 206.5]
+
+
+def test_linear_equivalent_command(capsys):
+    assert main(["optimize", "linear-equivalent", "--readings", "main-fold-8", "--max-evaluations", "150",
+                 "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    (r,) = payload["readings"]
+    assert r["reading"] == "main-fold-8" and {o["method"] for o in r["optima"]} == {"Powell", "Nelder-Mead"}
+    assert r["paper"][0]["printed_error_N"] == 205.1 and r["paper"][0]["design"]["alpha"] == pytest.approx(70 * np.pi / 180)
+    assert r["optima"][0]["design"]["N"] == 8
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--N-values", "4"], "6 <= N <= 10"),
+    (["--readings", "nonsense"], "reading"),
+    (["--points", "1"], "at least 2"),
+])
+def test_linear_equivalent_bad_input(capsys, argv, words):
+    assert main(["optimize", "linear-equivalent", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and words in err and err.count("\n") == 1
+
+
+# -- the jump ----------------------------------------------------------------------------------------
+def test_release_limits_compress_to_the_first_limit():
+    design = preset_jumper("nonlinear").design
+    free = ReleaseLimits(("compression", 110.0))
+    assert free.compression(design) == pytest.approx(0.110)
+    by_force = ReleaseLimits(("compression", 110.0), max_force=3.0)
+    u = by_force.compression(design)
+    assert u < 0.110 and om.force(oracle_params(design), u) == pytest.approx(3.0, rel=1e-9)
+    by_ratio = ReleaseLimits(("compression", 110.0), max_folding_ratio=0.6)
+    assert by_ratio.compression(design) == pytest.approx(om.u_max_from_folding_ratio(oracle_params(design), 0.6))
+
+
+def test_jump_optimum_over_alpha_sits_at_the_small_alpha_bound_and_respects_the_force_limit():
+    base = StudyBase.from_jumper(preset_jumper("parametric-base"), ("folding_ratio", 0.75))
+    problem = JumpProblem(base, {"alpha": (30.0, 70.0)}, ReleaseLimits(("folding_ratio", 0.75), max_force=5.0))
+    best = maximise(problem, popsize=6, maxiter=4, seed=2, serial=True)
+    # Section 4: airtime falls with alpha, so the search drifts to the lower bound
+    assert best.values["alpha"] < 36.0
+    assert best.metrics["F_max_N"] <= 5.0 * (1 + 1e-9)
+    ref = release_jump(best.jumper)
+    assert relative_error(best.metrics["airtime_s"], ref.airtime) < 1e-6
+
+
+def test_jump_command_bad_input(capsys):
+    assert main(["optimize", "jump", "--param", "eta", "--values", "0.5:0.9"]) == 2
+    assert "design parameter" in capsys.readouterr().err
+    assert main(["optimize", "jump", "--param", "alpha", "--values", "70:30"]) == 2
+    assert "LO < HI" in capsys.readouterr().err
+    assert main(["optimize", "jump", "--max-folding-ratio", "1.5"]) == 2
+    assert "R_F" in capsys.readouterr().err
