@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -607,11 +607,13 @@ class _Integrator:
                                         np.maximum(self.top_steps[lanes], 0.0))
 
     # -- the loop ------------------------------------------------------------------------------
-    def _compact(self) -> None:
+    def _compact(self, progress: Callable[[int], None] | None = None) -> None:
         """Record the finished lanes' step counts and drop them from the live arrays."""
         finished = self.status != RUNNING
         if not np.any(finished):
             return
+        if progress is not None:
+            progress(int(np.count_nonzero(finished)))
         self.result.steps[self.lane[finished]] = self.steps[finished]
         keep = np.flatnonzero(~finished)
         for name in ("t", "mode", "rejected", "at_kink", "steps", "status", "h", "lane"):
@@ -623,17 +625,18 @@ class _Integrator:
         if keep.size:
             self.system = _take_system(self.system, keep)
 
-    def run(self) -> BatchJumps:
-        self._compact()
+    def run(self, progress: Callable[[int], None] | None = None) -> BatchJumps:
+        """Integrate until every lane has ended; ``progress`` gets the number of lanes that end."""
+        self._compact(progress)
         while self.status.size:
             self.step()
-            self._compact()
+            self._compact(progress)
         self._resolve_kept()
         return self.result
 
 
-def release_jumps(jumpers: JumperBatch, *, linear: bool = False,
-                  options: BatchOptions = BatchOptions()) -> BatchJumps:
+def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchOptions = BatchOptions(),
+                  progress: Callable[[int], None] | None = None) -> BatchJumps:
     """The release jump of every jumper of a batch (vectorised :func:`tmpjump.solver.release_jump`).
 
     Parameters
@@ -644,6 +647,8 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False,
         Jump with the equivalent linear springs (F = k_eq u, same masses and C) instead.
     options : BatchOptions
         Tolerances and limits.
+    progress : callable, optional
+        Called with the number of jumpers that just ended (landed or failed).
 
     Returns
     -------
@@ -651,7 +656,7 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False,
         Airtime, clearance, lift-off and landing times per jumper; the reason where one failed.
     """
     law = LinearForceLaw(jumpers.k_eq) if linear else BatchTMPForceLaw(jumpers.design)
-    return _Integrator(JumperSystem(jumpers, law), options).run()
+    return _Integrator(JumperSystem(jumpers, law), options).run(progress)
 
 
 # -- designs in, metrics out ----------------------------------------------------------------------
@@ -732,7 +737,7 @@ METRIC_KEYS: tuple[str, ...] = (
 
 
 def evaluate_jumpers(jumpers: Sequence[Jumper], options: BatchOptions = BatchOptions(),
-                     *, linear: bool = True) -> BatchEvaluation:
+                     *, linear: bool = True, progress: Callable[[float], None] | None = None) -> BatchEvaluation:
     """TMP and equivalent-linear release jumps of validated jumpers, in one batch per option set.
 
     Parameters
@@ -743,8 +748,12 @@ def evaluate_jumpers(jumpers: Sequence[Jumper], options: BatchOptions = BatchOpt
         Integrator settings.
     linear : bool
         Also jump with the equivalent linear springs (else their columns stay NaN).
+    progress : callable, optional
+        Called with the (fractional) number of designs done as their jumps end.
     """
     n = len(jumpers)
+    share = 0.5 if linear else 1.0  # a design is done when its TMP and its linear jump are
+    tick = None if progress is None else (lambda k: progress(share * k))
     if n == 0:
         raise InvalidParameterError("jumpers", "an empty list", "at least one jumper")
     nan = np.full(n, np.nan)
@@ -754,9 +763,9 @@ def evaluate_jumpers(jumpers: Sequence[Jumper], options: BatchOptions = BatchOpt
         batch = JumperBatch.from_jumpers([jumpers[i] for i in idx])
         for name in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max"):
             getattr(out, name)[idx] = getattr(batch, name)
-        runs = [(out.tmp, release_jumps(batch, options=options))]
+        runs = [(out.tmp, release_jumps(batch, options=options, progress=tick))]
         if linear:
-            runs.append((out.linear, release_jumps(batch, linear=True, options=options)))
+            runs.append((out.linear, release_jumps(batch, linear=True, options=options, progress=tick)))
         for target, got in runs:
             for name in ("airtime", "clearance", "t_liftoff", "t_landing", "steps"):
                 getattr(target, name)[idx] = getattr(got, name)

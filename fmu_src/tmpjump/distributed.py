@@ -43,9 +43,10 @@ def chunked(items: Sequence[T], chunk_size: int) -> list[list[T]]:
     return [list(items[i:i + chunk_size]) for i in range(0, len(items), chunk_size)]
 
 
-def evaluate_chunk(jumpers: list[Jumper], options: BatchOptions, linear: bool = True) -> BatchEvaluation:
+def evaluate_chunk(jumpers: list[Jumper], options: BatchOptions, linear: bool = True,
+                   progress: Callable[[float], None] | None = None) -> BatchEvaluation:
     """One chunk on the batch engine (the task a dask worker runs)."""
-    return evaluate_jumpers(jumpers, options, linear=linear)
+    return evaluate_jumpers(jumpers, options, linear=linear, progress=progress)
 
 
 def default_workers() -> int:
@@ -131,7 +132,7 @@ def evaluate(
     serial : bool
         Run every chunk in this process (no dask).
     progress : callable, optional
-        Called with the number of designs of each finished chunk.
+        Called with the number of designs done: per chunk on dask, as their jumps end in this process.
     linear : bool
         Also jump with the equivalent linear springs (else their columns stay NaN).
 
@@ -148,10 +149,8 @@ def evaluate(
     use_dask = scheduler is not None or workers is not None or (not serial and len(chunks) > 1)
     if serial or not use_dask:
         parts = []
-        for chunk in chunks:
-            parts.append(evaluate_chunk(chunk, options, linear))
-            if progress is not None:
-                progress(len(chunk))
+        for chunk in chunks:  # in this process the bar moves as designs land
+            parts.append(evaluate_chunk(chunk, options, linear, progress))
         return BatchEvaluation.concatenate(parts)
     if scheduler is not None:
         with remote_client(scheduler) as client:
