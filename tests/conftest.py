@@ -1,4 +1,9 @@
-"""Shared fixtures: the FMUs are built once per test session into a temporary directory."""
+"""Shared fixtures: the FMUs are built once per test session into a temporary directory.
+
+The session also ends around a known pythonfmu bug (see tmpjump.process_exit): once a pythonfmu
+FMU ran in this process, pytest exits with its own status right after it has reported, without
+the exit handlers that can abort a finished process.
+"""
 
 from __future__ import annotations
 
@@ -40,3 +45,18 @@ def native_jump_references() -> dict:
     from tmpjump.solver import release_jump
 
     return {name: release_jump(preset_jumper(name)) for name in ("nonlinear", "linear")}
+
+
+_session_status: dict[str, int] = {}
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    _session_status["value"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config: pytest.Config) -> None:
+    from tmpjump.process_exit import exit_now, pythonfmu_was_loaded
+
+    if pythonfmu_was_loaded() and "value" in _session_status:
+        exit_now(_session_status["value"])

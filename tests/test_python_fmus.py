@@ -278,6 +278,11 @@ def test_fmu_runs_from_its_own_copy_of_tmpjump(python_fmus: dict[str, Path], tmp
                          output=["jumps", "t_liftoff"])
         print(sys.modules["tmpjump"].__file__)
         print(int(r["jumps"][-1]), float(r["t_liftoff"][-1]))
+        # End like the tmpjump console script does after running a pythonfmu FMU: without the exit
+        # handlers, whose pythonfmu part can abort a finished process (tmpjump.process_exit).
+        import os
+        sys.stdout.flush()
+        os._exit(0)
     """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
                           cwd=tmp_path)

@@ -58,5 +58,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     return int(status or 0)
 
 
+def entry_point() -> None:
+    """The console script: run :func:`main` and exit with its status.
+
+    If a pythonfmu FMU ran in this process, exit without the exit handlers, whose pythonfmu part
+    can abort a finished process (see :mod:`tmpjump.process_exit`).
+    """
+    from .process_exit import exit_now, pythonfmu_was_loaded
+
+    status = main()
+    if pythonfmu_was_loaded():
+        exit_now(status)
+    raise SystemExit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    entry_point()
