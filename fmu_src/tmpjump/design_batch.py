@@ -20,7 +20,7 @@ from functools import cached_property
 from typing import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from .damping import damping_coefficient
 from .design import Jumper, TMPDesign
@@ -195,10 +195,3 @@ def group_by_options(jumpers: Sequence[Jumper]) -> dict[tuple[str, str], IndexAr
         groups.setdefault((j.design.crease_law, j.liftoff), []).append(i)
     return {key: np.asarray(idx, dtype=np.intp) for key, idx in groups.items()}
 
-
-def as_lane_array(values: ArrayLike, n: int, name: str) -> FloatArray:
-    """``values`` broadcast to n lanes as a float array (for per-design settings)."""
-    try:
-        return np.broadcast_to(np.asarray(values, dtype=float), (n,)).copy()
-    except ValueError as exc:
-        raise InvalidParameterError(name, np.shape(values), f"a scalar or {n} values") from exc

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -342,7 +342,3 @@ def one_at_a_time_rows(
                                    r.error))
     return out
 
-
-def with_release(base: StudyBase, release: tuple[str, float]) -> StudyBase:
-    """``base`` with another release (``("folding_ratio", R)`` or ``("compression", mm)``)."""
-    return replace(base, release=release)

@@ -43,6 +43,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_design_arguments(p)
     p.set_defaults(preset="parametric-base")
+    for action in p._actions:  # the shared flag's help names the other commands' default
+        if action.dest == "preset":
+            action.help = ("start from a preset of the paper (default for sweeps: parametric-base, the "
+                           "Section 4 base design at R_F = 0.75); other flags override it")
     study = p.add_argument_group("study")
     study.add_argument("--param", action="append", default=[], metavar="NAME",
                        help="a parameter to vary (repeat for a grid); pairs with the next --values")
