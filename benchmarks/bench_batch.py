@@ -98,6 +98,28 @@ def worst(a: np.ndarray, b: np.ndarray, columns) -> float:
     return float(np.max(rel[both])) if np.any(both) else math.nan
 
 
+def _burn(n: int) -> int:
+    total = 0
+    for i in range(n):
+        total += i * i
+    return total
+
+
+def machine_parallelism(n: int = 10_000_000) -> float:
+    """Speed-up of two CPU-bound Python processes over one (what any 2-worker run can reach here)."""
+    import multiprocessing
+
+    t0 = time.perf_counter()
+    _burn(n)
+    one = time.perf_counter() - t0
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        pool.map(_burn, [1000, 1000])  # start both processes first
+        t0 = time.perf_counter()
+        pool.map(_burn, [n, n])
+        two = time.perf_counter() - t0
+    return 2 * one / two
+
+
 def dask_speedup(jumpers, options: BatchOptions) -> dict:
     from distributed import LocalCluster
 
@@ -110,7 +132,11 @@ def dask_speedup(jumpers, options: BatchOptions) -> dict:
             t0 = time.perf_counter()
             evaluate(jumpers, options, chunk_size=chunk, scheduler=cluster.scheduler_address)
             out[workers] = time.perf_counter() - t0
-    return {"chunk_size": chunk, "seconds": out, "speedup_1_to_2": out[1] / out[2]}
+    t0 = time.perf_counter()
+    evaluate(jumpers, options, chunk_size=chunk, serial=True)
+    serial = time.perf_counter() - t0
+    return {"chunk_size": chunk, "seconds": out, "serial_seconds": serial, "speedup_1_to_2": out[1] / out[2],
+            "machine_parallelism": machine_parallelism()}
 
 
 def main() -> None:
@@ -160,8 +186,9 @@ def main() -> None:
         print(f"C engine {c_note}")
     if "dask" in result:
         d = result["dask"]
-        print(f"dask, {len(jumpers)} designs in chunks of {d['chunk_size']}: 1 worker {d['seconds'][1]:.2f} s, "
-              f"2 workers {d['seconds'][2]:.2f} s, speed-up {d['speedup_1_to_2']:.2f}x")
+        print(f"dask, {len(jumpers)} designs in chunks of {d['chunk_size']}: in this process {d['serial_seconds']:.2f} s, "
+              f"1 worker {d['seconds'][1]:.2f} s, 2 workers {d['seconds'][2]:.2f} s, speed-up {d['speedup_1_to_2']:.2f}x "
+              f"(two CPU-bound processes on this machine: {d['machine_parallelism']:.2f}x one)")
 
 
 if __name__ == "__main__":
