@@ -45,6 +45,24 @@ class Instance:
         values = self.fmu.getFloat64(vrs) if self.fmi3 else self.fmu.getReal(vrs)
         return np.array(values, dtype=float)
 
+    def get_any(self, names: Sequence[str]) -> np.ndarray:
+        """Values of variables of any scalar type (Real, Integer, Boolean) as floats."""
+        out = np.empty(len(names))
+        for k, name in enumerate(names):
+            var = self.info.variables.get(name)
+            if var is None:
+                raise HarnessError(f"{self.info.label} has no variable {name!r}")
+            vr = [var.valueReference]
+            if var.type in ("Real", "Float64"):
+                out[k] = self.get([name])[0]
+            elif var.type == "Boolean":
+                out[k] = float(bool(self.fmu.getBoolean(vr)[0]))
+            elif self.fmi3:
+                out[k] = float(self.fmu.getInt32(vr)[0]) if var.type == "Int32" else float(self.fmu.getInt64(vr)[0])
+            else:
+                out[k] = float(self.fmu.getInteger(vr)[0])
+        return out
+
     def set(self, names: Sequence[str], values: Sequence[float]) -> None:
         vrs = self.refs(names)
         if self.fmi3:
@@ -77,6 +95,27 @@ class Instance:
             self.fmu.getDerivatives(dx.ctypes.data_as(_double_p()), self.n_states)
         return dx
 
+    def set_time(self, t: float) -> None:
+        self._need_me()
+        self.fmu.setTime(float(t))
+
+    @property
+    def n_event_indicators(self) -> int:
+        return int(self.info.description.numberOfEventIndicators or 0)
+
+    def event_indicators(self) -> np.ndarray:
+        self._need_me()
+        z = np.zeros(max(self.n_event_indicators, 1))
+        if self.n_event_indicators:
+            self.fmu.getEventIndicators(z.ctypes.data_as(_double_p()), self.n_event_indicators)
+        return z[: self.n_event_indicators]
+
+    def event_update(self) -> None:
+        """Enter event mode, iterate the discrete states to a fixed point, return to continuous time."""
+        self._need_me()
+        self.fmu.enterEventMode()
+        _finish_initialization_me(self.fmu, self.fmi3)
+
     def directional_derivative(self, unknown_refs: Sequence[int], known_refs: Sequence[int],
                                seed: Sequence[float]) -> np.ndarray:
         """d(unknowns) for a change ``seed`` of the knowns (one column of a Jacobian for a unit seed)."""
@@ -97,7 +136,7 @@ def _double_p() -> Any:
 
 
 def _finish_initialization_me(fmu: Any, fmi3: bool) -> None:
-    """After exitInitializationMode (event mode): iterate the discrete states, enter continuous time."""
+    """In event mode: iterate the discrete states to a fixed point, enter continuous-time mode."""
     for _ in range(100):
         if fmi3:
             need_update = fmu.updateDiscreteStates()[0]
@@ -106,7 +145,7 @@ def _finish_initialization_me(fmu: Any, fmi3: bool) -> None:
         if not need_update:
             break
     else:
-        raise HarnessError("the FMU's event iteration at initialisation did not converge in 100 rounds")
+        raise HarnessError("the FMU's event iteration did not converge in 100 rounds")
     fmu.enterContinuousTimeMode()
 
 

@@ -13,6 +13,7 @@ import re
 import shutil
 import subprocess
 from dataclasses import dataclass
+from xml.etree import ElementTree
 
 from fmpy.validation import validate_fmu
 
@@ -211,10 +212,14 @@ def directional_derivative_check(info: FMUInfo) -> list[Check]:
     """Native ME FMUs must declare providesDirectionalDerivative(s) (ARCHITECTURE.md)."""
     if "ME" not in info.interfaces:
         return []
-    me = info.description.modelExchange
-    provides = bool(getattr(me, "providesDirectionalDerivative", False) or
-                    getattr(me, "providesDirectionalDerivatives", False))
-    return [at_most(info.label, GROUP, "ME provides directional derivatives (0 = yes)", 0 if provides else 1, 0)]
+    # Read the XML itself: fmpy 0.3 maps only the FMI 2 spelling (providesDirectionalDerivative);
+    # FMI 3 spells it providesDirectionalDerivatives.
+    root = ElementTree.parse(info.unzipdir / "modelDescription.xml").getroot()
+    me = root.find("ModelExchange")
+    attribute = "providesDirectionalDerivatives" if info.fmi_major >= 3 else "providesDirectionalDerivative"
+    provides = me is not None and me.get(attribute, "false") == "true"
+    return [at_most(info.label, GROUP, "ME provides directional derivatives (0 = yes)", 0 if provides else 1, 0,
+                    detail=f"{attribute}=\"{'true' if provides else 'false'}\"")]
 
 
 def static_checks(info: FMUInfo) -> list[Check]:
