@@ -226,6 +226,21 @@ def test_c_release_jump_of_the_equivalent_linear_jumper(native_physics_library) 
     assert out[R_N] == pytest.approx(1.0, rel=1e-14)
 
 
+@pytest.mark.parametrize("option", [{"main_fold_coefficient": 8.0}, {"crease_law": "tangent"}])
+def test_c_release_jump_when_the_landing_starts_the_next_flight_at_once(native_physics_library, option) -> None:
+    """With these options the bellow still pulls at landing, so a new flight starts at the landing
+    instant; the release jump must report the completed first flight (a regression: it reported the
+    new flight's clearance, 1e-12 m, and its lift-off time)."""
+    jumper = preset_jumper("nonlinear", design=preset_jumper("nonlinear").design.replace(**option))
+    for linear in (False, True):
+        ref = release_jump(jumper, linear=linear)
+        status, out, msg = c_release_jump(native_physics_library, jumper, linear=linear)
+        assert status == 0, msg
+        for index, expected in ((AIRTIME, ref.airtime), (CLEARANCE, ref.clearance),
+                                (T_LIFTOFF, ref.t_liftoff), (T_LANDING, ref.t_landing)):
+            assert out[index] == pytest.approx(expected, rel=1e-6), (option, linear, index)
+
+
 def test_c_integrator_converges_as_the_tolerance_tightens(native_physics_library, native_jump_references) -> None:
     ref = native_jump_references["nonlinear"]
     errors = []

@@ -487,6 +487,7 @@ void tmp_jumper_discrete_init(tmp_jumper_discrete *d) {
     d->t_landing = 0.0;
     d->airtime = 0.0;
     d->clearance = 0.0;
+    d->landed_clearance = 0.0;
 }
 
 /* Start a flight at time t: m1 leaves the ground at rest, put just above it. */
@@ -530,6 +531,7 @@ int tmp_jumper_event_update(const tmp_jumper *j, double t, double x[4], tmp_jump
             d->landings += 1;
             d->t_landing = t;
             d->airtime = t - d->t_liftoff;
+            d->landed_clearance = d->clearance;
             *events |= TMP_EVENT_LANDING;
             *states_changed = 1;
         } else {

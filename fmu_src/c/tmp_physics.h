@@ -145,6 +145,8 @@ typedef struct tmp_jumper_discrete {
     double t_landing;     /* time of the last landing, s (0 before any) */
     double airtime;       /* airtime of the last completed flight, s (0 before any) */
     double clearance;     /* highest apex of y1 in the current or last flight, m */
+    double landed_clearance; /* highest apex of y1 in the last completed flight, m (0 before any);
+                              * kept apart because a landing may start the next flight at once */
 } tmp_jumper_discrete;
 
 /* What an event update did (for logging). */

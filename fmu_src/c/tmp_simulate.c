@@ -140,10 +140,12 @@ int tmp_jumper_release_jump(const tmp_jumper *j, const tmp_ode_options *options,
     r->H0 = j->H0;
     r->steps = (double)sim.ode.n_steps;
     r->rhs_evaluations = (double)sim.ode.n_rhs;
-    r->t_liftoff = sim.disc.t_liftoff;
+    /* The completed first flight: a landing may already have started the next flight, which
+     * moves t_liftoff and restarts the clearance of the current flight. */
     r->t_landing = sim.disc.t_landing;
     r->airtime = sim.disc.airtime;
-    r->clearance = sim.disc.clearance;
+    r->t_liftoff = sim.disc.landings > 0 ? sim.disc.t_landing - sim.disc.airtime : sim.disc.t_liftoff;
+    r->clearance = sim.disc.landings > 0 ? sim.disc.landed_clearance : sim.disc.clearance;
     r->t_stop = out.t_stop;
     r->u_stop = out.u_stop;
     r->which_limit = out.which_limit;
