@@ -20,7 +20,7 @@ from .kinematics import compression_for_folding_ratio
 from .presets import preset_design
 from .readings import READINGS, Reading
 from .solver import JumpResult, release_jump
-from .trends import STUDY_VALUES, StudyRow, classify, one_at_a_time
+from .trends import STUDY_VALUES, StudyRow, classify
 
 REPRODUCED_WITHIN = 0.01
 """A paper number counts as reproduced when the model is within this relative difference."""
@@ -140,9 +140,12 @@ def paper_comparison(reading: Reading, *, trends: bool = True,
 
 
 def trend_study(reading: Reading, values: dict[str, Sequence[float]] | None = None) -> dict[str, list[StudyRow]]:
-    """The one-at-a-time study of N, d and alpha (Section 4) for a reading."""
+    """The one-at-a-time study of N, d and alpha (Section 4) for a reading, on the batch engine
+    (which agrees with the reference solver to about 1e-8, tests/test_batch.py)."""
+    from .sweep import one_at_a_time_rows
+
     values = values or STUDY_VALUES
-    return {param: one_at_a_time(param, vals, reading) for param, vals in values.items()}
+    return {param: one_at_a_time_rows(param, vals, reading, serial=True) for param, vals in values.items()}
 
 
 # The paper's statements about the study, as (parameter, metric, expected classification).

@@ -328,7 +328,7 @@ def one_at_a_time_rows(
     Returns
     -------
     list of tmpjump.trends.StudyRow
-        Same fields as :func:`tmpjump.trends.one_at_a_time`: NaN and ``error`` where a design failed.
+        Rows of :class:`tmpjump.trends.StudyRow`: NaN and ``error`` where a design failed.
     """
     p = parameter(parameter_name)
     design = preset_design("parametric-base").replace(**reading.overrides)

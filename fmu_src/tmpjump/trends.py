@@ -1,8 +1,9 @@
-"""The paper's one-at-a-time parametric study (Section 4) on the reference solver, and its trends.
+"""The paper's one-at-a-time parametric study (Section 4): its rows and the trends they show.
 
 For each value of one parameter of the ``parametric-base`` design, at R_F = 0.75: the TMP
-jump, the equivalent linear jump, their ratios, and R_n. A design that fails (a fold limit,
-no lift-off) is a row with its reason. Trends are classified from the computed values.
+jump, the equivalent linear jump, their ratios, and R_n (computed by
+:func:`tmpjump.sweep.one_at_a_time_rows`). A design that fails (a fold limit, no lift-off) is a
+row with its reason. Trends are classified from the computed values.
 """
 
 from __future__ import annotations
@@ -12,10 +13,6 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import TMPJumpError
-from .presets import preset_design, preset_jumper
-from .readings import Reading
-from .solver import SolverOptions, release_jump
 
 STUDY_VALUES: dict[str, tuple[float, ...]] = {
     "N": (6, 7, 8, 9, 10),
@@ -49,24 +46,6 @@ class StudyRow:
     @property
     def clearance_ratio(self) -> float:
         return self.clearance / self.clearance_linear
-
-
-def one_at_a_time(parameter: str, values: Sequence[float], reading: Reading,
-                  options: SolverOptions = SolverOptions(rtol=1e-9, atol=1e-11)) -> list[StudyRow]:
-    """Jump metrics of the parametric-base design with ``parameter`` (user units) set to each value."""
-    rows = []
-    for value in values:
-        try:
-            design = preset_design("parametric-base", **{parameter: value}).replace(**reading.overrides)
-            jumper = preset_jumper("parametric-base", design=design)
-            tmp = release_jump(jumper, options=options)
-            lin = release_jump(jumper, linear=True, options=options)
-            rows.append(StudyRow(parameter, float(value), tmp.airtime, tmp.clearance, lin.airtime,
-                                 lin.clearance, tmp.R_n, tmp.F_max))
-        except TMPJumpError as exc:
-            nan = float("nan")
-            rows.append(StudyRow(parameter, float(value), nan, nan, nan, nan, nan, nan, str(exc)))
-    return rows
 
 
 def classify(series: Sequence[float], flat_tolerance: float = FLAT_TOLERANCE) -> str:
