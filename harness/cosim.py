@@ -28,8 +28,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -300,22 +303,45 @@ def _libcosim_worker(spec: LibcosimSpec) -> np.ndarray:
     return np.array(rows).T
 
 
+LIBCOSIM_TIMEOUT = 900.0  # s
+
+
 def run_libcosim(spec: LibcosimSpec) -> np.ndarray:
-    """Run ``spec`` in libcosimpy in a child process (a libcosim abort cannot take the harness down).
+    """Run ``spec`` in libcosimpy in a fresh Python process (a libcosim abort cannot take the harness
+    down, and the child imports nothing that an FMU loaded into this process put on sys.path).
 
     Raises
     ------
     HarnessError
         With libcosim's reason, or the child's, if the co-simulation did not complete.
     """
-    ctx = multiprocessing.get_context("spawn")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with tempfile.TemporaryDirectory(prefix="harness_libcosim_") as tmp:
+        spec_file, result_file = Path(tmp) / "spec.pickle", Path(tmp) / "result.pickle"
+        spec_file.write_bytes(pickle.dumps(spec))
+        code = "import sys; from harness.cosim import _worker_main; _worker_main(sys.argv[1], sys.argv[2])"
+        try:
+            done = subprocess.run([sys.executable, "-c", code, str(spec_file), str(result_file)],
+                                  capture_output=True, timeout=LIBCOSIM_TIMEOUT, env=env)
+        except subprocess.TimeoutExpired as exc:
+            raise HarnessError(f"libcosim did not finish within {LIBCOSIM_TIMEOUT:.0f} s") from exc
+        if done.returncode != 0 or not result_file.is_file():
+            tail = " | ".join(done.stderr.decode(errors="replace").strip().splitlines()[-3:])
+            raise HarnessError(f"libcosim's process ended with status {done.returncode}: {tail}")
+        status, payload = pickle.loads(result_file.read_bytes())
+    if status != "ok":
+        raise HarnessError(payload)
+    return payload
+
+
+def _worker_main(spec_file: str, result_file: str) -> None:
+    """Entry point of the child process: a pickled LibcosimSpec in, (status, result) out."""
+    spec = pickle.loads(Path(spec_file).read_bytes())
     try:
-        with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-            return pool.submit(_libcosim_worker, spec).result()
-    except HarnessError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - libcosim failing (or aborting its process) is a finding
-        raise HarnessError(f"libcosim: {type(exc).__name__}: {exc}") from exc
+        result: tuple[str, Any] = ("ok", _libcosim_worker(spec))
+    except Exception as exc:  # noqa: BLE001 - reported to the parent, which makes it a failed row
+        result = ("error", f"{type(exc).__name__}: {exc}")
+    Path(result_file).write_bytes(pickle.dumps(result))
 
 
 LOWER_RECORDS = ("y", "t_landing", "airtime", "clearance", "liftoffs")

@@ -31,13 +31,22 @@ class Instance:
         self.derivative_refs = [d.variable.valueReference for d in md.derivatives] if interface == "ME" else []
         self.state_names = [d.variable.derivative.name for d in md.derivatives] if interface == "ME" else []
         self.n_states = len(self.state_refs)
+        # Buffers reused by the hot calls of an integrator (set states, get derivatives).
+        self._x = np.zeros(max(self.n_states, 1))
+        self._dx = np.zeros(max(self.n_states, 1))
+        self._x_ptr = self._x.ctypes.data_as(_double_p())
+        self._dx_ptr = self._dx.ctypes.data_as(_double_p())
+        self._refs: dict[tuple[str, ...], list[int]] = {}
 
     # -- values ------------------------------------------------------------------------------
     def refs(self, names: Sequence[str]) -> list[int]:
-        try:
-            return [self.info.variables[n].valueReference for n in names]
-        except KeyError as exc:
-            raise HarnessError(f"{self.info.label} has no variable {exc.args[0]!r}") from exc
+        key = tuple(names)
+        if key not in self._refs:
+            try:
+                self._refs[key] = [self.info.variables[n].valueReference for n in names]
+            except KeyError as exc:
+                raise HarnessError(f"{self.info.label} has no variable {exc.args[0]!r}") from exc
+        return self._refs[key]
 
     def get(self, names: Sequence[str]) -> np.ndarray:
         """Real (Float64) values of the named variables."""
@@ -83,17 +92,16 @@ class Instance:
 
     def set_states(self, x: Sequence[float]) -> None:
         self._need_me()
-        arr = np.ascontiguousarray(x, dtype=float)
-        self.fmu.setContinuousStates(arr.ctypes.data_as(_double_p()), self.n_states)
+        self._x[: self.n_states] = x
+        self.fmu.setContinuousStates(self._x_ptr, self.n_states)
 
     def derivatives(self) -> np.ndarray:
         self._need_me()
-        dx = np.zeros(self.n_states)
         if self.fmi3:
-            self.fmu.getContinuousStateDerivatives(dx.ctypes.data_as(_double_p()), self.n_states)
+            self.fmu.getContinuousStateDerivatives(self._dx_ptr, self.n_states)
         else:
-            self.fmu.getDerivatives(dx.ctypes.data_as(_double_p()), self.n_states)
-        return dx
+            self.fmu.getDerivatives(self._dx_ptr, self.n_states)
+        return self._dx[: self.n_states].copy()
 
     def set_time(self, t: float) -> None:
         self._need_me()

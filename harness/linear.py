@@ -41,7 +41,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from fmpy import simulate_fmu
@@ -84,9 +84,9 @@ CS_STEP = 5e-3  # s, communication step of the CS excitation runs (ZOH; accounte
 ME_OUTPUT_INTERVAL = 1e-3  # s, also the spacing of the ME input table
 
 FREQUENCY_RATIOS: tuple[float, ...] = (0.5, 0.8, 0.95, 1.0, 1.05, 1.25, 2.0)
-QUICK_FREQUENCY_RATIOS: tuple[float, ...] = (0.8, 1.0, 1.25)
+QUICK_FREQUENCY_RATIOS: tuple[float, ...] = (1.0,)
 SWEEP_RESPONSE_AMPLITUDES: tuple[float, ...] = (1e-6, 1e-5, 1e-4, 3e-4, 1e-3, 2e-3)  # m, ground, at resonance
-QUICK_SWEEP_RESPONSE_AMPLITUDES: tuple[float, ...] = (1e-5, 3e-4, 2e-3)
+QUICK_SWEEP_RESPONSE_AMPLITUDES: tuple[float, ...] = (1e-5, 2e-3)
 
 OUTPUTS: tuple[str, ...] = ("y2", "u")
 
@@ -325,8 +325,7 @@ def run_fmu(info: FMUInfo, interface: str, scn: Scenario, exc: Excitation | None
             record_events=False)
         rows = np.vstack([result["time"]] + [result[n] for n in names]).astype(float)
     else:
-        def F_ext(t: float) -> float:
-            return scn.F_nominal + (float(exc(np.array([t - scn.lead_time]))[0]) if exc is not None else 0.0)
+        F_ext = _scalar_input(scn, exc)
         rows = simulate_me(info, dict(scn.start_values), F_ext, t_end, ME_OUTPUT_INTERVAL, names,
                            breakpoints=(scn.lead_time,))
     t, airborne = rows[0], rows[-1].astype(bool)
@@ -337,6 +336,17 @@ def run_fmu(info: FMUInfo, interface: str, scn: Scenario, exc: Excitation | None
         raise HarnessError("the jumper was not airborne throughout the flight test "
                            f"(on the ground at t = {t[after][np.argmin(airborne[after])]:.4g} s)")
     return rows[:-1]
+
+
+def _scalar_input(scn: Scenario, exc: Excitation | None) -> Callable[[float], float]:
+    """F_ext(t) as a plain scalar function (the ME integrator calls it in every evaluation)."""
+    F0, t0 = scn.F_nominal, scn.lead_time
+    if exc is None:
+        return lambda t: F0
+    a, w = exc.amplitude, exc.omega
+    if exc.kind == "step":
+        return lambda t: F0 + (a if t >= t0 else 0.0)
+    return lambda t: F0 + (a * math.sin(w * (t - t0)) if t >= t0 else 0.0)
 
 
 def _hold_response(interface: str, omega: float) -> complex:
@@ -495,20 +505,20 @@ def small_signal(info: FMUInfo, interface: str, mode: str, ratios: tuple[float, 
                                 sine_time, nominal)
         out.sines.append(resp)
         checks += response_checks(info, resp)
-    if mode == "ground":
+    if mode == "ground" and sweep:
         w = scn.omega_n
+        done = {r.excitation: r for r in out.sines}
         for target in sweep:
-            out.sweep.append(measure_response(
-                info, interface, scn, Excitation("sine", response_amplitude_force(scn, w, target), w),
-                sine_time, nominal))
+            exc = Excitation("sine", response_amplitude_force(scn, w, target), w)
+            out.sweep.append(done[exc] if exc in done else measure_response(info, interface, scn, exc, sine_time, nominal))
     checks += drift_check(info, interface, scn, nominal)
     return checks, out
 
 
 def validate_linear(info: FMUInfo, quick: bool = False) -> tuple[list[Check], dict[str, Any]]:
-    """Every linear-model check of a TMPJumper FMU; the data behind the figures."""
+    """Every linear-model check of an FMU; the data behind the figures (TMPJumper)."""
     if info.model != "TMPJumper":
-        return [], {}
+        return spring_damper_linear_checks(info), {}
     ratios = QUICK_FREQUENCY_RATIOS if quick else FREQUENCY_RATIOS
     sweep = QUICK_SWEEP_RESPONSE_AMPLITUDES if quick else SWEEP_RESPONSE_AMPLITUDES
     checks: list[Check] = []
@@ -520,7 +530,54 @@ def validate_linear(info: FMUInfo, quick: bool = False) -> tuple[list[Check], di
             checks += matrix_checks(info, cmp)
     for interface in info.interfaces:
         for mode in MODES:
-            c, s = small_signal(info, interface, mode, ratios, sweep)
+            # The amplitude sweep (a figure, no checks) on the first interface only (ME if there is one).
+            c, s = small_signal(info, interface, mode, ratios, sweep if interface == info.interfaces[0] else ())
             checks += c
             data["small_signal"].append(s)
     return checks, data
+
+
+# -- TMPSpringDamper: the force element's own linearisation ---------------------------------------
+SPRING_POINTS = 21  # compressions over the reachable range (the reference module's grid margin)
+
+
+def spring_damper_linear_checks(info: FMUInfo) -> list[Check]:
+    """dF/du and dF/du_dot of TMPSpringDamper from its directional derivatives (every interface
+    that declares them) against the analytic tangent stiffness and C of the Python model."""
+    from tmpjump.force import tangent_stiffness
+
+    from .reference import FORCE_GRID_MARGIN
+
+    jumper = preset_jumper("nonlinear")
+    lo, hi = jumper.design.full_stretch_compression, jumper.design.full_fold_compression
+    margin = FORCE_GRID_MARGIN * (hi - lo)
+    u = np.linspace(lo + margin, hi - margin, SPRING_POINTS)
+    k_ref = np.asarray(tangent_stiffness(jumper.design, u), dtype=float)
+    checks = []
+    for interface in info.interfaces:
+        if not _provides_directional_derivatives(info, interface):
+            continue
+        name = f"{interface}: dF/du, dF/du_dot from directional derivatives vs tangent stiffness, C: max rel. error"
+        try:
+            with open_instance(info, interface, {}, apply_defaults=True) as inst:
+                F, knowns = inst.refs(("F",)), inst.refs(("u", "u_dot"))
+                err = 0.0
+                for uk, kk in zip(u, k_ref):
+                    inst.set(("u", "u_dot"), (uk, 0.0))
+                    dF_du = inst.directional_derivative(F, knowns[:1], [1.0])[0]
+                    dF_dv = inst.directional_derivative(F, knowns[1:], [1.0])[0]
+                    err = max(err, abs(dF_du - kk) / abs(kk), abs(dF_dv - jumper.C) / jumper.C)
+            checks.append(at_most(info.label, GROUP, name, err, MATRIX_TOLERANCE, "",
+                                  f"{SPRING_POINTS} compressions from {u[0] * 1e3:.4g} to {u[-1] * 1e3:.4g} mm"))
+        except Exception as exc:  # noqa: BLE001 - an FMU failing is a finding
+            checks += not_measured(info.label, GROUP, [name], MATRIX_TOLERANCE, f"{type(exc).__name__}: {exc}")
+    return checks
+
+
+def _provides_directional_derivatives(info: FMUInfo, interface: str) -> bool:
+    from xml.etree import ElementTree
+
+    root = ElementTree.parse(info.unzipdir / "modelDescription.xml").getroot()
+    element = root.find("ModelExchange" if interface == "ME" else "CoSimulation")
+    attribute = "providesDirectionalDerivatives" if info.fmi_major >= 3 else "providesDirectionalDerivative"
+    return element is not None and element.get(attribute, "false") == "true"

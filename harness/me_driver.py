@@ -105,6 +105,7 @@ def integrate(inst: Instance, F_ext: Callable[[float], float], t_end: float, dt:
                     break
                 t_stop += max(abs(t_stop), 1.0) * 2.0 ** k * np.finfo(float).eps
             sample(t, t_stop, sol.sol, last=False)
+            put(t_stop, x_stop)  # sampling moved the FMU to the grid points: back to the event
             inst.event_update()
             n_events += 1
             if n_events > MAX_EVENTS:
