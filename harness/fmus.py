@@ -140,6 +140,26 @@ def parameter_values(info: FMUInfo, jumper: Jumper) -> dict[str, Any]:
     return out
 
 
+def xml_start_values(info: FMUInfo) -> dict[str, Any]:
+    """The start values that modelDescription.xml declares for the parameters and inputs.
+
+    An importer that uses the FMU out of the box sets these (fmpy's ``apply_default_start_values``
+    is a no-op in fmpy 0.3, so the harness passes them explicitly): a start value in the XML that
+    differs from the binary's own default then changes the simulation, as it would for a user.
+    """
+    out: dict[str, Any] = {}
+    for v in info.description.modelVariables:
+        if v.start is None or v.causality not in ("parameter", "input") or v.variability == "constant":
+            continue
+        if v.type == "Boolean":
+            out[v.name] = str(v.start).lower() in ("true", "1")
+        elif v.type in ("Integer", "Enumeration") or v.type.startswith(("Int", "UInt")):
+            out[v.name] = int(v.start)
+        else:
+            out[v.name] = float(v.start)
+    return out
+
+
 def open_fmus(paths: list[Path]) -> tuple[list[FMUInfo], list[tuple[Path, str]]]:
     """Inspect every path; returns the FMUs and the (path, reason) of those that could not be read."""
     infos, problems = [], []

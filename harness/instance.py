@@ -15,7 +15,7 @@ import numpy as np
 from fmpy import instantiate_fmu
 from fmpy.simulation import apply_start_values
 
-from .fmus import FMUInfo, HarnessError
+from .fmus import FMUInfo, HarnessError, xml_start_values
 
 
 class Instance:
@@ -177,13 +177,7 @@ def open_instance(info: FMUInfo, interface: str, start_values: dict[str, Any] | 
     md = info.description
     fmi3 = info.fmi_major >= 3
     fmu = instantiate_fmu(str(info.unzipdir), md, fmi_type="ModelExchange" if interface == "ME" else "CoSimulation")
-    values: dict[str, Any] = {}
-    if apply_defaults:
-        values = {v.name: v.start for v in md.modelVariables
-                  if v.start is not None and v.causality in ("parameter", "input") and v.variability != "constant"}
-        values = {k: (int(v) if info.variables[k].type in ("Integer", "Enumeration", "Int32", "Int64")
-                      else (v in (True, "true", "1") if info.variables[k].type == "Boolean" else float(v)))
-                  for k, v in values.items()}
+    values: dict[str, Any] = xml_start_values(info) if apply_defaults else {}
     values.update(start_values or {})
     try:
         if fmi3:

@@ -52,7 +52,7 @@ from tmpjump.linearize import MODES, LinearModel, linearize
 from tmpjump.presets import preset_jumper
 
 from .checks import Check, at_most, not_measured
-from .fmus import FMUInfo, HarnessError
+from .fmus import FMUInfo, HarnessError, xml_start_values
 from .instance import Instance, open_instance
 from .me_driver import simulate_me
 
@@ -320,8 +320,9 @@ def run_fmu(info: FMUInfo, interface: str, scn: Scenario, exc: Excitation | None
     if interface == "CS":
         result = simulate_fmu(
             str(info.unzipdir), model_description=info.description, start_time=0.0, stop_time=t_end,
-            fmi_type="CoSimulation", output_interval=CS_STEP, start_values=dict(scn.start_values),
-            apply_default_start_values=True, input=_input_table(scn, exc, t_end, CS_STEP), output=names,
+            fmi_type="CoSimulation", output_interval=CS_STEP,
+            start_values={**xml_start_values(info), **scn.start_values},
+            input=_input_table(scn, exc, t_end, CS_STEP), output=names,
             record_events=False)
         rows = np.vstack([result["time"]] + [result[n] for n in names]).astype(float)
     else:

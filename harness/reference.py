@@ -8,8 +8,8 @@ absolute error and fmpy's band check, :func:`fmpy.util.validate_signal`).
 TMPSpringDamper: a grid over (u, u_dot) inside the reachable range: F, F_spring, F_damper,
 theta_M, folding_ratio and energy against :mod:`tmpjump.force` / :mod:`tmpjump.kinematics`.
 
-The ``nonlinear`` preset runs with the FMU's own start values (``apply_default_start_values``,
-as an importer would use the FMU out of the box); the ``linear`` preset sets every parameter.
+The ``nonlinear`` preset runs with the start values of the FMU's modelDescription.xml (as an
+importer uses the FMU out of the box); the ``linear`` preset sets every parameter.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from tmpjump.presets import preset_jumper
 from tmpjump.solver import JumpResult, Simulation, release_jump, simulate
 
 from .checks import Check, at_most, not_measured
-from .fmus import PRESETS, FMUInfo, parameter_values
+from .fmus import PRESETS, FMUInfo, parameter_values, xml_start_values
 from .instance import open_instance
 
 GROUP = "reference"
@@ -139,15 +139,15 @@ def run_jump(info: FMUInfo, preset: str, interface: str, step: float | None) -> 
     """Simulate the release jump of ``preset`` with the FMU through :func:`fmpy.simulate_fmu`."""
     ref = reference_jump(preset)
     run = JumpRun(preset, interface, step)
-    defaults = preset == "nonlinear"
-    start = {} if defaults else parameter_values(info, ref.jumper)
+    # nonlinear: the FMU as shipped (its start values); linear: every parameter set
+    start = xml_start_values(info) if preset == "nonlinear" else parameter_values(info, ref.jumper)
     try:
         run.result = simulate_fmu(
             str(info.unzipdir), model_description=info.description, start_time=0.0, stop_time=ref.stop_time,
             fmi_type="ModelExchange" if interface == "ME" else "CoSimulation",
             output_interval=ME_OUTPUT_INTERVAL if interface == "ME" else step,
             relative_tolerance=ME_RELATIVE_TOLERANCE if interface == "ME" else None,
-            start_values=start, apply_default_start_values=defaults, output=list(JUMP_OUTPUTS),
+            start_values=start, output=list(JUMP_OUTPUTS),
             record_events=True)
     except Exception as exc:  # noqa: BLE001 - an FMU failing is a finding for the report
         run.error = f"{type(exc).__name__}: {exc}"
