@@ -448,6 +448,28 @@ def convergence_checks(subject: str, conv: Convergence) -> list[Check]:
     ]
 
 
+DROP_IN_TOLERANCE = 1e-6
+"""s and m: two spring-damper FMUs of the same physics in the same co-simulation agree to their
+own accuracy (the coupling error is the same for both)."""
+
+
+def drop_in_checks(other: FMUInfo, spring: FMUInfo, mass_fmu: Path, baseline: CosimRun) -> list[Check]:
+    """``other`` in place of ``spring`` in libcosim at the baseline's step: the same jump."""
+    subject = f"cosim {other.label}"
+    label = f"libcosim release jump with {other.label} in place of {spring.label} (h = {baseline.step * 1e3:g} ms)"
+    names = [f"{label}: airtime difference", f"{label}: clearance difference"]
+    ref = release_jump(preset_jumper("nonlinear"))
+    setup = SystemSetup.release(other.path, mass_fmu)
+    t_end = ref.t_landing + LANDING_MARGIN
+    run = run_system_libcosim(setup, baseline.step, t_end, poll_every=int(round(t_end / baseline.step)))
+    if run.error or not math.isfinite(run.airtime) or not math.isfinite(baseline.airtime):
+        return not_measured(subject, GROUP, names, DROP_IN_TOLERANCE, run.error or "no landing")
+    return [at_most(subject, GROUP, names[0], abs(run.airtime - baseline.airtime), DROP_IN_TOLERANCE, "s",
+                    f"{run.airtime:.9f} s vs {baseline.airtime:.9f} s"),
+            at_most(subject, GROUP, names[1], abs(run.clearance - baseline.clearance), DROP_IN_TOLERANCE, "m",
+                    f"{run.clearance:.9f} m vs {baseline.clearance:.9f} m")]
+
+
 # -- the repeated-jump demo ----------------------------------------------------------------------
 def demo_ramp(preset: str = "nonlinear", cycles: int = DEMO_CYCLES) -> dict[str, Any]:
     """The actuator: ramp to the force that holds the bellow at u_max, hold, release, rest; repeated."""

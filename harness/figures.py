@@ -127,9 +127,12 @@ def response_figure(label: str, signal: SmallSignal, path: Path) -> Path:
         if resp is None or resp.error is not None:
             ax.set_title(f"{title}: failed")
             continue
-        ax.plot(resp.t, resp.linear[1] * 1e6, "k-", lw=1.0, label="linear model (control)")
-        every = max(1, resp.t.size // 400)
-        ax.plot(resp.t[::every], resp.fmu[1][::every] * 1e6, ".", ms=2, label="FMU")
+        # the sine: its build-up only (the whole run has hundreds of periods)
+        sel = resp.t <= (0.5 if resp.excitation.kind == "sine" else resp.t[-1])
+        t = resp.t[sel]
+        ax.plot(t, resp.linear[1][sel] * 1e6, "k-", lw=1.0, label="linear model (control)")
+        every = max(1, t.size // 300)
+        ax.plot(t[::every], resp.fmu[1][sel][::every] * 1e6, ".", ms=3, label="FMU")
         ax.set_xlabel("time after the perturbation [s]")
         ax.set_ylabel("du [um]")
         ax.set_title(f"{title}, {resp.excitation.amplitude:.3g} N")
@@ -165,7 +168,8 @@ def convergence_figure(label: str, studies: Sequence[Convergence], path: Path) -
         if not np.any(ok):
             continue
         h = c.steps[ok]
-        for errs, what, ls in ((c.airtime_errors[ok], "airtime [s]", "-"), (c.clearance_errors[ok], "clearance [m]", "--")):
+        for errs, what, ls in ((c.airtime_errors[ok], "airtime [s]", "-"),
+                               (c.clearance_errors[ok], "clearance [m]", "--")):
             p = fitted_order(h, errs)
             ax.loglog(h * 1e3, np.abs(errs), MARKERS[j % len(MARKERS)] + ls, label=f"{c.master} {what}, order {p:.2f}")
     if studies and np.isfinite(studies[0].airtime_errors).any():

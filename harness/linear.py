@@ -511,7 +511,8 @@ def small_signal(info: FMUInfo, interface: str, mode: str, ratios: tuple[float, 
         done = {r.excitation: r for r in out.sines}
         for target in sweep:
             exc = Excitation("sine", response_amplitude_force(scn, w, target), w)
-            out.sweep.append(done[exc] if exc in done else measure_response(info, interface, scn, exc, sine_time, nominal))
+            out.sweep.append(done[exc] if exc in done else
+                             measure_response(info, interface, scn, exc, sine_time, nominal))
     checks += drift_check(info, interface, scn, nominal)
     return checks, out
 

@@ -58,7 +58,8 @@ VARIABLES: tuple[tuple, ...] = (
 )
 DEPENDENCIES = {"R": ("F_up", "F_down"), "u": ("y_ref",), "u_dot": ("v_ref",)}
 """Direct feedthrough of the outputs (ModelStructure); the others depend on the state only."""
-UNITS = {"s": 's="1"', "kg": 'kg="1"', "m": 'm="1"', "m/s": 'm="1" s="-1"', "m/s2": 'm="1" s="-2"', "N": 'kg="1" m="1" s="-2"'}
+UNITS = {"s": 's="1"', "kg": 'kg="1"', "m": 'm="1"', "m/s": 'm="1" s="-1"', "m/s2": 'm="1" s="-2"',
+         "N": 'kg="1" m="1" s="-2"'}
 
 
 def model_description() -> str:

@@ -121,7 +121,8 @@ def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
         sigs = [s for s in signals if s.mode == mode]
         if sigs:
             section.figures.append(figures.bode_figure(info.label, sigs, fig_dir / f"{name}_{mode}_bode.png"))
-            section.figures.append(figures.response_figure(info.label, sigs[0], fig_dir / f"{name}_{mode}_response.png"))
+            section.figures.append(figures.response_figure(info.label, sigs[0],
+                                                           fig_dir / f"{name}_{mode}_response.png"))
     sweeps = [s for s in signals if s.sweep]
     if sweeps:
         section.figures.append(figures.amplitude_figure(info.label, sweeps, fig_dir / f"{name}_amplitude.png"))
@@ -129,23 +130,23 @@ def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
 
 
 # -- the system-level co-simulation ------------------------------------------------------------------
-def _pick(infos: Iterable[FMUInfo], model: str) -> FMUInfo | None:
-    """The FMI 2 CS FMU of ``model`` for libcosim: the native one if given (fast), else the pythonfmu one."""
+def _cosim_candidates(infos: Iterable[FMUInfo], model: str) -> list[FMUInfo]:
+    """The FMI 2 CS FMUs of ``model`` (libcosim imports FMI 2), the native ones first (fast)."""
     found = [i for i in infos if i.model == model and i.fmi_major == 2 and "CS" in i.interfaces]
-    found.sort(key=lambda i: (not i.label.startswith("fmi2/"), i.label))
-    return found[0] if found else None
+    return sorted(found, key=lambda i: (not i.label.startswith("fmi2/"), i.label))
 
 
 def cosim_section(infos: list[FMUInfo], out_dir: Path, fig_dir: Path, quick: bool) -> Section:
     section = Section("System-level co-simulation (libcosimpy and fmpy)")
-    spring, jumper = _pick(infos, "TMPSpringDamper"), _pick(infos, "TMPJumper")
-    if spring is None and jumper is None:
+    springs, jumpers = _cosim_candidates(infos, "TMPSpringDamper"), _cosim_candidates(infos, "TMPJumper")
+    if not springs and not jumpers:
         section.notes.append("No FMI 2 Co-Simulation TMPSpringDamper or TMPJumper among the FMUs: skipped.")
         return section
-    if spring is not None:
+    if springs:
+        spring = springs[0]
         _progress(f"co-simulation: building TMPMass, convergence study with {spring.label}")
         try:
-            mass = build_mass_fmu(out_dir / "fmus")
+            mass: Path | None = build_mass_fmu(out_dir / "fmus")
         except Exception as exc:  # noqa: BLE001 - no compiler is a finding
             section.checks += not_measured("cosim", cosim.GROUP, ["TMPMass FMU built"], 0, str(exc))
             mass = None
@@ -160,15 +161,20 @@ def cosim_section(infos: list[FMUInfo], out_dir: Path, fig_dir: Path, quick: boo
                 f"Release jump of the nonlinear preset: {spring.label} between two TMPMass FMUs (exact "
                 "point masses, the lower one with ground contact), in libcosim (fixed step) and in a "
                 "Gauss-Seidel fmpy master loop, against tmpjump's monolithic reference solver.")
+            if not quick:  # the other springs (pythonfmu: ~2.5 ms per step) as drop-in replacements
+                for other in springs[1:]:
+                    _progress(f"co-simulation: {other.label} in place of {spring.label}")
+                    section.checks += cosim.drop_in_checks(other, spring, mass, studies[0].runs[0])
             _progress("co-simulation: repeated-jump demo (three FMUs)")
             demo = cosim.demo_system(spring, mass)
             section.checks += cosim.demo_checks(f"cosim {spring.label}", demo, first_only=True)
             section.figures.append(figures.demo_figure(demo, fig_dir / "cosim_demo_system.png"))
-    if jumper is not None:
+    for jumper in jumpers:
         _progress(f"co-simulation: repeated-jump demo ({jumper.label})")
         demo = cosim.demo_jumper(jumper)
         section.checks += cosim.demo_checks(f"cosim {jumper.label}", demo)
-        section.figures.append(figures.demo_figure(demo, fig_dir / "cosim_demo_jumper.png"))
+        section.figures.append(figures.demo_figure(demo, fig_dir / f"cosim_demo_{figures.slug(jumper.label)}.png"))
+    if jumpers:
         section.notes.append(
             "Repeated jumps: an actuator (a 200 Hz digital controller, force sampled and held) ramps "
             "F_ext up to hold the bellow at u_max, holds, releases at once and rests, three times; "

@@ -72,7 +72,7 @@ def test_cosimulation_converges_with_first_order(validation) -> None:
     assert {r.name.split(" release")[0] for r in orders} == {"libcosim", "fmpy"}
     assert all(r.passed and 0.8 <= r.measured < 1.5 for r in orders), [(r.name, r.measured) for r in orders]
     demos = [r for r in validation.checks if r.group == "cosim" and "demo" in r.name]
-    assert len(demos) == 4 and all(r.passed for r in demos)
+    assert len(demos) >= 4 and all(r.passed for r in demos)  # the three-FMU system and each TMPJumper
     assert (validation.out_dir / "figures" / "cosim_convergence.png").is_file()
 
 

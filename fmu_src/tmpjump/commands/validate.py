@@ -9,13 +9,16 @@ from ..errors import TMPJumpError
 from ..paths import default_fmu_dir
 from .output import print_json
 
+MAX_EXIT_STATUS = 255
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("validate", help="validate FMUs against the reference solver and linear models",
                        description="Run every applicable check of the harness (static checks, release "
                                    "jumps against the reference solver, linearised transfer functions, "
                                    "co-simulation) on each FMU and write a Markdown report with figures. "
-                                   "The exit status is the number of failed checks (0: all pass).")
+                                   "The exit status is the number of failed checks (0: all pass; "
+                                   "255 for 255 or more).")
     p.add_argument("--fmu", type=Path, action="append", default=None, metavar="PATH",
                    help="an FMU to validate (repeatable; default every FMU under build/fmus/)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -50,4 +53,5 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary.to_dict())
     else:
         print(summary.text())
-    return summary.failed
+    # A process exit status is 8 bits: more than 255 failures must not wrap around to "passed".
+    return min(summary.failed, MAX_EXIT_STATUS)
