@@ -195,8 +195,10 @@ def run_validation(paths: list[Path], out_dir: Path, quick: bool = False, cosim:
         for path, reason in problems:
             summary.sections.append(Section(str(path), not_measured(str(path), "static", ["readable FMU of ours"],
                                                                     0, reason)))
+        slave_modules: dict[str, str] = {}
         for info in infos:
-            summary.sections.append(validate_one(info, fig_dir, quick))
+            clash = _pythonfmu_clash(info, slave_modules)
+            summary.sections.append(clash if clash is not None else validate_one(info, fig_dir, quick))
         if cosim:
             summary.sections.append(cosim_section(infos, out_dir, fig_dir, quick))
     finally:
@@ -206,6 +208,25 @@ def run_validation(paths: list[Path], out_dir: Path, quick: bool = False, cosim:
     write_report(summary, quick)
     (out_dir / SUMMARY_NAME).write_text(json.dumps(_clean(summary.to_dict()), indent=2) + "\n")
     return summary
+
+
+def _pythonfmu_clash(info: FMUInfo, seen: dict[str, str]) -> Section | None:
+    """A failed section if a pythonfmu FMU's slave module was already loaded by another FMU.
+
+    pythonfmu imports the slave by its module name into the importing process; a second FMU with
+    the same module name would silently run the first one's code, so it is not validated here.
+    """
+    marker = info.unzipdir / "resources" / "slavemodule.txt"
+    if not marker.is_file():
+        return None
+    module = marker.read_text().strip()
+    if module not in seen:
+        seen[module] = info.label
+        return None
+    reason = (f"pythonfmu slave module {module!r} was already loaded from {seen[module]}: in one process "
+              "this FMU would run that code; validate it in a run of its own")
+    return Section(f"{info.label} (not validated)", not_measured(info.label, "static", ["pythonfmu slave module "
+                                                                                      "not yet loaded"], 0, reason))
 
 
 def _clean(obj: Any) -> Any:

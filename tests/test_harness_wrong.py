@@ -10,7 +10,10 @@
 
 from __future__ import annotations
 
+import json
 import re
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -125,14 +128,47 @@ def test_perturbed_stiffness_fails_the_state_matrix_not_the_input_matrix(stiff_f
     assert linear.matrix_error(cmp.finite_difference.A, cmp.directional.A) < 1e-6
 
 
+# pythonfmu imports a slave by its module name ("TMPJumper") into the importing process, and a
+# later FMU with the same module name would run the cached code: the wrong FMU runs in a process
+# of its own, so that it can neither pass for nor contaminate the genuine python/TMPJumper.
+_CHILD = """
+import json, sys
+from harness import reference, static
+from harness.fmus import inspect_fmu
+info = inspect_fmu(sys.argv[1])
+checks = static.static_checks(info)
+checks += reference.validate_jumper(info, presets=("nonlinear",), cs_steps=(1e-2,))[0]
+print(json.dumps([[c.name, c.passed, c.measured] for c in checks]))
+"""
+
+
 def test_step_boundary_events_fail_the_event_rows(step_boundary_fmu) -> None:
-    assert all(c.passed for c in static.static_checks(step_boundary_fmu))  # same interface
-    checks, _ = reference.validate_jumper(step_boundary_fmu, presets=("nonlinear",), cs_steps=(1e-2,))
-    v = _verdicts(checks)
+    done = subprocess.run([sys.executable, "-c", _CHILD, str(step_boundary_fmu.path)], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = json.loads(done.stdout.strip().splitlines()[-1])
+    v = {name: ok for name, ok, _ in rows}
+    assert all(ok for name, ok in v.items() if name in [c.name for c in static.static_checks(step_boundary_fmu)])
     for quantity in ("airtime error", "t_liftoff error", "clearance error", "y1 max abs error"):
         assert v[f"nonlinear CS 10 ms: {quantity}"] is False, quantity
     # a late landing is the larger error: the airtime is off by more than a millisecond
-    assert {c.name: c.measured for c in checks}["nonlinear CS 10 ms: airtime error"] > 1e-3
+    assert {name: m for name, _, m in rows}["nonlinear CS 10 ms: airtime error"] > 1e-3
+
+
+def test_a_second_pythonfmu_with_the_same_module_is_refused(python_fmus: dict[str, Path], step_boundary_fmu) -> None:
+    # What run_validation does before it loads an FMU (nothing is loaded here): the first pythonfmu
+    # FMU of a slave module is validated, a second one with the same module gets one failed row.
+    from harness.report import _pythonfmu_clash
+
+    genuine = inspect_fmu(python_fmus["TMPJumper"])
+    try:
+        seen: dict[str, str] = {}
+        assert _pythonfmu_clash(genuine, seen) is None
+        clash = _pythonfmu_clash(step_boundary_fmu, seen)
+        assert clash is not None and [c.passed for c in clash.checks] == [False]
+        assert "already loaded from python/TMPJumper" in clash.checks[0].detail
+    finally:
+        genuine.cleanup()
 
 
 def test_the_unperturbed_originals_pass_the_same_rows(native_fmus: dict[str, Path]) -> None:
