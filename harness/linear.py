@@ -27,13 +27,15 @@ How the FMU is put at the operating point, through its interface only:
   The step in flight pulls upward (a downward one would pull the rising jumper back to the ground).
 
 What the FMU sees: a CS FMU (run by :func:`fmpy.simulate_fmu`) holds F_ext constant over each
-communication step h (zero-order hold). Its time response is compared with the ZOH
-discretisation ``control.c2d(sys, h, 'zoh')``, which is exact for a held input; its gain and
-phase are divided by the hold's response at the fundamental, ``sinc(w h/2) exp(-j w h/2)``,
-before they are compared with the continuous transfer function. (The sampled output also aliases
-the staircase's harmonics onto w; their weight |G(j(w + 2 pi/h))| / |G(jw)| is < 1e-3 here.) An
-ME FMU is integrated by :mod:`harness.me_driver` with the input signal itself (fmpy's CVode loop
-would hand it a staircase on the solver's own steps).
+communication step h (zero-order hold) and is sampled at the communication points. For such a
+sampled-data interface the exact transfer function is the ZOH discretisation
+``Gd = control.c2d(sys, h, 'zoh')``: the time response is compared with ``forced_response(Gd)``,
+and the measured gain is mapped onto the continuous transfer function G by the exact factor
+G(jw) / Gd(exp(jwh)) before it is compared with ``frequency_response(G)``. (That factor is about
+1 / (sinc(w h/2) exp(-j w h/2)), the hold's response at the fundamental, plus the aliases of the
+staircase's harmonics: 1.2 % at w = 232 rad/s with h = 5 ms.) An ME FMU is integrated by
+:mod:`harness.me_driver` with the input signal itself (fmpy's CVode loop would hand it a
+staircase on the solver's own steps), so its gain is compared with G directly.
 """
 
 from __future__ import annotations
@@ -268,8 +270,8 @@ class Response:
     t: np.ndarray = field(default_factory=lambda: np.empty(0))  # s, from the perturbation's start
     fmu: np.ndarray = field(default_factory=lambda: np.empty((2, 0)))  # dy2, du (m)
     linear: np.ndarray = field(default_factory=lambda: np.empty((2, 0)))
-    G_fmu: np.ndarray | None = None  # complex gain per output (sines), hold-corrected, m/N
-    G_tf: np.ndarray | None = None
+    G_fmu: np.ndarray | None = None  # measured complex gain per output (sines), mapped onto G, m/N
+    G_tf: np.ndarray | None = None  # the continuous transfer function G(jw), m/N
     error: str | None = None
 
     @property
@@ -350,12 +352,19 @@ def _scalar_input(scn: Scenario, exc: Excitation | None) -> Callable[[float], fl
     return lambda t: F0 + (a * math.sin(w * (t - t0)) if t >= t0 else 0.0)
 
 
-def _hold_response(interface: str, omega: float) -> complex:
-    """Response of the CS FMU's zero-order input hold at the fundamental (the ME FMU sees the signal)."""
-    if interface == "CS":
-        x = 0.5 * omega * CS_STEP
-        return complex(np.sinc(x / np.pi) * np.exp(-1j * x))
-    return 1.0 + 0.0j
+def _sampled_system(scn: Scenario, interface: str) -> Any:
+    """The transfer function the FMU's interface realises: ZOH-sampled for CS, continuous for ME."""
+    import control
+
+    sys = scn.system()
+    return control.c2d(sys, CS_STEP, "zoh") if interface == "CS" else sys
+
+
+def _frequency_response(sys: Any, omega: float) -> np.ndarray:
+    """Complex gain of each output at omega (rad/s)."""
+    import control
+
+    return np.squeeze(control.frequency_response(sys, [omega]).complex).reshape(-1)
 
 
 ME_PREDICTION_REFINEMENT = 20
@@ -371,8 +380,7 @@ def _linear_prediction(scn: Scenario, interface: str, exc: Excitation, tau: np.n
     if exc.kind == "step":  # an exact step for both interfaces (the CS step starts on a grid point)
         return exc.amplitude * control.step_response(sys, timepts=tau).outputs[:, 0, :]
     if interface == "CS":
-        sysd = control.c2d(sys, CS_STEP, "zoh")
-        return control.forced_response(sysd, timepts=tau, inputs=exc(tau)).outputs
+        return control.forced_response(_sampled_system(scn, interface), timepts=tau, inputs=exc(tau)).outputs
     fine = np.linspace(tau[0], tau[-1], (tau.size - 1) * ME_PREDICTION_REFINEMENT + 1)
     y = control.forced_response(sys, timepts=fine, inputs=exc(fine)).outputs
     return y[:, ::ME_PREDICTION_REFINEMENT]
@@ -426,10 +434,10 @@ def measure_response(info: FMUInfo, interface: str, scn: Scenario, exc: Excitati
     resp.linear = _linear_prediction(scn, interface, exc, tau)
     if exc.kind == "sine":
         window = FIT_PERIODS * 2 * math.pi / exc.omega
-        hold = _hold_response(interface, exc.omega)
-        resp.G_fmu = np.array([fit_sine(tau, resp.fmu[i], exc.omega, window) / exc.amplitude / hold
-                               for i in range(len(OUTPUTS))])
-        resp.G_tf = np.squeeze(control.frequency_response(scn.system(), [exc.omega]).complex).reshape(-1)
+        measured = np.array([fit_sine(tau, resp.fmu[i], exc.omega, window) / exc.amplitude
+                             for i in range(len(OUTPUTS))])
+        resp.G_tf = _frequency_response(scn.system(), exc.omega)
+        resp.G_fmu = measured * resp.G_tf / _frequency_response(_sampled_system(scn, interface), exc.omega)
     return resp
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from harness.checks import Check, at_least, at_most, failed, not_measured
 from harness.cosim import FlightLog, fitted_order, release_jumps
-from harness.linear import CS_STEP, Excitation, _hold_response, fit_sine, matrix_error
+from harness.linear import CS_STEP, Excitation, fit_sine, matrix_error
 
 
 def test_check_rows_pass_fail_and_unmeasured() -> None:
@@ -33,16 +33,25 @@ def test_fit_sine_recovers_amplitude_and_phase_with_offset_and_drift() -> None:
     assert abs(got / c - 1) < 1e-6
 
 
-def test_zero_order_hold_response_of_a_sampled_sine() -> None:
-    # The staircase of a sine held over h: its fundamental is sinc(w h / 2) exp(-j w h / 2).
-    w, h = 116.0, CS_STEP
-    # Fine samples at the midpoints of h/50 cells, so that the samples represent the staircase
-    # without a bias of their own (left endpoints would add a phase of w h / 100).
-    t = (np.arange(int(200 * 2 * np.pi / w / (h / 50))) + 0.5) * (h / 50)
-    held = np.sin(w * np.floor(t / h) * h)
-    got = fit_sine(t, held, w, window=t[-1] - t[0])
-    assert abs(got / _hold_response("CS", w) - 1) < 2e-4
-    assert _hold_response("ME", w) == 1.0
+def test_zero_order_hold_maps_the_sampled_gain_onto_the_transfer_function() -> None:
+    # A held sine drives a spring-mass-damper (integrated exactly over each held step by c2d); the
+    # steady-state gain at the samples is Gd(exp(jwh)) exactly, so times G / Gd it is G(jw): what the harness
+    # does for CS FMUs. The naive correction by the hold's fundamental alone misses the aliases.
+    import control
+
+    m, c, k, h = 0.0088, 0.0432, 119.3, CS_STEP
+    G = control.ss([[0, 1], [-k / m, -c / m]], [[0], [1 / m]], [[1, 0]], [[0]])
+    Gd = control.c2d(G, h, "zoh")
+    w = 232.0
+    t = np.arange(int(40.0 / h)) * h
+    y = control.forced_response(Gd, timepts=t, inputs=np.sin(w * t)).outputs
+    sampled = fit_sine(t, y, w, window=10.0)
+    Gc = complex(np.squeeze(control.frequency_response(G, [w]).complex))
+    Gz = complex(np.squeeze(control.frequency_response(Gd, [w]).complex))
+    assert abs(sampled / Gz - 1) < 1e-6
+    x = w * h / 2
+    naive = sampled / (np.sinc(x / np.pi) * np.exp(-1j * x))
+    assert abs(naive / Gc - 1) > 5e-3  # the aliases: why the harness uses Gd
 
 
 def test_fitted_order_of_synthetic_errors() -> None:
