@@ -414,8 +414,6 @@ def measure_response(info: FMUInfo, interface: str, scn: Scenario, exc: Excitati
                      nominal: dict[float, np.ndarray]) -> Response:
     """Run the perturbed FMU for ``duration`` s after the perturbation's start, subtract the nominal
     run (cached by duration), compare with the TF."""
-    import control
-
     resp = Response(scn.mode, interface, exc)
     t_end = round((scn.lead_time + duration) / CS_STEP) * CS_STEP
     try:
