@@ -23,7 +23,7 @@ class Check:
     group : str
         ``static``, ``reference``, ``linear`` or ``cosim``.
     name : str
-        What was measured, e.g. ``"nonlinear CS 10 ms: airtime error"``.
+        What was measured, e.g. ``"nonlinear CS 10 ms: airtime rel. error"``.
     measured : float
         The measured value (nan if it could not be measured).
     threshold : float

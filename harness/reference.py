@@ -42,12 +42,12 @@ ME_RELATIVE_TOLERANCE = 1e-10
 """fmpy's CVode tolerance for the ME runs (its absolute tolerance is this times the state nominals)."""
 ME_OUTPUT_INTERVAL = 1e-3
 
-# Thresholds. The reference itself is accurate to ~5e-9 s / m (solver.SolverOptions); the FMUs'
-# integrators are adaptive with their own tolerances. The limits leave room for those and are
-# still ~1000x below what a 1 % error in a stiffness does to a jump (ms, mm).
-AIRTIME_TOLERANCE = 2e-6  # s
-CLEARANCE_TOLERANCE = 2e-6  # m
-LIFTOFF_TOLERANCE = 2e-6  # s
+# Thresholds. The reference itself is accurate to ~5e-9 relative (solver.SolverOptions); the FMUs'
+# integrators are adaptive with their own tolerances. The relative limits on the jump metrics are
+# the ones the FMUs promise (issue 4: native 1e-6 at any communication step; issue 3: pythonfmu
+# 1e-5), still ~1000x below what a 1 % error in a stiffness does to a jump.
+NATIVE_METRIC_TOLERANCE = 1e-6  # relative error of airtime, clearance and t_liftoff
+PYTHONFMU_METRIC_TOLERANCE = 1e-5
 TRAJECTORY_TOLERANCE = 2e-5  # m, max |y_FMU - y_ref| over the samples
 BAND_RELATIVE_WIDTH = 1e-4  # fmpy band half-width, fraction of the signal's range
 BAND_WIDTH_SAMPLES = 3  # fmpy band horizontal width, samples of the band grid
@@ -183,14 +183,20 @@ def compare_jump(run: JumpRun) -> JumpComparison:
     return cmp
 
 
+def metric_tolerance(info: FMUInfo) -> float:
+    """The relative tolerance on the jump metrics that this kind of FMU promises."""
+    tool = (info.description.generationTool or "").lower()
+    return PYTHONFMU_METRIC_TOLERANCE if "pythonfmu" in tool else NATIVE_METRIC_TOLERANCE
+
+
 def jump_checks(info: FMUInfo, cmp: JumpComparison) -> list[Check]:
     run = cmp.run
     prefix = f"{run.preset} {run.label}"
-    names = [f"{prefix}: airtime error", f"{prefix}: clearance error", f"{prefix}: t_liftoff error",
+    names = [f"{prefix}: airtime rel. error", f"{prefix}: clearance rel. error", f"{prefix}: t_liftoff rel. error",
              f"{prefix}: jumps - 1", f"{prefix}: y1 max abs error", f"{prefix}: y2 max abs error",
              f"{prefix}: y1, y2 samples outside fmpy band"]
-    limits = [AIRTIME_TOLERANCE, CLEARANCE_TOLERANCE, LIFTOFF_TOLERANCE, 0, TRAJECTORY_TOLERANCE,
-              TRAJECTORY_TOLERANCE, 0]
+    metric = metric_tolerance(info)
+    limits = [metric, metric, metric, 0, TRAJECTORY_TOLERANCE, TRAJECTORY_TOLERANCE, 0]
     if run.result is None:
         return not_measured(info.label, GROUP, names, limits, f"the run failed: {run.error}")
     ref = cmp.reference.result
@@ -198,12 +204,12 @@ def jump_checks(info: FMUInfo, cmp: JumpComparison) -> list[Check]:
     band = (f"band: +-{BAND_RELATIVE_WIDTH:g} x range, {BAND_WIDTH_SAMPLES} of {BAND_SAMPLES} samples wide; "
             f"y1 {cmp.band_outliers['y1']:g}, y2 {cmp.band_outliers['y2']:g} outliers of {cmp.t.size}")
     return [
-        at_most(info.label, GROUP, names[0], abs(cmp.metrics["airtime"]), limits[0], "s",
-                f"reference {ref.airtime:.9f} s"),
-        at_most(info.label, GROUP, names[1], abs(cmp.metrics["clearance"]), limits[1], "m",
-                f"reference {ref.clearance:.9f} m"),
-        at_most(info.label, GROUP, names[2], abs(cmp.metrics["t_liftoff"]), limits[2], "s",
-                f"reference {ref.t_liftoff:.9f} s"),
+        at_most(info.label, GROUP, names[0], abs(cmp.metrics["airtime"]) / ref.airtime, limits[0], "",
+                f"reference {ref.airtime:.9f} s, error {cmp.metrics['airtime']:+.3g} s"),
+        at_most(info.label, GROUP, names[1], abs(cmp.metrics["clearance"]) / ref.clearance, limits[1], "",
+                f"reference {ref.clearance:.9f} m, error {cmp.metrics['clearance']:+.3g} m"),
+        at_most(info.label, GROUP, names[2], abs(cmp.metrics["t_liftoff"]) / ref.t_liftoff, limits[2], "",
+                f"reference {ref.t_liftoff:.9f} s, error {cmp.metrics['t_liftoff']:+.3g} s"),
         at_most(info.label, GROUP, names[3], abs(cmp.metrics["jumps"]), 0, "",
                 f"one lift-off by t = {cmp.reference.stop_time:.4f} s"),
         at_most(info.label, GROUP, names[4], float(np.max(err[0])), limits[4], "m", f"{cmp.t.size} samples"),

@@ -108,7 +108,7 @@ def test_perturbed_stiffness_fails_the_start_value_and_nonlinear_rows_only(stiff
     checks, _ = reference.validate_jumper(stiff_fmu, cs_steps=(1e-2,))
     v = _verdicts(checks)
     for itf in ("ME (CVode)", "CS 10 ms"):
-        for quantity in ("airtime error", "clearance error", "t_liftoff error", "y1 max abs error",
+        for quantity in ("airtime rel. error", "clearance rel. error", "t_liftoff rel. error", "y1 max abs error",
                          "y2 max abs error"):
             # the nonlinear preset runs with the FMU's start values: the stiffer bellow
             assert v[f"nonlinear {itf}: {quantity}"] is False, (itf, quantity)
@@ -149,10 +149,10 @@ def test_step_boundary_events_fail_the_event_rows(step_boundary_fmu) -> None:
     rows = json.loads(done.stdout.strip().splitlines()[-1])
     v = {name: ok for name, ok, _ in rows}
     assert all(ok for name, ok in v.items() if name in [c.name for c in static.static_checks(step_boundary_fmu)])
-    for quantity in ("airtime error", "t_liftoff error", "clearance error", "y1 max abs error"):
+    for quantity in ("airtime rel. error", "t_liftoff rel. error", "clearance rel. error", "y1 max abs error"):
         assert v[f"nonlinear CS 10 ms: {quantity}"] is False, quantity
-    # a late landing is the larger error: the airtime is off by more than a millisecond
-    assert {name: m for name, _, m in rows}["nonlinear CS 10 ms: airtime error"] > 1e-3
+    # a late landing is the larger error: the airtime is off by more than a millisecond (> 1.7e-3 relative)
+    assert {name: m for name, _, m in rows}["nonlinear CS 10 ms: airtime rel. error"] > 1.7e-3
 
 
 def test_a_second_pythonfmu_with_the_same_module_is_refused(python_fmus: dict[str, Path], step_boundary_fmu) -> None:

@@ -1,23 +1,53 @@
-"""``tmpjump all``: the main job: build the FMUs, validate them, print the headline results."""
+"""``tmpjump all``: the main job: build the FMUs, validate them, write the paper report, print the headlines."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+import time
 from pathlib import Path
+
+from .validate import MAX_EXIT_STATUS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("all", help="the main job: paper report, FMU build and validation, headline results",
-                       description="Write the paper-reproduction report, build every FMU, validate them, "
-                                   "and print the headline results.")
-    p.add_argument("--out", type=Path, default=Path("reports"), help="report directory (default reports/)")
+    p = sub.add_parser("all", help="the main job: build + validate the FMUs, paper report, headline results",
+                       description="Build every FMU into build/fmus/, validate them (the harness's quick set; "
+                                   "--full for all of it) into build/validation/, write the paper-reproduction "
+                                   "report into reports/paper/, and print the headline results. The exit "
+                                   "status is the number of failed validation checks (0: all pass).")
+    p.add_argument("--full", action="store_true",
+                   help="the full validation (all sines and co-simulation steps, ~6.5 min) instead of the quick set")
+    p.add_argument("--reports", type=Path, default=Path("reports"), help="paper report directory (default reports/)")
     p.set_defaults(handler=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..report import headline, write_paper_report
+def _stage(message: str) -> None:
+    sys.stderr.write(f"[tmpjump all] {message}\n")
+    sys.stderr.flush()
 
-    report = write_paper_report(args.out / "paper")
+
+def run(args: argparse.Namespace) -> int:
+    from harness.report import default_report_dir, run_validation
+
+    from ..report import headline, write_paper_report
+    from .build import build_fmus
+
+    start = time.time()
+    _stage("building the FMUs (pythonfmu FMI 2 CS; native FMI 2 and FMI 3, ME + CS)")
+    fmus = build_fmus("all")
+    _stage(f"validating {len(fmus)} FMUs ({'full' if args.full else 'quick'} set; progress below)")
+    summary = run_validation(fmus, default_report_dir(), quick=not args.full, cosim=True)
+    _stage("writing the paper-reproduction report")
+    report = write_paper_report(args.reports / "paper")
+
     print(headline())
-    print(f"\npaper-reproduction report: {report}")
-    return 0
+    print()
+    print("FMUs:")
+    for path in fmus:
+        print(f"  {path}")
+    print()
+    print(summary.text())
+    print(f"paper-reproduction report: {report}")
+    print(f"({time.time() - start:.0f} s in all)")
+    return min(summary.failed, MAX_EXIT_STATUS)
