@@ -27,6 +27,18 @@ def _stage(message: str) -> None:
     sys.stderr.flush()
 
 
+def fmu_headline(checks: list) -> str:
+    """Worst airtime and clearance errors of each FMU against the reference solver (both presets,
+    every interface and step the harness ran)."""
+    lines = ["release jump against the reference solver (worst over presets, ME and CS 1/10/50 ms):"]
+    subjects = sorted({c.subject for c in checks if c.name.endswith("airtime rel. error")})
+    for subject in subjects:
+        worst = {q: max((c.measured for c in checks if c.subject == subject and c.name.endswith(f"{q} rel. error")),
+                        default=float("nan")) for q in ("airtime", "clearance")}
+        lines.append(f"  {subject:18s} airtime {worst['airtime']:.1e}, clearance {worst['clearance']:.1e} relative")
+    return "\n".join(lines)
+
+
 def run(args: argparse.Namespace) -> int:
     from harness.report import default_report_dir, run_validation
 
@@ -47,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     for path in fmus:
         print(f"  {path}")
     print()
+    print(fmu_headline(summary.checks))
     print(summary.text())
     print(f"paper-reproduction report: {report}")
     print(f"({time.time() - start:.0f} s in all)")
