@@ -1,7 +1,7 @@
 """Generate the native FMUs' model descriptions and C variable headers from one table.
 
-The table is ``fmu_src/c/variables.py`` (loaded from the source tree, it is data, not part of
-the package). From it this module writes, for each model,
+The table is :mod:`tmpjump.fmu_interface`, the interface of every tmpjump FMU (the pythonfmu
+FMUs are made from the same rows). From it this module writes, for each model,
 
 * the FMI 2.0 ``modelDescription.xml`` (ModelExchange and CoSimulation in one file),
 * the FMI 3.0 ``modelDescription.xml`` and ``sources/buildDescription.xml``,
@@ -9,55 +9,44 @@ the package). From it this module writes, for each model,
   variable table the generic FMI glue uses for get/set, bounds and start values, the state,
   derivative and event-indicator lists, the log categories and the instantiation token.
 
-Start values come from the ``nonlinear`` preset of :mod:`tmpjump.presets`, so nothing is typed
-twice. Output is deterministic (no time stamps): building twice gives identical files.
+Start values come from the ``nonlinear`` preset of :mod:`tmpjump.presets`
+(:func:`tmpjump.fmu_interface.start_value`), so nothing is typed twice. Output is deterministic
+(no time stamps): building twice gives identical files.
 """
 
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import math
-import sys
 import uuid
 from dataclasses import dataclass
-from pathlib import Path
-from types import ModuleType
 from typing import Any
-from xml.sax.saxutils import escape, quoteattr
+from xml.sax.saxutils import quoteattr
 
+from .. import fmu_interface as interface
 from ..errors import TMPJumpError
-from ..paths import fmu_src_dir
-from ..presets import preset_jumper
+from ..fmu_interface import Variable
 
 GENERATION_TOOL = "tmpjump native_codegen"
 TOKEN_NAMESPACE = uuid.UUID("5b0f4c1e-7d3a-4a53-9a0e-5d2c7f1b9e64")
-DEFAULT_TOLERANCE = 1e-10
-"""DefaultExperiment tolerance: importers (fmpy's CVode, the CS integrator) use it by default."""
 
 
-def load_table(path: Path | None = None) -> ModuleType:
-    """Load the variable table module ``fmu_src/c/variables.py``.
+def check_table() -> None:
+    """Refuse to generate from an inconsistent table.
 
     Raises
     ------
     TMPJumpError
-        If the file is missing (a package installed without its source tree).
+        Listing :func:`tmpjump.fmu_interface.table_problems`, or if the log categories do not
+        begin with the five that the C glue indexes by number (fmu_model.h, TMP_LOG_*).
     """
-    path = path or fmu_src_dir() / "c" / "variables.py"
-    if not path.is_file():
-        raise TMPJumpError(f"the native FMUs' variable table {path} is missing")
-    name = "tmpjump_native_variables"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    # dataclasses look their module up in sys.modules while the class is being made
-    sys.modules[name] = module
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.modules.pop(name, None)
-    return module
+    problems = interface.table_problems()
+    if problems:
+        raise TMPJumpError("the FMU interface table tmpjump.fmu_interface is inconsistent: " + "; ".join(problems))
+    expected = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logCalls"]
+    names = [name for name, _ in interface.LOG_CATEGORIES]
+    if names[:len(expected)] != expected:
+        raise TMPJumpError(f"fmu_interface.LOG_CATEGORIES must begin with {expected} (fmu_model.h relies on it)")
 
 
 @dataclass(frozen=True)
@@ -65,9 +54,13 @@ class ModelTable:
     """One model's variables with their value references, FMI 2 indices and start values."""
 
     model: str
-    table: ModuleType
-    variables: list[Any]
+    variables: list[Variable]
     starts: dict[str, float | None]
+
+    @property
+    def info(self) -> interface.ModelInfo:
+        """The model's description and DefaultExperiment."""
+        return interface.MODELS[self.model]
 
     @property
     def vr(self) -> dict[str, int]:
@@ -75,7 +68,7 @@ class ModelTable:
         return {v.name: i for i, v in enumerate(self.variables)}
 
     @property
-    def fmi2_variables(self) -> list[Any]:
+    def fmi2_variables(self) -> list[Variable]:
         """The variables of the FMI 2 description: all but the independent ``time``.
 
         FMI 2 makes the independent variable optional, and the FMI Library (libcosim's parser)
@@ -89,21 +82,21 @@ class ModelTable:
         """FMI 2 ScalarVariable index (1-based position in the FMI 2 list) by name."""
         return {v.name: i + 1 for i, v in enumerate(self.fmi2_variables)}
 
-    def by_name(self, name: str) -> Any:
+    def by_name(self, name: str) -> Variable:
         return self.variables[self.vr[name]]
 
     @property
-    def states(self) -> list[Any]:
+    def states(self) -> list[Variable]:
         return [v for v in self.variables if v.state]
 
     @property
-    def derivatives(self) -> list[Any]:
+    def derivatives(self) -> list[Variable]:
         """Derivatives in the order of the states."""
         by_state = {v.derivative_of: v for v in self.variables if v.derivative_of}
         return [by_state[s.name] for s in self.states]
 
     @property
-    def event_indicators(self) -> list[Any]:
+    def event_indicators(self) -> list[Variable]:
         return [v for v in self.variables if v.event_indicator]
 
     @property
@@ -114,28 +107,14 @@ class ModelTable:
         return "{" + str(uuid.uuid5(TOKEN_NAMESPACE, hashlib.sha256(text.encode()).hexdigest())) + "}"
 
 
-def model_table(model: str, table: ModuleType | None = None) -> ModelTable:
+def model_table(model: str) -> ModelTable:
     """The variables of ``model`` with start values resolved from the nonlinear preset."""
-    table = table or load_table()
-    variables = table.model_variables(model)
-    preset = preset_jumper("nonlinear").to_dict()
+    variables = interface.model_variables(model)
     starts: dict[str, float | None] = {}
     for v in variables:
-        starts[v.name] = _resolve_start(table, v, preset)
-    return ModelTable(model, table, variables, starts)
-
-
-def _resolve_start(table: ModuleType, v: Any, preset: dict[str, Any]) -> float | None:
-    start = v.start
-    if isinstance(start, str) and start.startswith("preset"):
-        key = start.split(":", 1)[1] if ":" in start else v.name
-        value = preset[key]
-        if v.type == "Enumeration":
-            items = table.ENUMERATIONS[v.declared_type][1]
-            names = {name: val for name, val, _ in items}
-            value = names[str(value).replace("-", "_")]
-        return float(value)
-    return None if start is None else float(start)
+        start = interface.start_value(v)
+        starts[v.name] = None if start is None else float(start)
+    return ModelTable(model, variables, starts)
 
 
 # ---- formatting helpers ----------------------------------------------------------------------
@@ -175,38 +154,34 @@ def _c_double(x: float | None) -> str:
 # ---- modelDescription.xml ----------------------------------------------------------------------
 
 def _unit_definitions(mt: ModelTable, fmi: int) -> list[str]:
-    used = sorted({v.unit for v in mt.variables if v.unit})
     lines = ["  <UnitDefinitions>"]
-    for name in used:
-        base, displays = mt.table.UNITS[name]
-        lines.append(f"    <Unit {_attrs(name=name)}>")
-        lines.append(f"      <BaseUnit {_attrs(**{k: v for k, v in base.items()})}/>")
-        for dname, factor in displays.items():
-            if any(v.display_unit == dname for v in mt.variables):
-                lines.append(f"      <DisplayUnit {_attrs(name=dname, factor=float(factor))}/>")
+    for unit, displays in interface.used_units(mt.variables):
+        lines.append(f"    <Unit {_attrs(name=unit.name)}>")
+        lines.append(f"      <BaseUnit {_attrs(**{k: str(e) for k, e in unit.base})}/>")
+        for dname, factor in displays:
+            lines.append(f"      <DisplayUnit {_attrs(name=dname, factor=float(factor))}/>")
         lines.append("    </Unit>")
     lines.append("  </UnitDefinitions>")
     return lines
 
 
 def _type_definitions(mt: ModelTable, fmi: int) -> list[str]:
-    used = [t for t in mt.table.ENUMERATIONS if any(v.declared_type == t for v in mt.variables)]
+    used = [e for name, e in interface.ENUMERATIONS.items() if any(v.declared_type == name for v in mt.variables)]
     if not used:
         return []
     lines = ["  <TypeDefinitions>"]
-    for name in used:
-        description, items = mt.table.ENUMERATIONS[name]
+    for enumeration in used:
+        head = _attrs(name=enumeration.name, description=enumeration.description)
+        items = [_attrs(name=i.name, value=str(i.value), description=i.description) for i in enumeration.items]
         if fmi == 2:
-            lines.append(f"    <SimpleType {_attrs(name=name, description=description)}>")
+            lines.append(f"    <SimpleType {head}>")
             lines.append("      <Enumeration>")
-            for item, value, desc in items:
-                lines.append(f"        <Item {_attrs(name=item, value=str(value), description=desc)}/>")
+            lines += [f"        <Item {item}/>" for item in items]
             lines.append("      </Enumeration>")
             lines.append("    </SimpleType>")
         else:
-            lines.append(f"    <EnumerationType {_attrs(name=name, description=description)}>")
-            for item, value, desc in items:
-                lines.append(f"      <Item {_attrs(name=item, value=str(value), description=desc)}/>")
+            lines.append(f"    <EnumerationType {head}>")
+            lines += [f"      <Item {item}/>" for item in items]
             lines.append("    </EnumerationType>")
     lines.append("  </TypeDefinitions>")
     return lines
@@ -214,28 +189,19 @@ def _type_definitions(mt: ModelTable, fmi: int) -> list[str]:
 
 def _log_categories(mt: ModelTable) -> list[str]:
     lines = ["  <LogCategories>"]
-    for name, description in mt.table.LOG_CATEGORIES:
+    for name, description in interface.LOG_CATEGORIES:
         lines.append(f"    <Category {_attrs(name=name, description=description)}/>")
     lines.append("  </LogCategories>")
     return lines
 
 
 def _default_experiment(mt: ModelTable) -> str:
-    info = mt.table.MODELS[mt.model]
-    return "  <DefaultExperiment " + _attrs(startTime=0.0, stopTime=float(info["stop_time"]),
-                                            tolerance=DEFAULT_TOLERANCE, stepSize=float(info["step_size"])) + "/>"
+    info = mt.info
+    return "  <DefaultExperiment " + _attrs(startTime=float(info.start_time), stopTime=float(info.stop_time),
+                                            tolerance=float(info.tolerance), stepSize=float(info.step_size)) + "/>"
 
 
-def _initial(v: Any) -> str | None:
-    """The explicit initial attribute (None where FMI forbids it: inputs in FMI 2, independent)."""
-    if v.causality in ("independent", "input"):
-        return None
-    if v.causality == "parameter":
-        return "exact"
-    return v.initial
-
-
-def _start_text(v: Any, value: float | None) -> str | None:
+def _start_text(v: Variable, value: float | None) -> str | None:
     if value is None:
         return None
     if v.type == "Boolean":
@@ -245,9 +211,9 @@ def _start_text(v: Any, value: float | None) -> str | None:
     return _num(value)
 
 
-def _fmi2_variable(mt: ModelTable, v: Any) -> list[str]:
+def _fmi2_variable(mt: ModelTable, v: Variable) -> list[str]:
     head = _attrs(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
-                  causality=v.causality, variability=v.variability, initial=_initial(v))
+                  causality=v.causality, variability=v.variability, initial=v.fmi_initial)
     start = _start_text(v, mt.starts[v.name])
     if v.type == "Real":
         body = _attrs(declaredType=None, unit=v.unit, displayUnit=v.display_unit,
@@ -267,11 +233,11 @@ def _fmi2_variable(mt: ModelTable, v: Any) -> list[str]:
             f"    <ScalarVariable {head}>", f"      {element}", "    </ScalarVariable>"]
 
 
-def _fmi3_variable(mt: ModelTable, v: Any) -> str:
+def _fmi3_variable(mt: ModelTable, v: Variable) -> str:
     tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}[v.type]
     start = _start_text(v, mt.starts[v.name])
     common = dict(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
-                  causality=v.causality, variability=v.variability, initial=_initial(v))
+                  causality=v.causality, variability=v.variability, initial=v.fmi_initial)
     if v.type == "Real":
         extra = dict(unit=v.unit, displayUnit=v.display_unit,
                      min=None if v.min is None else float(v.min), max=None if v.max is None else float(v.max),
@@ -287,13 +253,13 @@ def _fmi3_variable(mt: ModelTable, v: Any) -> str:
     return f"    <{tag} {_attrs(**common, **extra)}/>"
 
 
-def _dependencies(mt: ModelTable, v: Any, key: dict[str, int]) -> str | None:
+def _dependencies(mt: ModelTable, v: Variable, key: dict[str, int]) -> str | None:
     if v.depends is None:
         return None
     return " ".join(str(key[name]) for name in v.depends)
 
 
-def _initial_unknowns(mt: ModelTable) -> list[Any]:
+def _initial_unknowns(mt: ModelTable) -> list[Variable]:
     """Outputs and states/derivatives computed at initialisation, and calculated parameters."""
     out = []
     for v in mt.variables:
@@ -322,12 +288,12 @@ def source_files(model: str, fmi: int) -> list[str]:
 
 def model_description_fmi2(mt: ModelTable) -> str:
     """The FMI 2.0 modelDescription.xml of one model (ME and CS)."""
-    info = mt.table.MODELS[mt.model]
+    info = mt.info
     caps = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True, providesDirectionalDerivative=True)
     sources = ["      <File " + _attrs(name=f) + "/>" for f in source_files(mt.model, 2)]
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              "<fmiModelDescription " + _attrs(
-                 fmiVersion="2.0", modelName=mt.model, guid=mt.token, description=info["description"],
+                 fmiVersion="2.0", modelName=mt.model, guid=mt.token, description=info.description,
                  generationTool=GENERATION_TOOL, variableNamingConvention="structured",
                  numberOfEventIndicators=str(len(mt.event_indicators))) + ">",
              "  <ModelExchange " + _attrs(modelIdentifier=mt.model, completedIntegratorStepNotNeeded=True,
@@ -371,12 +337,12 @@ def model_description_fmi2(mt: ModelTable) -> str:
 
 def model_description_fmi3(mt: ModelTable) -> str:
     """The FMI 3.0 modelDescription.xml of one model (ME and CS)."""
-    info = mt.table.MODELS[mt.model]
+    info = mt.info
     caps = dict(canGetAndSetFMUState=True, canSerializeFMUState=True, providesDirectionalDerivatives=True,
                 providesAdjointDerivatives=True)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              "<fmiModelDescription " + _attrs(
-                 fmiVersion="3.0", modelName=mt.model, instantiationToken=mt.token, description=info["description"],
+                 fmiVersion="3.0", modelName=mt.model, instantiationToken=mt.token, description=info.description,
                  generationTool=GENERATION_TOOL, variableNamingConvention="structured") + ">",
              "  <ModelExchange " + _attrs(modelIdentifier=mt.model, needsCompletedIntegratorStep=False, **caps) + "/>",
              "  <CoSimulation " + _attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
@@ -442,7 +408,7 @@ def variables_header(mt: ModelTable) -> str:
     """The C header of one model: value references, values struct and the variable table."""
     guard = f"{mt.model.upper()}_VARIABLES_H"
     lines = [f"/* {header_name(mt.model)} -- generated by tmpjump.fmubuild.native_codegen from",
-             " * fmu_src/c/variables.py; do not edit (edit the table and rebuild). */",
+             " * tmpjump/fmu_interface.py; do not edit (edit the table and rebuild). */",
              f"#ifndef {guard}", f"#define {guard}", "",
              "#include <math.h>", "#include <stddef.h>", "", '#include "fmu_model.h"', "",
              f"#define MODEL_IDENTIFIER {_c_string(mt.model)}",
@@ -450,7 +416,7 @@ def variables_header(mt: ModelTable) -> str:
              f"#define MODEL_NUMBER_OF_VARIABLES {len(mt.variables)}",
              f"#define MODEL_NUMBER_OF_STATES {len(mt.states)}",
              f"#define MODEL_NUMBER_OF_EVENT_INDICATORS {len(mt.event_indicators)}",
-             f"#define MODEL_NUMBER_OF_LOG_CATEGORIES {len(mt.table.LOG_CATEGORIES)}", "",
+             f"#define MODEL_NUMBER_OF_LOG_CATEGORIES {len(interface.LOG_CATEGORIES)}", "",
              "/* value references */", "enum model_value_reference {"]
     lines += [f"    VR_{v.c_name} = {mt.vr[v.name]}," for v in mt.variables]
     lines += ["};", "", "/* every variable's value, in value-reference order */", "typedef struct model_values {"]
@@ -467,7 +433,7 @@ def variables_header(mt: ModelTable) -> str:
             f"{int(v.min is not None)}, {_c_double(v.min)}, {int(v.max is not None)}, {_c_double(v.max)}}},")
     lines.append("};")
 
-    def vr_array(name: str, items: list[Any]) -> None:
+    def vr_array(name: str, items: list[Variable]) -> None:
         values = ", ".join(f"VR_{v.c_name}" for v in items) if items else "0"
         note = "" if items else " /* none: C forbids empty arrays, the count is 0 */"
         lines.append(f"static const unsigned {name}[{max(len(items), 1)}] = {{{values}}};{note}")
@@ -476,15 +442,7 @@ def variables_header(mt: ModelTable) -> str:
     vr_array("model_state_vrs", mt.states)
     vr_array("model_derivative_vrs", mt.derivatives)
     vr_array("model_event_indicator_vrs", mt.event_indicators)
-    cats = ", ".join(_c_string(name) for name, _ in mt.table.LOG_CATEGORIES)
+    cats = ", ".join(_c_string(name) for name, _ in interface.LOG_CATEGORIES)
     lines += [f"static const char *const model_log_categories[MODEL_NUMBER_OF_LOG_CATEGORIES] = {{{cats}}};",
               "", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
-
-
-def check_log_categories(table: ModuleType) -> None:
-    """The C glue indexes the first five categories by number (fmu_model.h, TMP_LOG_*)."""
-    expected = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logCalls"]
-    names = [name for name, _ in table.LOG_CATEGORIES]
-    if names[:len(expected)] != expected:
-        raise TMPJumpError(f"variables.py LOG_CATEGORIES must begin with {expected} (fmu_model.h relies on it)")
