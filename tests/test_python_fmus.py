@@ -211,7 +211,7 @@ def test_model_description_declares_the_interface(python_fmus: dict[str, Path], 
     md = read_model_description(str(python_fmus[name]))
     v = {x.name: x for x in md.modelVariables}
     jumper = name == "TMPJumper"
-    params = DESIGN_PARAMETERS + (("u0", "g") if jumper else ())
+    params = DESIGN_PARAMETERS + (("u0", "g", "liftoff") if jumper else ())
     inputs = ("F_ext",) if jumper else ("u", "u_dot")
     outputs = JUMPER_OUTPUTS if jumper else SD_OUTPUTS
     assert set(v) == set(params + CALCULATED + inputs + outputs)
@@ -230,6 +230,8 @@ def test_model_description_declares_the_interface(python_fmus: dict[str, Path], 
         assert v[o].causality == "output" and v[o].initial == "calculated" and v[o].start is None
     assert (v["N"].type, v["N"].min) == ("Integer", "1")
     assert (v["crease_law"].type, v["crease_law"].min, v["crease_law"].max) == ("Integer", "0", "1")
+    if jumper:  # an Enumeration in the native FMUs; pythonfmu has none
+        assert (v["liftoff"].type, v["liftoff"].min, v["liftoff"].max, v["liftoff"].start) == ("Integer", "0", "1", "0")
     # SI units, display units where natural, limits of MODEL.md
     for p in ("c", "d", "l", "m", "u_max", "H0"):
         assert (v[p].unit, v[p].displayUnit) == ("m", "mm"), p

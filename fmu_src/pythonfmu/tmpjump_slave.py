@@ -1,7 +1,8 @@
 """The pythonfmu machinery shared by the tmpjump slaves (TMPSpringDamper, TMPJumper).
 
 The physics is not here: the slaves call :mod:`tmpjump`. This module turns the interface table
-of :mod:`tmpjump_interface` into pythonfmu variables and makes every FMI entry point safe.
+(:mod:`tmpjump.fmu_interface`, as :mod:`tmpjump_interface` maps it for pythonfmu) into pythonfmu
+variables and makes every FMI entry point safe.
 
 Why every entry point catches everything: in pythonfmu 0.7.0 a Python exception escaping a
 slave method becomes ``fmi2Fatal`` and the C layer releases the Python instance, so any later
@@ -30,7 +31,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fm
 from pythonfmu.enums import Fmi2Status
 
 import tmpjump
-from tmpjump.design import CREASE_LAWS, Jumper, TMPDesign
+from tmpjump.design import Jumper, TMPDesign
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 from tmpjump_interface import (CALCULATED_PARAMETER, DEFAULT_EXPERIMENTS, INPUT, MODEL_DESCRIPTIONS, OUTPUT,
@@ -55,6 +56,10 @@ _SCALAR_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 
 NAN = float("nan")
 
+_ENUMERATIONS = {v.name: v.enumeration for variables in VARIABLES.values() for v in variables
+                 if v.enumeration is not None}
+"""The enumeration behind each Integer parameter that stands for one (crease_law, liftoff)."""
+
 
 def jumper_from_parameters(values: dict[str, Any]) -> Jumper:
     """The validated :class:`tmpjump.Jumper` of a set of FMU parameter values (SI).
@@ -64,17 +69,26 @@ def jumper_from_parameters(values: dict[str, Any]) -> Jumper:
     InvalidParameterError
         Naming the first parameter outside its limits (MODEL.md, "Limits").
     """
-    law = values["crease_law"]
-    if isinstance(law, bool) or law not in range(len(CREASE_LAWS)):
-        raise InvalidParameterError("crease_law", law, "0 (secant) or 1 (tangent)")
+    choices = {name: _choice(name, values[name]) for name in _ENUMERATIONS if name in values}
     design = TMPDesign(
         N=values["N"], alpha=values["alpha"], c=values["c"], d=values["d"], l=values["l"], m=values["m"],
         kM_hat=values["kM_hat"], kS_hat=values["kS_hat"], theta_M0=values["theta_M0"],
         theta_1=values["theta_1"], theta_2=values["theta_2"],
-        main_fold_coefficient=values["main_fold_coefficient"], crease_law=CREASE_LAWS[law])
-    extra = {"g": values["g"]} if "g" in values else {}
+        main_fold_coefficient=values["main_fold_coefficient"], crease_law=choices["crease_law"])
+    extra = {"g": values["g"]} if "g" in values else {}  # the jumper's parameters; the force element has none
+    if "liftoff" in choices:
+        extra["liftoff"] = choices["liftoff"]
     return Jumper(design=design, eta=values["eta"], m1=values["m1"], m2=values["m2"],
                   u_max=values["u_max"], **extra)
+
+
+def _choice(name: str, value: Any) -> str:
+    """tmpjump's choice (``"secant"``, ``"spring-only"``...) of the Integer value of an enumeration parameter."""
+    enumeration = _ENUMERATIONS[name]
+    choice = enumeration.choice_of(value)
+    if choice is None:
+        raise InvalidParameterError(name, value, enumeration.allowed)
+    return choice
 
 
 class TMPSlave(Fmi2Slave):

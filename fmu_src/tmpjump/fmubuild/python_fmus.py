@@ -8,7 +8,8 @@ Steps, for each model:
    runs wherever Python with numpy and scipy is installed;
 2. run ``python -m pythonfmu build`` on it in a subprocess (so that the builder's imports do not
    leak into the calling process), with FMU state handling and serialization enabled;
-3. finish ``modelDescription.xml`` from the interface table of ``tmpjump_interface``: descriptions,
+3. finish ``modelDescription.xml`` from the interface table (:mod:`tmpjump.fmu_interface`, the
+   table of every tmpjump FMU, as ``tmpjump_interface`` maps it for pythonfmu): descriptions,
    SI units with ``UnitDefinitions`` and display units, min/max, exact (repr) start values, and a
    complete ``ModelStructure`` (pythonfmu writes no ``InitialUnknowns``, which fmpy's validator
    rejects), a GUID derived from the content and no generation date;
@@ -35,6 +36,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, Iterable
 
+from .. import fmu_interface
 from ..errors import TMPJumpError
 from ..paths import fmu_src_dir
 
@@ -66,6 +68,9 @@ def build(out_dir: Path) -> list[Path]:
         fails, or if the finished FMU does not validate.
     """
     _check_tools()
+    problems = fmu_interface.table_problems()
+    if problems:
+        raise TMPJumpError("the FMU interface table tmpjump.fmu_interface is inconsistent: " + "; ".join(problems))
     target = Path(out_dir) / "python"
     target.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -162,13 +167,13 @@ def _number(value: Any, kind: str) -> str:
     return repr(x)
 
 
-def _unit_definitions(variables: Iterable[Any], units: dict[str, Any]) -> ET.Element:
+def _unit_definitions(variables: Iterable[Any]) -> ET.Element:
+    """The units the variables use, each with the display units they use (as the native FMUs)."""
     element = ET.Element("UnitDefinitions")
-    for name in sorted({v.unit for v in variables if v.unit}):
-        unit = units[name]
+    for unit, displays in fmu_interface.used_units(variables):
         node = ET.SubElement(element, "Unit", name=unit.name)
         ET.SubElement(node, "BaseUnit", {k: str(e) for k, e in unit.base})
-        for display, factor in unit.display:
+        for display, factor in displays:
             ET.SubElement(node, "DisplayUnit", name=display, factor=repr(float(factor)))
     return element
 
@@ -231,7 +236,7 @@ def finish_model_description(xml: bytes, variables: list[Any], units: dict[str, 
     variables : list of tmpjump_interface.Var
         The FMU's interface in value-reference order.
     units : dict
-        ``tmpjump_interface.UNITS``.
+        ``tmpjump_interface.UNITS`` (:data:`tmpjump.fmu_interface.UNITS`).
     """
     root = ET.fromstring(xml)
     root.attrib.pop("generationDateAndTime", None)  # reproducible builds
@@ -248,7 +253,7 @@ def finish_model_description(xml: bytes, variables: list[Any], units: dict[str, 
         _finish_variable(node, spec, units)
     children = list(root)
     cosim = next(i for i, c in enumerate(children) if c.tag == "CoSimulation")
-    root.insert(cosim + 1, _unit_definitions(variables, units))
+    root.insert(cosim + 1, _unit_definitions(variables))
     old = root.find("ModelStructure")
     if old is not None:
         root.remove(old)
