@@ -6,7 +6,7 @@ bellow and with its equivalent linear spring (what ``tmpjump sweep`` does per de
 
 * reference: ``tmpjump.solver.release_jump`` (TMP + linear) once per design, in a loop;
 * batch (NumPy): ``tmpjump.batch.evaluate_jumpers`` on the same designs, and on a large batch;
-* C (if ``libtmpphysics.so`` builds): ``tmp_release_jump_batch`` of fmu_src/c, the same large batch;
+* C (if ``libtmpphysics.so`` builds): the same large batch with ``BatchOptions(engine="c")``;
 * dask: the large batch in 4 chunks on a LocalCluster of 1 and of 2 worker processes
   (cluster start-up excluded).
 
@@ -17,12 +17,9 @@ designs run both ways. Run: ``python benchmarks/bench_batch.py [--designs 1000] 
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import math
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -60,36 +57,17 @@ def batch_run(jumpers, options: BatchOptions) -> tuple[float, np.ndarray]:
     return dt, np.column_stack([ev.tmp.airtime, ev.tmp.clearance, ev.linear.airtime, ev.linear.clearance])
 
 
-def c_engine(jumpers) -> tuple[float, np.ndarray] | str:
-    """The native library's batch release jump (TMP and linear), or why it is not available."""
-    try:
-        from tmpjump.fmubuild.native_fmus import build_physics_library, load_physics_library
+def c_engine(jumpers, options: BatchOptions) -> tuple[float, np.ndarray] | str:
+    """The C engine (BatchOptions(engine="c")) on the same designs, or why it is not available."""
+    from dataclasses import replace
 
-        lib = load_physics_library(build_physics_library(Path(tempfile.mkdtemp(prefix="tmpjump-bench-"))))
+    try:
+        from tmpjump.batch_native import physics_library
+
+        physics_library()  # compile outside the timed run
     except Exception as exc:  # noqa: BLE001 (report any build problem as "not available")
         return f"not available: {exc}"
-    names = lib.tmp_param_names().decode().split(",")
-    results = lib.tmp_result_names().decode().split(",")
-    rows = []
-    for j in jumpers:
-        v = {**j.design.to_dict(), "eta": j.eta, "m1": j.m1, "m2": j.m2, "u_max": j.u_max, "g": j.g,
-             "crease_law": 0.0 if j.design.crease_law == "secant" else 1.0,
-             "liftoff": 0.0 if j.liftoff == "contact-force" else 1.0}
-        rows.append([float(v[n]) for n in names])
-    P = np.ascontiguousarray(rows, dtype=float)
-    n = len(jumpers)
-    dp, ip = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
-    out = np.full((n, 4), np.nan)
-    t0 = time.perf_counter()
-    for k, linear in enumerate((0, 1)):
-        R = np.zeros((n, len(results)))
-        status = np.zeros(n, dtype=np.int32)
-        lib.tmp_release_jump_batch(n, P.ctypes.data_as(dp), linear, 1e-10, 1e-12, 10.0, R.ctypes.data_as(dp),
-                                   status.ctypes.data_as(ip))
-        ok = status == 0
-        out[ok, 2 * k] = R[ok, results.index("airtime")]
-        out[ok, 2 * k + 1] = R[ok, results.index("clearance")]
-    return time.perf_counter() - t0, out
+    return batch_run(jumpers, replace(options, engine="c"))
 
 
 def worst(a: np.ndarray, b: np.ndarray, columns) -> float:
@@ -159,11 +137,11 @@ def main() -> None:
              worst(got_few, ref, [0, 2]), worst(got_few, ref, [1, 3])),
             ("batch engine (NumPy), large batch", len(jumpers), t_big, len(jumpers) / t_big,
              worst(got_big[:len(few)], ref, [0, 2]), worst(got_big[:len(few)], ref, [1, 3]))]
-    c = c_engine(jumpers)
+    c = c_engine(jumpers, options)
     c_note = c if isinstance(c, str) else ""
     if not isinstance(c, str):
         t_c, got_c = c
-        rows.append(("C library tmp_release_jump_batch, large batch", len(jumpers), t_c, len(jumpers) / t_c,
+        rows.append(("batch engine (C library), large batch", len(jumpers), t_c, len(jumpers) / t_c,
                      worst(got_c[:len(few)], ref, [0, 2]), worst(got_c[:len(few)], ref, [1, 3])))
     result = {"rows": [dict(zip(("engine", "designs", "seconds", "designs_per_s", "max_rel_airtime",
                                  "max_rel_clearance"), r)) for r in rows],

@@ -70,6 +70,9 @@ _D_ROWS = tuple(_nonzero(row) for row in _D)
 
 RUNNING, DONE, FAILED = 0, 1, 2
 
+ENGINES: tuple[str, ...] = ("numpy", "c")
+"""The batch engines: this module's NumPy integrator, or the C library (tmpjump.batch_native)."""
+
 
 @dataclass(frozen=True)
 class BatchOptions:
@@ -94,6 +97,9 @@ class BatchOptions:
     max_steps: int = 100_000
     stop_at_kinks: bool = True
     """End a step at each crossing of a kink of the crease law (see the module notes)."""
+    engine: str = "numpy"
+    """``"numpy"``: the vectorised integrator of this module; ``"c"``: the native C release jump of
+    :mod:`tmpjump.batch_native` (needs gcc and the source checkout; faster, see bench_batch.py)."""
 
     def __post_init__(self) -> None:
         for name in ("rtol", "atol"):
@@ -104,6 +110,8 @@ class BatchOptions:
             raise InvalidParameterError("t_end", self.t_end, "a finite time > 0 s")
         if not (isinstance(self.max_steps, int) and self.max_steps > 0):
             raise InvalidParameterError("max_steps", self.max_steps, "a positive integer")
+        if self.engine not in ENGINES:
+            raise InvalidParameterError("engine", self.engine, "one of " + ", ".join(repr(e) for e in ENGINES))
 
 
 @dataclass(frozen=True, eq=False)
@@ -655,6 +663,13 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchO
     BatchJumps
         Airtime, clearance, lift-off and landing times per jumper; the reason where one failed.
     """
+    if options.engine == "c":
+        from .batch_native import release_jumps_native
+
+        out = release_jumps_native(jumpers, linear=linear, rtol=options.rtol, atol=options.atol, t_end=options.t_end)
+        if progress is not None:
+            progress(len(jumpers))
+        return out
     law = LinearForceLaw(jumpers.k_eq) if linear else BatchTMPForceLaw(jumpers.design)
     return _Integrator(JumperSystem(jumpers, law), options).run(progress)
 

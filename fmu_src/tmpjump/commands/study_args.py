@@ -6,7 +6,7 @@ import argparse
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
-from ..batch import BatchOptions
+from ..batch import ENGINES, BatchOptions
 from ..distributed import DEFAULT_CHUNK_SIZE
 from ..errors import InvalidParameterError
 from ..presets import preset_experiment
@@ -20,11 +20,14 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
                        help=f"relative tolerance of the batch integrator (default {defaults.rtol:g})")
     group.add_argument("--atol", type=float, default=defaults.atol,
                        help=f"absolute tolerance, m and m/s (default {defaults.atol:g})")
+    group.add_argument("--engine", choices=ENGINES, default=defaults.engine,
+                       help="numpy: the vectorised NumPy integrator (default, pure Python, runs on any dask "
+                            "worker); c: the native C release jump (faster; compiled with gcc on first use)")
 
 
 def batch_options(args: argparse.Namespace) -> BatchOptions:
     """The batch options of the flags (validated)."""
-    return BatchOptions(rtol=args.rtol, atol=args.atol)
+    return BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine)
 
 
 def add_execution_arguments(parser: argparse.ArgumentParser) -> None:

@@ -204,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
                       "units": {PARAMETERS[n].column: PARAMETERS[n].unit for n in names},
                       "release": dict([release_from_args(args)]), "base": base_jumper.to_dict(),
                       "preset": args.preset, "designs": len(rows), "failed": failed,
-                      "batch": {"rtol": options.rtol, "atol": options.atol}},
+                      "batch": {"rtol": options.rtol, "atol": options.atol, "engine": options.engine}},
             "rows": [r.as_dict() for r in rows],
             "files": {"csv": str(args.csv) if args.csv else None, "figures": [str(f) for f in figures]},
         }), end="")
