@@ -19,11 +19,10 @@ import math
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
-from typing import Any, Optional
-
-import pytest
+from typing import Any
 
 import oracle_model as oracle
+import pytest
 
 MODELS = ("TMPSpringDamper", "TMPJumper")
 COMPARED = ("causality", "variability", "initial", "description")
@@ -61,14 +60,14 @@ class Description:
             out[name] = {self.names[int(i) - 1] for i in (unknown.get("dependencies") or "").split()}
         return out
 
-    def display_factor(self, unit: str, display: str) -> Optional[float]:
+    def display_factor(self, unit: str, display: str) -> float | None:
         for node in self.units[unit].findall("DisplayUnit"):
             if node.get("name") == display:
                 return float(node.get("factor"))
         return None
 
 
-def _same_number(a: Optional[str], b: Optional[str]) -> bool:
+def _same_number(a: str | None, b: str | None) -> bool:
     if a is None or b is None:
         return a is b
     if a in ("true", "false") or b in ("true", "false"):
@@ -82,7 +81,7 @@ def descriptions(python_fmus: dict[str, Path], native_fmus: dict[str, Path]) -> 
     return {m: (Description(python_fmus[m]), Description(native_fmus[f"fmi2/{m}"])) for m in MODELS}
 
 
-def _differences(py: dict[str, Any], native: dict[str, Any], enumeration: Optional[list[tuple[int, str]]]) -> list[str]:
+def _differences(py: dict[str, Any], native: dict[str, Any], enumeration: list[tuple[int, str]] | None) -> list[str]:
     """Every attribute in which a pythonfmu variable differs from its native twin."""
     problems = []
     expected = dict(native)

@@ -21,7 +21,6 @@ imports nothing from pythonfmu.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 from tmpjump import fmu_interface as shared
 from tmpjump.fmu_interface import ENUMERATIONS, Enumeration, Number
@@ -60,14 +59,14 @@ class Var:
     description: str
     type: str
     variability: str
-    initial: Optional[str] = None
-    unit: Optional[str] = None
-    display_unit: Optional[str] = None
-    min: Optional[Number] = None
-    max: Optional[Number] = None
-    start: Optional[Number] = None
+    initial: str | None = None
+    unit: str | None = None
+    display_unit: str | None = None
+    min: Number | None = None
+    max: Number | None = None
+    start: Number | None = None
     depends_on: tuple[str, ...] = ()
-    enumeration: Optional[Enumeration] = None
+    enumeration: Enumeration | None = None
 
 
 def _var(row: shared.Variable, inputs: set[str]) -> Var:

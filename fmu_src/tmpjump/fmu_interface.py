@@ -57,9 +57,10 @@ Conventions of the rows
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, Iterable, Optional, Union
+from typing import Any, Union
 
 from .design import CREASE_LAWS, LIFTOFF_CRITERIA
 
@@ -117,18 +118,18 @@ class Variable:
     type: str
     description: str
     models: tuple[str, ...]
-    unit: Optional[str] = None
-    display_unit: Optional[str] = None
-    start: Union[Number, str, None] = None
-    initial: Optional[str] = None
-    min: Optional[float] = None
-    max: Optional[float] = None
-    derivative_of: Optional[str] = None
+    unit: str | None = None
+    display_unit: str | None = None
+    start: Number | str | None = None
+    initial: str | None = None
+    min: float | None = None
+    max: float | None = None
+    derivative_of: str | None = None
     state: bool = False
-    nominal: Optional[float] = None
-    declared_type: Optional[str] = None
+    nominal: float | None = None
+    declared_type: str | None = None
     event_indicator: bool = False
-    depends: Optional[tuple[str, ...]] = None
+    depends: tuple[str, ...] | None = None
 
     @property
     def c_name(self) -> str:
@@ -143,7 +144,7 @@ class Variable:
         return self.causality == "independent" or self.derivative_of is not None or self.event_indicator
 
     @property
-    def fmi_initial(self) -> Optional[str]:
+    def fmi_initial(self) -> str | None:
         """The FMI ``initial`` attribute (None where FMI forbids one: inputs in FMI 2, independent)."""
         if self.causality in ("independent", "input"):
             return None
@@ -196,7 +197,7 @@ class Enumeration:
                 return item.value
         raise KeyError(f"{self.name} has no item for {choice!r}")
 
-    def choice_of(self, value: Any) -> Optional[str]:
+    def choice_of(self, value: Any) -> str | None:
         """tmpjump's spelling of the item with ``value``, or None if there is none."""
         for item in self.items:
             if not isinstance(value, bool) and value == item.value:
@@ -448,7 +449,7 @@ def _preset_values() -> dict[str, Any]:
     return preset_jumper("nonlinear").to_dict()
 
 
-def start_value(variable: Variable) -> Optional[Number]:
+def start_value(variable: Variable) -> Number | None:
     """The start value of a row in SI: an int for Integer and Enumeration rows, else a float.
 
     ``"preset"`` and ``"preset:<name>"`` are taken from the ``nonlinear`` preset; an Enumeration's
