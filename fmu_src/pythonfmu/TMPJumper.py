@@ -57,17 +57,12 @@ class TMPJumper(TMPSlave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self._values["u0"] = None  # None: u0 follows u_max until it is set
         self._x: Optional[np.ndarray] = None
         self._mode = GROUND
         self._record = FlightRecord()
 
     # -- parameters --------------------------------------------------------------------------
-    def _parameter_value(self, name: str) -> Any:
-        if name == "u0" and self._values["u0"] is None:
-            return self._values["u_max"]
-        return self._values[name]
-
+    # u0 is a parameter like any other (start: the nonlinear preset's u_max), as in the native FMUs.
     def _configure(self, values: dict[str, Any]) -> JumperModel:
         system = JumperSystem(jumper_from_parameters(values))
         u0 = values["u0"]
