@@ -124,6 +124,29 @@ typedef struct tmp_jumper_params {
     int spring;      /* TMP_SPRING_BELLOW or TMP_SPRING_LINEAR (the equivalent linear jumper) */
 } tmp_jumper_params;
 
+/* Copy the design and the masses, eta and u_max into a tmp_jumper_params `p` from any struct
+ * pointer `v` with fields of those names (each model's generated values struct is its own type,
+ * hence a macro); g, liftoff and spring are the caller's. */
+#define TMP_PARAMS_FROM_VALUES(p, v) do {                                                         \
+        (p).design.N = (v)->N;                                                                    \
+        (p).design.alpha = (v)->alpha;                                                            \
+        (p).design.c = (v)->c;                                                                    \
+        (p).design.d = (v)->d;                                                                    \
+        (p).design.l = (v)->l;                                                                    \
+        (p).design.m = (v)->m;                                                                    \
+        (p).design.kM_hat = (v)->kM_hat;                                                          \
+        (p).design.kS_hat = (v)->kS_hat;                                                          \
+        (p).design.theta_M0 = (v)->theta_M0;                                                      \
+        (p).design.theta_1 = (v)->theta_1;                                                        \
+        (p).design.theta_2 = (v)->theta_2;                                                        \
+        (p).design.main_fold_coefficient = (v)->main_fold_coefficient;                            \
+        (p).design.crease_law = (v)->crease_law;                                                  \
+        (p).eta = (v)->eta;                                                                       \
+        (p).m1 = (v)->m1;                                                                         \
+        (p).m2 = (v)->m2;                                                                         \
+        (p).u_max = (v)->u_max;                                                                   \
+    } while (0)
+
 /* A validated jumper with its derived constants. */
 typedef struct tmp_jumper {
     tmp_jumper_params p;
