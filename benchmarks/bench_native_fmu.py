@@ -25,54 +25,12 @@ import ctypes
 import json
 import sys
 import tempfile
-import time
 from pathlib import Path
-from typing import Any, Callable
 
 import numpy as np
 
-STOP = 0.63  # s: the nonlinear preset's release jump lands at 0.6085 s and hops again at 0.6576 s
+from fmu_timing import bare_do_steps, best_of, fmpy_jump
 
-
-def best_of(repeat: int, run: Callable[[], Any]) -> tuple[float, Any]:
-    """Smallest wall time of ``repeat`` runs, and the last result."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = run()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
-
-
-def fmpy_jump(fmu: Path, fmi_type: str, step: float) -> tuple[float, float]:
-    from fmpy import simulate_fmu
-
-    r = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=STOP, output_interval=step,
-                     step_size=step if fmi_type == "CoSimulation" else None)
-    return float(r["airtime"][-1]), float(r["clearance"][-1])
-
-
-def bare_do_steps(fmu: Path, step: float) -> float:
-    """doStep from 0 to STOP through fmpy's FMU2Slave, reading only the airtime at the end."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(fmu))
-    unzipped = extract(str(fmu))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="TMPJumper", instanceName="bench")
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    t, n = 0.0, int(round(STOP / step))
-    for _ in range(n):
-        slave.doStep(t, step)
-        t += step
-    vr = next(v.valueReference for v in md.modelVariables if v.name == "airtime")
-    (airtime,) = slave.getReal([vr])
-    slave.terminate()
-    slave.freeInstance()
-    return airtime
 
 
 def physics_library(work: Path):
@@ -141,16 +99,16 @@ def main(argv: list[str] | None = None) -> int:
         fmus = fmu_paths(args.fmu_dir, work)
         lib = physics_library(work)
         native = fmus["fmi2"]
-        rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "CoSimulation", 1e-3))
+        rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, 1e-3, "CoSimulation"))
         if "python" in fmus:
             rows["pythonfmu CS 1 ms (fmpy.simulate_fmu)"], _ = best_of(
-                max(1, min(args.repeat, 3)), lambda: fmpy_jump(fmus["python"], "CoSimulation", 1e-3))
-        rows["native FMI2 CS 10 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "CoSimulation", 1e-2))
-        rows["native FMI2 CS 50 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "CoSimulation", 5e-2))
-        rows["native FMI3 CS 1 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], "CoSimulation", 1e-3))
-        rows["native FMI2 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, "ModelExchange", 1e-3))
-        rows["native FMI3 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], "ModelExchange", 1e-3))
-        rows["native FMI2 CS 1 ms, bare doStep loop"], _ = best_of(args.repeat, lambda: bare_do_steps(native, 1e-3))
+                max(1, min(args.repeat, 3)), lambda: fmpy_jump(fmus["python"], 1e-3, "CoSimulation"))
+        rows["native FMI2 CS 10 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(native, 1e-2, "CoSimulation"))
+        rows["native FMI2 CS 50 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(native, 5e-2, "CoSimulation"))
+        rows["native FMI3 CS 1 ms"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], 1e-3, "CoSimulation"))
+        rows["native FMI2 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, 1e-3, "ModelExchange"))
+        rows["native FMI3 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], 1e-3, "ModelExchange"))
+        rows["native FMI2 CS 1 ms, bare doStep loop"], _ = best_of(args.repeat, lambda: bare_do_steps(native, 1e-3)[1])
         rows["release jump in C (tmp_release_jump)"], _ = best_of(args.repeat, lambda: c_release_jump(lib))
         rows["reference solver (tmpjump.solver.release_jump)"], _ = best_of(
             max(1, min(args.repeat, 2)), lambda: release_jump(preset_jumper("nonlinear")))

@@ -25,46 +25,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-STOP = 0.63  # s: the nonlinear preset's release jump lands at 0.6085 s
+from fmu_timing import STOP, bare_do_steps, best_of, fmpy_jump
 
-
-def best_of(repeat: int, run: Callable[[], Any]) -> tuple[float, Any]:
-    """Smallest wall time of ``repeat`` runs and the last result."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = run()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
-
-
-def fmpy_jump(fmu: Path, step: float) -> tuple[float, float]:
-    from fmpy import simulate_fmu
-
-    r = simulate_fmu(str(fmu), stop_time=STOP, step_size=step, output_interval=step)
-    return float(r["airtime"][-1]), float(r["clearance"][-1])
-
-
-def bare_do_steps(fmu: Path, step: float) -> int:
-    """doStep from 0 to STOP through fmpy's FMU2Slave, reading nothing."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(fmu))
-    unzipped = extract(str(fmu))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="TMPJumper", instanceName="bench")
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    n = int(round(STOP / step))
-    for k in range(n):
-        slave.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
-    slave.terminate()
-    slave.freeInstance()
-    return n
 
 
 def in_process_do_steps(step: float) -> int:
@@ -140,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             figures[key] = {"wall_s": t, "steps": n, "per_doStep_ms": 1e3 * t / n, "ratio_to_reference": t / t_ref,
                             "airtime_rel_error": abs(airtime - ref.airtime) / ref.airtime,
                             "clearance_rel_error": abs(clearance - ref.clearance) / ref.clearance}
-        t, n = best_of(args.repeat, lambda: bare_do_steps(jumper_fmu, 1e-3))
+        t, (n, _) = best_of(args.repeat, lambda: bare_do_steps(jumper_fmu, 1e-3))
         figures["bare_doStep_1ms"] = {"wall_s": t, "steps": n, "per_doStep_ms": 1e3 * t / n}
         t, n = best_of(args.repeat, lambda: in_process_do_steps(1e-3))
         figures["in_process_do_step_1ms"] = {"wall_s": t, "steps": n, "per_do_step_ms": 1e3 * t / n}
