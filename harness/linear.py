@@ -193,7 +193,7 @@ def lift_off(inst: Instance, jumper: Jumper) -> None:
     (the bellow pulls m1 up harder than its weight); the event iteration that follows is what an
     importer runs after it located that sign change: the FMU switches to flight.
     """
-    stretch = -0.3 * jumper.design.N * jumper.design.d * (1 - math.sin(jumper.design.theta_M0))
+    stretch = 0.3 * jumper.design.full_stretch_compression  # 30 % of the way to full stretch (u < 0)
     inst.set_states(np.array([0.0, 0.0, jumper.H0 - stretch, 0.0]))
     inst.event_update()
     if not bool(inst.fmu.getBoolean(inst.refs(("airborne",)))[0]):

@@ -13,7 +13,6 @@ from __future__ import annotations
 import ctypes
 import math
 import threading
-from pathlib import Path
 from typing import Any
 
 import numpy as np

@@ -10,7 +10,6 @@ import csv
 import json
 import math
 
-import numpy as np
 import pytest
 
 from helpers import relative_error

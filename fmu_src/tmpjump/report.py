@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from . import paper
-from .force import force, force_parts, stored_energy
+from .force import force, force_parts
 from .kinematics import compression_for_folding_ratio
 from .presets import preset_design
 from .readings import READINGS, Reading
