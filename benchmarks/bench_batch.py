@@ -4,8 +4,8 @@ Workload: random designs inside the parametric study's bounds (N, alpha, c, d, l
 parametric-base creases, masses and eta, released at R_F = 0.75, each jumped with its TMP
 bellow and with its equivalent linear spring (what ``tmpjump sweep`` does per design).
 
-* reference: ``tmpjump.solver.release_jump`` (TMP + linear) once per design, in a loop;
-* batch (NumPy): ``tmpjump.batch.evaluate_jumpers`` on the same designs, and on a large batch;
+* reference: ``tmpjump.simulation.solver.release_jump`` (TMP + linear) once per design, in a loop;
+* batch (NumPy): ``tmpjump.simulation.batch.evaluate_jumpers`` on the same designs, and on a large batch;
 * C (if ``libtmpphysics.so`` builds): the same large batch with ``BatchOptions(engine="c")``;
 * dask: the large batch in 4 chunks on a LocalCluster of 1 and of 2 worker processes
   (cluster start-up excluded).
@@ -23,12 +23,12 @@ import time
 
 import numpy as np
 
-from tmpjump.batch import BatchOptions, evaluate_jumpers
-from tmpjump.distributed import evaluate
+from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
+from tmpjump.studies.distributed import evaluate
 from tmpjump.errors import TMPJumpError
-from tmpjump.presets import preset_jumper
-from tmpjump.solver import release_jump
-from tmpjump.sweep import StudyBase, random_points, study_bounds
+from tmpjump.model.presets import preset_jumper
+from tmpjump.simulation.solver import release_jump
+from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
 
 
 def study_jumpers(n: int, seed: int) -> list:
@@ -62,7 +62,7 @@ def c_engine(jumpers, options: BatchOptions) -> tuple[float, np.ndarray] | str:
     from dataclasses import replace
 
     try:
-        from tmpjump.batch_native import physics_library
+        from tmpjump.simulation.batch_native import physics_library
 
         physics_library()  # compile outside the timed run
     except Exception as exc:  # noqa: BLE001 (report any build problem as "not available")

@@ -12,7 +12,7 @@ Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter
 * the native FMU through fmpy at 10 and 50 ms, in Model Exchange (fmpy's CVode, tolerance 1e-10),
   FMI 2 and FMI 3, and a bare FMU2Slave doStep loop at 1 ms (fmpy's recording left out);
 * the whole release jump inside C (``tmp_release_jump`` of the physics library, no FMI) and the
-  reference solver (``tmpjump.solver.release_jump``) for scale;
+  reference solver (``tmpjump.simulation.solver.release_jump``) for scale;
 * one force evaluation F(u) in C, and one F, dF/du and U(u) together, averaged over 10^6 points.
 
 Absolute times depend on the machine; the ratios much less.
@@ -34,13 +34,13 @@ from fmu_timing import bare_do_steps, best_of, fmpy_jump
 
 
 def physics_library(work: Path):
-    from tmpjump.fmubuild.native_fmus import build_physics_library, load_physics_library
+    from tmpjump.fmi.native_fmus import build_physics_library, load_physics_library
 
     return load_physics_library(build_physics_library(work))
 
 
 def jumper_params(lib) -> np.ndarray:
-    from tmpjump.presets import preset_jumper
+    from tmpjump.model.presets import preset_jumper
 
     values = preset_jumper("nonlinear").to_dict()
     values["crease_law"] = 0
@@ -90,8 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fmu-dir", type=Path, default=None, help="directory with fmi2/, fmi3/, python/ FMUs")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args(argv)
-    from tmpjump.presets import preset_jumper
-    from tmpjump.solver import release_jump
+    from tmpjump.model.presets import preset_jumper
+    from tmpjump.simulation.solver import release_jump
 
     rows: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="bench-native-") as tmp:
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         rows["native FMI3 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], 1e-3, "ModelExchange"))
         rows["native FMI2 CS 1 ms, bare doStep loop"], _ = best_of(args.repeat, lambda: bare_do_steps(native, 1e-3)[1])
         rows["release jump in C (tmp_release_jump)"], _ = best_of(args.repeat, lambda: c_release_jump(lib))
-        rows["reference solver (tmpjump.solver.release_jump)"], _ = best_of(
+        rows["reference solver (tmpjump.simulation.solver.release_jump)"], _ = best_of(
             max(1, min(args.repeat, 2)), lambda: release_jump(preset_jumper("nonlinear")))
         rows["one force evaluation F(u) in C"] = force_cost(lib, args.repeat, full=False)
         rows["one F, dF/du and U(u) in C"] = force_cost(lib, args.repeat, full=True)

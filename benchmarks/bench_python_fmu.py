@@ -6,7 +6,7 @@ Run from a checkout (builds the FMUs into a temporary directory unless --fmu-dir
 
 Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter``):
 
-* the reference solver's release jump in one run (``tmpjump.solver.release_jump``), for scale;
+* the reference solver's release jump in one run (``tmpjump.simulation.solver.release_jump``), for scale;
 * the release jump of TMPJumper through ``fmpy.simulate_fmu`` at communication steps of 1, 10 and
   50 ms (stop at 0.63 s, all outputs recorded), and its cost per doStep (wall time / steps);
 * a bare fmpy FMU2Slave loop of doStep calls at 1 ms (no outputs read): the cost of doStep alone;
@@ -78,12 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args(argv)
 
-    from tmpjump.presets import preset_jumper
-    from tmpjump.solver import release_jump
+    from tmpjump.model.presets import preset_jumper
+    from tmpjump.simulation.solver import release_jump
 
     with tempfile.TemporaryDirectory() as tmp:
         if args.fmu_dir is None:
-            from tmpjump.fmubuild.python_fmus import build
+            from tmpjump.fmi.python_fmus import build
 
             t0 = time.perf_counter()
             build(Path(tmp))

@@ -16,7 +16,7 @@ Connections (one body's output to another's input, no algebra in between)::
 The upper mass's relative outputs ``u = H0 - (y2 - y1)`` and ``u_dot = v1 - v2`` are its link to
 the lower mass (a relative position sensor), which is what lets the bellow be connected with plain
 variable connections. TMPMass moves exactly under a held force (parabolas, exact landing), so the
-difference from the monolithic reference (:func:`tmpjump.solver.release_jump`) is the coupling
+difference from the monolithic reference (:func:`tmpjump.simulation.solver.release_jump`) is the coupling
 error of the co-simulation: it shrinks like the communication step h to the power of the
 coupling's order (1 for these explicit, zero-order-hold masters), which the convergence study shows.
 
@@ -41,14 +41,14 @@ from typing import Any, Callable
 import numpy as np
 from fmpy import extract, instantiate_fmu, read_model_description
 
-from tmpjump.history import StepSequence, compress_release_cycles
-from tmpjump.presets import preset_jumper
-from tmpjump.solver import release_jump, simulate
-from tmpjump.dynamics import JumperSystem
-from tmpjump.linearize import ground_equilibrium_compression
+from tmpjump.simulation.history import StepSequence, compress_release_cycles
+from tmpjump.model.presets import preset_jumper
+from tmpjump.simulation.solver import release_jump, simulate
+from tmpjump.model.dynamics import JumperSystem
+from tmpjump.simulation.linearize import ground_equilibrium_compression
 
-from .checks import Check, at_least, at_most, not_measured
-from .fmus import FMUInfo, HarnessError
+from tmpjump.harness.checks import Check, at_least, at_most, not_measured
+from tmpjump.harness.fmus import FMUInfo, HarnessError
 
 GROUP = "cosim"
 
@@ -319,7 +319,7 @@ def run_libcosim(spec: LibcosimSpec) -> np.ndarray:
     with tempfile.TemporaryDirectory(prefix="harness_libcosim_") as tmp:
         spec_file, result_file = Path(tmp) / "spec.pickle", Path(tmp) / "result.pickle"
         spec_file.write_bytes(pickle.dumps(spec))
-        code = "import sys; from harness.cosim import _worker_main; _worker_main(sys.argv[1], sys.argv[2])"
+        code = "import sys; from tmpjump.harness.cosim import _worker_main; _worker_main(sys.argv[1], sys.argv[2])"
         try:
             done = subprocess.run([sys.executable, "-c", code, str(spec_file), str(result_file)],
                                   capture_output=True, timeout=LIBCOSIM_TIMEOUT, env=env)

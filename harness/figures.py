@@ -1,5 +1,5 @@
 """Figures of the validation report (matplotlib, no screen needed). Plotting only: every function
-takes results computed by :mod:`harness.reference`, :mod:`harness.linear` or :mod:`harness.cosim`
+takes results computed by :mod:`tmpjump.harness.reference`, :mod:`tmpjump.harness.linear` or :mod:`tmpjump.harness.cosim`
 and writes one PNG."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .cosim import Convergence, Demo, fitted_order, release_jumps  # noqa: E402
-from .linear import OUTPUTS, SmallSignal  # noqa: E402
-from .reference import FORCE_OUTPUTS, ForceGrid, JumpComparison  # noqa: E402
+from tmpjump.harness.cosim import Convergence, Demo, fitted_order, release_jumps  # noqa: E402
+from tmpjump.harness.linear import OUTPUTS, SmallSignal  # noqa: E402
+from tmpjump.harness.reference import FORCE_OUTPUTS, ForceGrid, JumpComparison  # noqa: E402
 
 MARKERS = ("o", "s", "^", "v", "D", "x")
 
@@ -186,7 +186,7 @@ def convergence_figure(label: str, studies: Sequence[Convergence], path: Path) -
 
 def demo_figure(demo: Demo, path: Path) -> Path:
     """Heights of both masses in the repeated-jump demo: co-simulation over the reference."""
-    from tmpjump.history import compress_release_cycles
+    from tmpjump.simulation.history import compress_release_cycles
 
     fig, (ax, ax_f) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     ax.plot(demo.reference_t, demo.reference_y1 * 1e3, "k-", lw=1.0, label="reference y1")

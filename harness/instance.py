@@ -15,7 +15,7 @@ import numpy as np
 from fmpy import instantiate_fmu
 from fmpy.simulation import apply_start_values
 
-from .fmus import FMUInfo, HarnessError, xml_start_values
+from tmpjump.harness.fmus import FMUInfo, HarnessError, xml_start_values
 
 
 class Instance:

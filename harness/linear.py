@@ -1,6 +1,6 @@
 """The TMPJumper FMUs against linearised transfer functions (python-control).
 
-Two operating points (:mod:`tmpjump.linearize`): ``ground``, the static equilibrium under the
+Two operating points (:mod:`tmpjump.simulation.linearize`): ``ground``, the static equilibrium under the
 upper mass's weight, and ``flight``, the relative motion of the airborne masses about u = 0.
 
 1. **The state-space model three ways** (ME FMUs): A, B, C, D from the analytic Jacobian of the
@@ -34,7 +34,7 @@ and the measured gain is mapped onto the continuous transfer function G by the e
 G(jw) / Gd(exp(jwh)) before it is compared with ``frequency_response(G)``. (That factor is about
 1 / (sinc(w h/2) exp(-j w h/2)), the hold's response at the fundamental, plus the aliases of the
 staircase's harmonics: 1.2 % at w = 232 rad/s with h = 5 ms.) An ME FMU is integrated by
-:mod:`harness.me_driver` with the input signal itself (fmpy's CVode loop would hand it a
+:mod:`tmpjump.harness.me_driver` with the input signal itself (fmpy's CVode loop would hand it a
 staircase on the solver's own steps), so its gain is compared with G directly.
 """
 
@@ -48,15 +48,15 @@ from typing import Any, Callable
 import numpy as np
 from fmpy import simulate_fmu
 
-from tmpjump.design import Jumper
-from tmpjump.dynamics import FLIGHT, GROUND
-from tmpjump.linearize import MODES, LinearModel, linearize
-from tmpjump.presets import preset_jumper
+from tmpjump.model.design import Jumper
+from tmpjump.model.dynamics import FLIGHT, GROUND
+from tmpjump.simulation.linearize import MODES, LinearModel, linearize
+from tmpjump.model.presets import preset_jumper
 
-from .checks import Check, at_most, not_measured
-from .fmus import FMUInfo, HarnessError, xml_start_values
-from .instance import Instance, open_instance
-from .me_driver import simulate_me
+from tmpjump.harness.checks import Check, at_most, not_measured
+from tmpjump.harness.fmus import FMUInfo, HarnessError, xml_start_values
+from tmpjump.harness.instance import Instance, open_instance
+from tmpjump.harness.me_driver import simulate_me
 
 GROUP = "linear"
 
@@ -315,7 +315,7 @@ def run_fmu(info: FMUInfo, interface: str, scn: Scenario, exc: Excitation | None
     """Time, y2 and u (shape (3, n)) of one run at the regular output points.
 
     CS: :func:`fmpy.simulate_fmu` with the input table on the communication grid (held over
-    each step). ME: :func:`harness.me_driver.simulate_me`, which hands the FMU the input signal
+    each step). ME: :func:`tmpjump.harness.me_driver.simulate_me`, which hands the FMU the input signal
     itself in every derivative evaluation.
     """
     names = list(OUTPUTS) + ["airborne"]
@@ -552,9 +552,9 @@ SPRING_POINTS = 21  # compressions over the reachable range (the reference modul
 def spring_damper_linear_checks(info: FMUInfo) -> list[Check]:
     """dF/du and dF/du_dot of TMPSpringDamper from its directional derivatives (every interface
     that declares them) against the analytic tangent stiffness and C of the Python model."""
-    from tmpjump.force import tangent_stiffness
+    from tmpjump.model.bellow_force import tangent_stiffness
 
-    from .reference import FORCE_GRID_MARGIN
+    from tmpjump.harness.reference import FORCE_GRID_MARGIN
 
     jumper = preset_jumper("nonlinear")
     lo, hi = jumper.design.full_stretch_compression, jumper.design.full_fold_compression

@@ -1,7 +1,7 @@
 """TMPMass: the harness's point-mass FMU (FMI 2 CS, C), built on demand with gcc.
 
 Two of them with a TMPSpringDamper between them make the jumper as a co-simulated system
-(:mod:`harness.cosim`). The C source is ``harness/mass_fmu/TMPMass.c``; this module writes its
+(:mod:`tmpjump.harness.cosim`). The C source is ``harness/mass_fmu/TMPMass.c``; this module writes its
 modelDescription.xml from one table and compiles the binary against the FMI headers that fmpy
 ships (``fmpy/c-code``).
 """
@@ -18,7 +18,7 @@ from xml.sax.saxutils import quoteattr
 
 import fmpy
 
-from .fmus import HarnessError
+from tmpjump.harness.fmus import HarnessError
 
 SOURCE = Path(__file__).resolve().parent / "mass_fmu" / "TMPMass.c"
 GUID = "{3f1d0a52-6a3e-4bb8-9c55-7a5c3d2e9b11}"  # also in TMPMass.c

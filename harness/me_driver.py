@@ -15,8 +15,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .fmus import FMUInfo, HarnessError
-from .instance import Instance, open_instance
+from tmpjump.harness.fmus import FMUInfo, HarnessError
+from tmpjump.harness.instance import Instance, open_instance
 
 RTOL = 1e-11
 ATOL = 1e-14  # m and m/s: the states are O(0.1-1); the perturbations under test are O(1e-5)

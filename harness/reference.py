@@ -1,4 +1,4 @@
-"""The FMUs against the reference solver (:mod:`tmpjump.solver`).
+"""The FMUs against the reference solver (:mod:`tmpjump.simulation.solver`).
 
 TMPJumper: the release jump of both presets in every interface the FMU has (ME with fmpy's
 CVode; CS at communication steps of 1, 10 and 50 ms): the errors of airtime, clearance and
@@ -6,7 +6,7 @@ lift-off time, and the trajectories y1, y2 against the reference's dense output 
 absolute error and fmpy's band check, :func:`fmpy.util.validate_signal`).
 
 TMPSpringDamper: a grid over (u, u_dot) inside the reachable range: F, F_spring, F_damper,
-theta_M, folding_ratio and energy against :mod:`tmpjump.force` / :mod:`tmpjump.kinematics`.
+theta_M, folding_ratio and energy against :mod:`tmpjump.model.bellow_force` / :mod:`tmpjump.model.kinematics`.
 
 The ``nonlinear`` preset runs with the start values of the FMU's modelDescription.xml (as an
 importer uses the FMU out of the box); the ``linear`` preset sets every parameter.
@@ -23,15 +23,15 @@ import numpy as np
 from fmpy import simulate_fmu
 from fmpy.util import validate_signal
 
-from tmpjump import force as tmp_force
-from tmpjump import kinematics
-from tmpjump.design import Jumper
-from tmpjump.presets import preset_jumper
-from tmpjump.solver import JumpResult, Simulation, release_jump, simulate
+from tmpjump.model import bellow_force as tmp_force
+from tmpjump.model import kinematics
+from tmpjump.model.design import Jumper
+from tmpjump.model.presets import preset_jumper
+from tmpjump.simulation.solver import JumpResult, Simulation, release_jump, simulate
 
-from .checks import Check, at_most, not_measured
-from .fmus import PRESETS, FMUInfo, parameter_values, xml_start_values
-from .instance import open_instance
+from tmpjump.harness.checks import Check, at_most, not_measured
+from tmpjump.harness.fmus import PRESETS, FMUInfo, parameter_values, xml_start_values
+from tmpjump.harness.instance import open_instance
 
 GROUP = "reference"
 

@@ -16,10 +16,10 @@ from typing import Any, Iterable
 
 # Imported before any FMU is loaded: a pythonfmu FMU puts its resources (with a copy of tmpjump)
 # on sys.path, and nothing should be imported from there.
-from . import cosim, figures, linear, reference, static
-from .checks import Check, failed, not_measured
-from .fmus import FMUInfo, open_fmus
-from .massfmu import build_mass_fmu
+from tmpjump.harness import cosim, figures, linear, reference, static
+from tmpjump.harness.checks import Check, failed, not_measured
+from tmpjump.harness.fmus import FMUInfo, open_fmus
+from tmpjump.harness.massfmu import build_mass_fmu
 
 REPORT_NAME = "report.md"
 SUMMARY_NAME = "summary.json"

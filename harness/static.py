@@ -17,11 +17,11 @@ from xml.etree import ElementTree
 
 from fmpy.validation import validate_fmu
 
-from tmpjump.design import CREASE_LAWS
-from tmpjump.presets import preset_jumper
+from tmpjump.model.design import CREASE_LAWS
+from tmpjump.model.presets import preset_jumper
 
-from .checks import Check, at_most
-from .fmus import FMUInfo, crease_law_value, parameter_values
+from tmpjump.harness.checks import Check, at_most
+from tmpjump.harness.fmus import FMUInfo, crease_law_value, parameter_values
 
 GROUP = "static"
 

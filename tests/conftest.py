@@ -32,17 +32,17 @@ def native_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 @pytest.fixture(scope="session")
 def native_physics_library(tmp_path_factory: pytest.TempPathFactory):
-    """The C physics as a shared library (tmpjump.fmubuild.native_fmus.build_physics_library), ctypes-bound."""
-    from tmpjump.fmubuild.native_fmus import build_physics_library, load_physics_library
+    """The C physics as a shared library (tmpjump.fmi.native_fmus.build_physics_library), ctypes-bound."""
+    from tmpjump.fmi.native_fmus import build_physics_library, load_physics_library
 
     return load_physics_library(build_physics_library(tmp_path_factory.mktemp("native-lib")))
 
 
 @pytest.fixture(scope="session")
 def native_jump_references() -> dict:
-    """The reference solver's release jump (tmpjump.solver.release_jump) of both prototypes, by preset."""
-    from tmpjump.presets import preset_jumper
-    from tmpjump.solver import release_jump
+    """The reference solver's release jump (tmpjump.simulation.solver.release_jump) of both prototypes, by preset."""
+    from tmpjump.model.presets import preset_jumper
+    from tmpjump.simulation.solver import release_jump
 
     return {name: release_jump(preset_jumper(name)) for name in ("nonlinear", "linear")}
 

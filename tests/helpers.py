@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from tmpjump.design import Jumper, TMPDesign
+from tmpjump.model.design import Jumper, TMPDesign
 
 
 def oracle_params(design: TMPDesign, jumper: Jumper | None = None) -> dict:

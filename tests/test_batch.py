@@ -1,7 +1,7 @@
-"""The batch engine and the batch form of the physics (tmpjump.design_batch, tmpjump.batch).
+"""The batch engine and the batch form of the physics (tmpjump.model.design_batch, tmpjump.simulation.batch).
 
 Expected values: the single-design physics (the batch form must equal it), tests/oracle_model.py,
-and the reference solver tmpjump.solver.release_jump (airtime and clearance within 1e-6).
+and the reference solver tmpjump.simulation.solver.release_jump (airtime and clearance within 1e-6).
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ import pytest
 
 import oracle_model as om
 from helpers import oracle_params, random_designs, relative_error
-from tmpjump.batch import BatchOptions, evaluate_jumpers, release_jumps
-from tmpjump.design import Jumper
-from tmpjump.design_batch import DesignBatch, JumperBatch, group_by_options
+from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers, release_jumps
+from tmpjump.model.design import Jumper
+from tmpjump.model.design_batch import DesignBatch, JumperBatch, group_by_options
 from tmpjump.errors import InvalidParameterError, TMPJumpError
-from tmpjump.force import force, nonlinearity_ratio, stored_energy, tangent_stiffness
-from tmpjump.kinematics import theta_M, theta_S0
-from tmpjump.presets import preset_design, preset_jumper
-from tmpjump.solver import release_jump
+from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy, tangent_stiffness
+from tmpjump.model.kinematics import theta_M, theta_S0
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.simulation.solver import release_jump
 
 REQUIRED = 1e-6
 """Agreement of airtime and clearance with the reference solver (the issue's requirement)."""

@@ -7,8 +7,8 @@ import re
 import pytest
 
 from tmpjump import preset_jumper, release_jump
-from tmpjump.batch import BatchOptions, evaluate_jumpers
-from tmpjump.design import Jumper
+from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
+from tmpjump.model.design import Jumper
 from tmpjump.errors import FoldLimitError, InvalidParameterError
 
 from helpers import random_designs, relative_error

@@ -1,4 +1,4 @@
-"""Calibration (tmpjump.calibrate, tmpjump calibrate).
+"""Calibration (tmpjump.studies.calibrate, tmpjump calibrate).
 
 Expected values: synthetic data from independent computations (tests/oracle_model.py for
 force-displacement points, the reference solver for jump metrics), which a fit must recover.
@@ -14,11 +14,11 @@ import pytest
 
 import oracle_model as om
 from helpers import oracle_params
-from tmpjump.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
+from tmpjump.studies.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
 from tmpjump.cli import main
 from tmpjump.errors import InvalidParameterError
-from tmpjump.presets import preset_design, preset_jumper
-from tmpjump.solver import release_jump
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.simulation.solver import release_jump
 
 
 @pytest.fixture()

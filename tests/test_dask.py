@@ -1,4 +1,4 @@
-"""Studies on a real dask.distributed cluster equal the serial run exactly (tmpjump.distributed).
+"""Studies on a real dask.distributed cluster equal the serial run exactly (tmpjump.studies.distributed).
 
 The cluster is a LocalCluster of two worker processes talking over loopback TCP, the way
 ``--scheduler ADDRESS`` reaches a remote one.
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from tmpjump.cli import main
-from tmpjump.distributed import chunked, evaluate
+from tmpjump.studies.distributed import chunked, evaluate
 from tmpjump.errors import InvalidParameterError, TMPJumpError
-from tmpjump.presets import preset_jumper
-from tmpjump.sweep import StudyBase, random_points, study_bounds
+from tmpjump.model.presets import preset_jumper
+from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
 
 distributed = pytest.importorskip("distributed")
 
@@ -69,6 +69,6 @@ def test_chunks_and_bad_execution_settings(monkeypatch):
         chunked([1], 0)
     with pytest.raises(InvalidParameterError, match="not both"):
         evaluate([preset_jumper("nonlinear")], scheduler="tcp://127.0.0.1:1", workers=2)
-    monkeypatch.setattr("tmpjump.distributed.CONNECT_TIMEOUT", "1s")  # nothing listens on port 9
+    monkeypatch.setattr("tmpjump.studies.distributed.CONNECT_TIMEOUT", "1s")  # nothing listens on port 9
     with pytest.raises(TMPJumpError, match="cannot connect"):
         evaluate([preset_jumper("nonlinear")], scheduler="tcp://127.0.0.1:9")

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from tmpjump import InvalidParameterError, Jumper, TMPDesign, preset_design, preset_jumper
-from tmpjump.presets import PRESET_NAMES
+from tmpjump.model.presets import PRESET_NAMES
 from tmpjump.units import DEG
 
 import oracle_model as oracle

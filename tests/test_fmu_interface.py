@@ -1,6 +1,6 @@
 """One interface in every FMU: the pythonfmu and the native FMI 2 FMU of each model agree.
 
-Both kinds are generated from ``tmpjump.fmu_interface``; this module checks the *built* files
+Both kinds are generated from ``tmpjump.fmi.interface``; this module checks the *built* files
 (``modelDescription.xml`` read as XML, not the table), so a builder that drops or rewrites an
 attribute is caught. For every variable the two have in common: causality, variability,
 initial, unit, displayUnit, min, max, start and description are the same. The one allowed
@@ -103,7 +103,7 @@ def _differences(py: dict[str, Any], native: dict[str, Any], enumeration: list[t
 
 
 def test_the_table_is_consistent() -> None:
-    from tmpjump.fmu_interface import table_problems
+    from tmpjump.fmi.interface import table_problems
 
     assert table_problems() == []
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from tmpjump import force as fm
+from tmpjump.model import bellow_force as fm
 from tmpjump import preset_design, preset_jumper
-from tmpjump.crease import Crease
-from tmpjump.damping import damping_coefficient
+from tmpjump.model.crease import Crease
+from tmpjump.model.damping import damping_coefficient
 from tmpjump.units import DEG
 
 from helpers import oracle_params, random_designs

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from harness.checks import Check, at_least, at_most, failed, not_measured
-from harness.cosim import FlightLog, fitted_order, release_jumps
-from harness.linear import CS_STEP, Excitation, fit_sine, matrix_error
+from tmpjump.harness.checks import Check, at_least, at_most, failed, not_measured
+from tmpjump.harness.cosim import FlightLog, fitted_order, release_jumps
+from tmpjump.harness.linear import CS_STEP, Excitation, fit_sine, matrix_error
 
 
 def test_check_rows_pass_fail_and_unmeasured() -> None:

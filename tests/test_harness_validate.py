@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.report import run_validation
+from tmpjump.harness.report import run_validation
 from tmpjump.cli import main
 
 
@@ -79,7 +79,7 @@ def test_cosimulation_converges_with_first_order(validation) -> None:
 def test_cli_exit_status_counts_failed_checks(python_fmus: dict[str, Path], tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     # The harness's own mass FMU is a valid FMU but not one of ours: one failed row, exit status 1.
-    from harness.massfmu import build_mass_fmu
+    from tmpjump.harness.massfmu import build_mass_fmu
 
     mass = build_mass_fmu(tmp_path / "m")
     status = main(["validate", "--fmu", str(mass), "--out", str(tmp_path / "v"), "--json", "--no-cosim"])

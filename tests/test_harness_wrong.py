@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from harness import linear, reference, static
-from harness.fmus import inspect_fmu
-from tmpjump.presets import preset_jumper
+from tmpjump.harness import linear, reference, static
+from tmpjump.harness.fmus import inspect_fmu
+from tmpjump.model.presets import preset_jumper
 
 KM_FACTOR = 1.03
 
@@ -133,8 +133,8 @@ def test_perturbed_stiffness_fails_the_state_matrix_not_the_input_matrix(stiff_f
 # of its own, so that it can neither pass for nor contaminate the genuine python/TMPJumper.
 _CHILD = """
 import json, sys
-from harness import reference, static
-from harness.fmus import inspect_fmu
+from tmpjump.harness import reference, static
+from tmpjump.harness.fmus import inspect_fmu
 info = inspect_fmu(sys.argv[1])
 checks = static.static_checks(info)
 checks += reference.validate_jumper(info, presets=("nonlinear",), cs_steps=(1e-2,))[0]
@@ -158,7 +158,7 @@ def test_step_boundary_events_fail_the_event_rows(step_boundary_fmu) -> None:
 def test_a_second_pythonfmu_with_the_same_module_is_refused(python_fmus: dict[str, Path], step_boundary_fmu) -> None:
     # What run_validation does before it loads an FMU (nothing is loaded here): the first pythonfmu
     # FMU of a slave module is validated, a second one with the same module gets one failed row.
-    from harness.report import _pythonfmu_clash
+    from tmpjump.harness.report import _pythonfmu_clash
 
     genuine = inspect_fmu(python_fmus["TMPJumper"])
     try:

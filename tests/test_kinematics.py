@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tmpjump import OutOfRangeError, preset_design
-from tmpjump import kinematics as kin
+from tmpjump.model import kinematics as kin
 from tmpjump.units import DEG
 
 from helpers import oracle_params, random_designs

@@ -1,4 +1,4 @@
-"""Linearisation at the ground and flight operating points (tmpjump.linearize, tmpjump linearize).
+"""Linearisation at the ground and flight operating points (tmpjump.simulation.linearize, tmpjump linearize).
 
 Expected values come from tests/oracle_model.py (an independent implementation of MODEL.md):
 the Jacobian against central differences of the oracle's equations of motion, the equilibrium
@@ -16,8 +16,8 @@ import pytest
 import oracle_model as oracle
 from helpers import oracle_params
 from tmpjump.cli import main
-from tmpjump.linearize import NoEquilibriumError, linearize, operating_point
-from tmpjump.presets import preset_jumper
+from tmpjump.simulation.linearize import NoEquilibriumError, linearize, operating_point
+from tmpjump.model.presets import preset_jumper
 
 PRESETS = ("nonlinear", "linear")
 

@@ -23,11 +23,11 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from tmpjump import force as py_force
+from tmpjump.model import bellow_force as py_force
 from tmpjump.errors import FoldLimitError
-from tmpjump.kinematics import folding_ratio, theta_M
-from tmpjump.presets import preset_design, preset_jumper
-from tmpjump.solver import release_jump
+from tmpjump.model.kinematics import folding_ratio, theta_M
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.simulation.solver import release_jump
 
 ERROR, DISCARD = 3, 2
 NUDGE = 1e-12  # tmp_physics.h TMP_LIFTOFF_NUDGE

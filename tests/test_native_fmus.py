@@ -1,7 +1,7 @@
 """The native C FMUs (FMI 2.0 and FMI 3.0, ME + CS) as black boxes: build, validators, accuracy.
 
 Expected values come from outside the FMUs: the reference solver
-(:func:`tmpjump.solver.release_jump`, :func:`tmpjump.solver.simulate`), the MODEL.md presets and
+(:func:`tmpjump.simulation.solver.release_jump`, :func:`tmpjump.simulation.solver.simulate`), the MODEL.md presets and
 ARCHITECTURE.md's interface. The FMUs are run by importers we did not write: fmpy (CVode for Model
 Exchange, its co-simulation master), libcosimpy (libcosim) and fmpy's CMake build of the shipped
 sources.
@@ -20,10 +20,10 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from tmpjump.dynamics import JumperSystem
-from tmpjump.history import StepSequence
-from tmpjump.presets import preset_design, preset_jumper
-from tmpjump.solver import release_jump, simulate
+from tmpjump.model.dynamics import JumperSystem
+from tmpjump.simulation.history import StepSequence
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.simulation.solver import release_jump, simulate
 
 KEYS = ("fmi2/TMPSpringDamper", "fmi2/TMPJumper", "fmi3/TMPSpringDamper", "fmi3/TMPJumper")
 PLATFORM = {"fmi2": "linux64", "fmi3": "x86_64-linux"}
@@ -142,7 +142,7 @@ def test_interface_follows_the_architecture(native_fmus, fmi) -> None:
 
 def test_a_missing_compiler_is_a_clear_error(monkeypatch, tmp_path) -> None:
     from tmpjump.errors import TMPJumpError
-    from tmpjump.fmubuild import native_fmus as builder
+    from tmpjump.fmi import native_fmus as builder
 
     monkeypatch.setenv("CC", "no-such-compiler-tmpjump")
     with pytest.raises(TMPJumpError, match="needs a C compiler: 'no-such-compiler-tmpjump' was not found"):
@@ -151,7 +151,7 @@ def test_a_missing_compiler_is_a_clear_error(monkeypatch, tmp_path) -> None:
 
 
 def test_code_generation_is_deterministic() -> None:
-    from tmpjump.fmubuild import native_codegen as cg
+    from tmpjump.fmi import native_codegen as cg
 
     for model in ("TMPSpringDamper", "TMPJumper"):
         a, b = cg.model_table(model), cg.model_table(model)
@@ -285,7 +285,7 @@ def test_libcosim_runs_the_fmi2_co_simulation_fmus(native_fmus, native_jump_refe
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    from tmpjump.force import force
+    from tmpjump.model.bellow_force import force
 
     # libcosim (its FMI Library) ignores Enumeration variables: crease_law keeps its start value,
     # "secant", which both presets use.

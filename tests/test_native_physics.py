@@ -4,7 +4,7 @@ The Python package is the oracle of the C code (ARCHITECTURE.md: the physics exi
 cross-validation holds the two together): force, tangent stiffness and stored energy at 10,000
 random (design, u) points inside the paper's parameter bounds, the jumper's vector field, its
 Jacobian and event indicators at random states, and the whole release jump of the C integrator
-against :func:`tmpjump.solver.release_jump`. A second, independent check of the C force uses
+against :func:`tmpjump.simulation.solver.release_jump`. A second, independent check of the C force uses
 tests/oracle_model.py (the paper's literal acos form), and the analytic stiffness and Jacobian are
 checked against finite differences of the C functions themselves.
 
@@ -22,11 +22,11 @@ import numpy as np
 import pytest
 
 import oracle_model as oracle
-from tmpjump import force as py_force
-from tmpjump.design import Jumper, TMPDesign
-from tmpjump.dynamics import FLIGHT, GROUND, JumperSystem
-from tmpjump.presets import preset_design, preset_jumper
-from tmpjump.solver import release_jump
+from tmpjump.model import bellow_force as py_force
+from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.simulation.solver import release_jump
 
 DP = ctypes.POINTER(ctypes.c_double)
 CREASE_LAWS = ("secant", "tangent")

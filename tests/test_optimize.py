@@ -1,4 +1,4 @@
-"""The appendix optimisation and the jump optimisation (tmpjump.optimize_linear, tmpjump.optimize_jump).
+"""The appendix optimisation and the jump optimisation (tmpjump.studies.optimize_linear, tmpjump.studies.optimize_jump).
 
 Expected values: the objective and the force constraint recomputed with tests/oracle_model.py;
 known properties of the problems (c, l, m enter only through their sum; a force limit binds;
@@ -15,13 +15,13 @@ import pytest
 import oracle_model as om
 from helpers import oracle_params, relative_error
 from tmpjump.cli import main
-from tmpjump.optimize_jump import JumpProblem, ReleaseLimits, maximise
-from tmpjump.optimize_linear import Problem, nonlinear_target, optimise_reading, search
-from tmpjump.paper import LINEAR_TMP_OPTIMA
-from tmpjump.presets import preset_jumper
-from tmpjump.readings import reading
-from tmpjump.solver import release_jump
-from tmpjump.sweep import StudyBase
+from tmpjump.studies.optimize_jump import JumpProblem, ReleaseLimits, maximise
+from tmpjump.studies.optimize_linear import Problem, nonlinear_target, optimise_reading, search
+from tmpjump.report.paper import LINEAR_TMP_OPTIMA
+from tmpjump.model.presets import preset_jumper
+from tmpjump.report.readings import reading
+from tmpjump.simulation.solver import release_jump
+from tmpjump.studies.sweep import StudyBase
 
 MAIN_FOLD_8 = reading("main-fold-8")
 
@@ -44,7 +44,7 @@ def test_objective_of_the_papers_design_equals_an_independent_evaluation(problem
 
 
 def nonlinear_design():
-    from tmpjump.presets import preset_design
+    from tmpjump.model.presets import preset_design
 
     return preset_design("nonlinear").replace(**MAIN_FOLD_8.overrides)
 

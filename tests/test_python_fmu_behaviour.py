@@ -16,8 +16,8 @@ from typing import Any
 
 import pytest
 
-import tmpjump.force as force_module
-from tmpjump.presets import preset_jumper
+import tmpjump.model.bellow_force as force_module
+from tmpjump.model.presets import preset_jumper
 
 from test_python_fmus import (JUMPER_OUTPUTS, SD_OUTPUTS, Slave, preset_start_values, slave,  # noqa: F401
                               unzipped)

@@ -2,7 +2,7 @@
 
 Expected values come from outside the FMUs: the MODEL.md preset table (as transcribed in
 tests/oracle_model.py), the independent oracle implementation, and the reference solver
-:func:`tmpjump.solver.release_jump` / :func:`tmpjump.solver.simulate` run in one piece (the
+:func:`tmpjump.simulation.solver.release_jump` / :func:`tmpjump.simulation.solver.simulate` run in one piece (the
 FMU restarts it every communication step and keeps its own flight bookkeeping). The FMUs are
 driven by real importers: fmpy (``simulate_fmu`` and its FMU2Slave wrapper) and libcosimpy.
 """
@@ -25,12 +25,12 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 import oracle_model as oracle
-import tmpjump.force as force_module
-from tmpjump.dynamics import JumperSystem
-from tmpjump.history import StepSequence
-from tmpjump.kinematics import folding_ratio, theta_M
-from tmpjump.presets import preset_jumper
-from tmpjump.solver import release_jump, simulate
+import tmpjump.model.bellow_force as force_module
+from tmpjump.model.dynamics import JumperSystem
+from tmpjump.simulation.history import StepSequence
+from tmpjump.model.kinematics import folding_ratio, theta_M
+from tmpjump.model.presets import preset_jumper
+from tmpjump.simulation.solver import release_jump, simulate
 
 NAMES = ("TMPSpringDamper", "TMPJumper")
 DESIGN_PARAMETERS = ("N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1",
@@ -160,12 +160,12 @@ def test_build_writes_both_fmus_at_their_fixed_names(python_fmus: dict[str, Path
             files = set(z.namelist())
         assert {"modelDescription.xml", f"binaries/linux64/{name}.so", f"resources/{name}.py",
                 "resources/tmpjump_slave.py", "resources/tmpjump_interface.py",
-                "resources/tmpjump/__init__.py", "resources/tmpjump/solver.py"} <= files
+                "resources/tmpjump/__init__.py", "resources/tmpjump/simulation/solver.py"} <= files
         assert not any("__pycache__" in f or f.endswith(".pyc") for f in files)
 
 
 def test_rebuilding_gives_byte_identical_fmus(python_fmus: dict[str, Path], tmp_path: Path) -> None:
-    from tmpjump.fmubuild.python_fmus import build
+    from tmpjump.fmi.python_fmus import build
 
     first = build(tmp_path)
     again = build(tmp_path)  # over the existing files
@@ -178,7 +178,7 @@ def test_build_without_pythonfmu_fails_with_a_clear_message(monkeypatch: pytest.
     import importlib.util
 
     from tmpjump.errors import TMPJumpError
-    from tmpjump.fmubuild import python_fmus
+    from tmpjump.fmi import python_fmus
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pythonfmu" else real(name, *a))

@@ -10,9 +10,9 @@ from scipy.optimize import brentq
 
 from tmpjump import (FLIGHT, GROUND, FoldLimitError, JumperSystem, NoLiftoffError, SolverOptions,
                      preset_jumper, release_jump, simulate)
-from tmpjump.force import force, tangent_stiffness
-from tmpjump.history import ConstantForce, compress_release_cycles
-from tmpjump.design import Jumper
+from tmpjump.model.bellow_force import force, tangent_stiffness
+from tmpjump.simulation.history import ConstantForce, compress_release_cycles
+from tmpjump.model.design import Jumper
 
 from helpers import oracle_params, random_designs, relative_error
 import oracle_model as oracle

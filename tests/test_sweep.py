@@ -1,4 +1,4 @@
-"""Parametric studies: value parsing, points, rows, the CLI and its outputs (tmpjump.sweep, tmpjump sweep).
+"""Parametric studies: value parsing, points, rows, the CLI and its outputs (tmpjump.studies.sweep, tmpjump sweep).
 
 Expected values: the reference solver (one point), the paper's Section 4 trends, and the
 definitions of the ranges.
@@ -15,13 +15,13 @@ import pytest
 from helpers import relative_error
 from tmpjump.cli import main
 from tmpjump.errors import InvalidParameterError
-from tmpjump.presets import preset_design, preset_jumper
-from tmpjump.readings import READINGS
-from tmpjump.solver import release_jump
-from tmpjump.study_io import atomic_path, read_csv_table, StudyInputError, write_text_atomic
-from tmpjump.sweep import (StudyBase, grid, one_at_a_time_rows, parameter, parse_bounds, parse_values,
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.report.readings import READINGS
+from tmpjump.simulation.solver import release_jump
+from tmpjump.studies.study_io import atomic_path, read_csv_table, StudyInputError, write_text_atomic
+from tmpjump.studies.sweep import (StudyBase, grid, one_at_a_time_rows, parameter, parse_bounds, parse_values,
                            random_points, run_study, study_bounds)
-from tmpjump.trends import classify
+from tmpjump.report.trends import classify
 
 
 # -- values and points ------------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 /*
  * tmp_batch.h -- a flat C interface to the physics and the release jump, made for foreign
  * callers (Python ctypes, batch design sweeps): plain arrays of doubles in and out, no structs.
- * Built into the shared library libtmpphysics.so by tmpjump.fmubuild.native_fmus.
+ * Built into the shared library libtmpphysics.so by tmpjump.fmi.native_fmus.
  * build_physics_library(); not part of the FMUs.
  *
  * A jumper is a parameter vector of TMP_NUMBER_OF_PARAMS doubles in SI units, in the order of
@@ -52,7 +52,7 @@ TMP_API const char *tmp_result_names(void);
 /* A short text for a status code. */
 TMP_API const char *tmp_status_text(int status);
 
-/* Validate a parameter vector (the checks of tmpjump.design). */
+/* Validate a parameter vector (the checks of tmpjump.model.design). */
 TMP_API int tmp_params_check(const double *params, char *message, size_t message_size);
 
 /* The bellow at n compressions u (m): F (N) always; k_t (N/m), U (J), theta_M (rad) where the

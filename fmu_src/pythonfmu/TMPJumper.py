@@ -1,7 +1,7 @@
 """TMPJumper: the two-mass TMP jumping robot as an FMI 2 co-simulation slave (pythonfmu).
 
 A thin wrapper of :mod:`tmpjump`: ``do_step`` runs the reference solver
-:func:`tmpjump.solver.simulate` over ``[t, t + h]`` from the current state and contact mode,
+:func:`tmpjump.simulation.solver.simulate` over ``[t, t + h]`` from the current state and contact mode,
 with ``F_ext`` held constant over the step. The solver is adaptive and locates lift-off, apexes
 and landing inside the step, so the results do not depend on the communication step size. This class only keeps the flight bookkeeping across steps (the
 solver sees one step at a time): ``airborne``, ``airtime`` of the last completed flight,
@@ -16,10 +16,10 @@ from typing import Any, Optional
 
 import numpy as np
 
-from tmpjump.dynamics import FLIGHT, GROUND, JumperSystem
+from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem
 from tmpjump.errors import InvalidParameterError, OutOfRangeError
-from tmpjump.kinematics import check_reachable
-from tmpjump.solver import SolverOptions, simulate
+from tmpjump.model.kinematics import check_reachable
+from tmpjump.simulation.solver import SolverOptions, simulate
 
 from tmpjump_slave import TMPSlave, jumper_from_parameters
 

@@ -1,8 +1,8 @@
 """TMPSpringDamper: the TMP bellow as a nonlinear spring-damper force element (FMI 2 CS, pythonfmu).
 
 A thin wrapper of :mod:`tmpjump`: the outputs are functions of the current inputs (direct
-feedthrough, no internal state), computed by :func:`tmpjump.force.force`,
-:func:`tmpjump.force.stored_energy` and :func:`tmpjump.kinematics.theta_M`; the damper is the
+feedthrough, no internal state), computed by :func:`tmpjump.model.bellow_force.force`,
+:func:`tmpjump.model.bellow_force.stored_energy` and :func:`tmpjump.model.kinematics.theta_M`; the damper is the
 linear viscous damper of MODEL.md with the coefficient C of eqs. 12-13.
 """
 
@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from tmpjump.design import Jumper
+from tmpjump.model.design import Jumper
 from tmpjump.errors import OutOfRangeError, TMPJumpError
-from tmpjump.force import force, stored_energy
-from tmpjump.kinematics import check_reachable, folding_ratio, theta_M
+from tmpjump.model.bellow_force import force, stored_energy
+from tmpjump.model.kinematics import check_reachable, folding_ratio, theta_M
 
 from tmpjump_slave import TMPSlave, jumper_from_parameters
 

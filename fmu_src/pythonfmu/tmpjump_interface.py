@@ -1,6 +1,6 @@
-"""The interface of the pythonfmu FMUs: the shared table :mod:`tmpjump.fmu_interface`, as pythonfmu sees it.
+"""The interface of the pythonfmu FMUs: the shared table :mod:`tmpjump.fmi.interface`, as pythonfmu sees it.
 
-Nothing is declared here: every row comes from :mod:`tmpjump.fmu_interface`, the one table of
+Nothing is declared here: every row comes from :mod:`tmpjump.fmi.interface`, the one table of
 every tmpjump FMU (the native ones are generated from it too). This adapter only maps the rows
 to what pythonfmu 0.7 (FMI 2 Co-Simulation) can express:
 
@@ -13,7 +13,7 @@ to what pythonfmu 0.7 (FMI 2 Co-Simulation) can express:
 
 Everything else (descriptions, units, display units, bounds, start values, DefaultExperiment,
 model descriptions) is the shared row as it is. The slave classes register their pythonfmu
-variables from :data:`VARIABLES`, and the builder (``tmpjump.fmubuild.python_fmus``) renders the
+variables from :data:`VARIABLES`, and the builder (``tmpjump.fmi.python_fmus``) renders the
 units, bounds and model structure of ``modelDescription.xml`` from the same rows. This module
 imports nothing from pythonfmu.
 """
@@ -22,8 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tmpjump import fmu_interface as shared
-from tmpjump.fmu_interface import ENUMERATIONS, Enumeration, Number
+from tmpjump.fmi import interface as shared
+from tmpjump.fmi.interface import ENUMERATIONS, Enumeration, Number
 
 PARAMETER = "parameter"
 CALCULATED_PARAMETER = "calculatedParameter"
@@ -31,12 +31,12 @@ INPUT = "input"
 OUTPUT = "output"
 
 UNITS = shared.UNITS
-"""The unit definitions (:class:`tmpjump.fmu_interface.Unit` by name)."""
+"""The unit definitions (:class:`tmpjump.fmi.interface.Unit` by name)."""
 
 
 @dataclass(frozen=True)
 class Var:
-    """One FMI 2 scalar variable of a pythonfmu FMU (a row of :mod:`tmpjump.fmu_interface`, mapped).
+    """One FMI 2 scalar variable of a pythonfmu FMU (a row of :mod:`tmpjump.fmi.interface`, mapped).
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 """The pythonfmu machinery shared by the tmpjump slaves (TMPSpringDamper, TMPJumper).
 
 The physics is not here: the slaves call :mod:`tmpjump`. This module turns the interface table
-(:mod:`tmpjump.fmu_interface`, as :mod:`tmpjump_interface` maps it for pythonfmu) into pythonfmu
+(:mod:`tmpjump.fmi.interface`, as :mod:`tmpjump_interface` maps it for pythonfmu) into pythonfmu
 variables and makes every FMI entry point safe.
 
 Why every entry point catches everything: in pythonfmu 0.7.0 a Python exception escaping a
@@ -31,7 +31,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fm
 from pythonfmu.enums import Fmi2Status
 
 import tmpjump
-from tmpjump.design import Jumper, TMPDesign
+from tmpjump.model.design import Jumper, TMPDesign
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 from tmpjump_interface import (CALCULATED_PARAMETER, DEFAULT_EXPERIMENTS, INPUT, MODEL_DESCRIPTIONS, OUTPUT,

@@ -13,8 +13,8 @@ import importlib
 import sys
 from typing import NoReturn, Sequence
 
-from .commands import COMMAND_MODULES
-from .errors import TMPJumpError
+from tmpjump.commands import COMMAND_MODULES
+from tmpjump.errors import TMPJumpError
 
 DESCRIPTION = """\
 Nonlinear TMP origami springs: force law, reference jump solver, FMUs and design studies.
@@ -64,7 +64,7 @@ def entry_point() -> None:
     If a pythonfmu FMU ran in this process, exit without the exit handlers, whose pythonfmu part
     can abort a finished process (see :mod:`tmpjump.process_exit`).
     """
-    from .process_exit import exit_now, pythonfmu_was_loaded
+    from tmpjump.process_exit import exit_now, pythonfmu_was_loaded
 
     status = main()
     if pythonfmu_was_loaded():

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from .validate import MAX_EXIT_STATUS
+from tmpjump.commands.validate import MAX_EXIT_STATUS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,10 +40,10 @@ def fmu_headline(checks: list) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.report import default_report_dir, run_validation
+    from tmpjump.harness.report import default_report_dir, run_validation
 
-    from ..report import headline, write_paper_report
-    from .build import build_fmus
+    from tmpjump.report.paper_report import headline, write_paper_report
+    from tmpjump.commands.build import build_fmus
 
     start = time.time()
     _stage("building the FMUs (pythonfmu FMI 2 CS; native FMI 2 and FMI 3, ME + CS)")

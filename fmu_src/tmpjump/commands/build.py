@@ -6,9 +6,9 @@ import argparse
 import importlib
 from pathlib import Path
 
-from ..errors import TMPJumpError
-from ..fmubuild import TARGETS
-from ..paths import default_fmu_dir
+from tmpjump.errors import TMPJumpError
+from tmpjump.fmi import TARGETS
+from tmpjump.paths import default_fmu_dir
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -6,12 +6,12 @@ import argparse
 import math
 from pathlib import Path
 
-from ..calibrate import SPECS, ForceTarget, calibrate, csv_targets, paper_targets, reproduce_tables
-from ..errors import InvalidParameterError
-from ..study_io import json_text, write_text_atomic
-from .design_args import add_design_arguments, design_from_args, jumper_from_args
-from .output import format_table
-from .study_args import add_batch_arguments, batch_options
+from tmpjump.studies.calibrate import SPECS, ForceTarget, calibrate, csv_targets, paper_targets, reproduce_tables
+from tmpjump.errors import InvalidParameterError
+from tmpjump.studies.study_io import json_text, write_text_atomic
+from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
+from tmpjump.commands.output import format_table
+from tmpjump.commands.study_args import add_batch_arguments, batch_options
 
 # Flags that set a particular design, meaningless for the two prototypes of the paper's tables.
 _GEOMETRY_FLAGS = ("N", "alpha_deg", "c_mm", "d_mm", "l_mm", "m_mm", "kM_hat", "kS_hat", "eta", "m1_g", "m2_g",

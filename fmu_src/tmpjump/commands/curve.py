@@ -6,10 +6,10 @@ import argparse
 
 import numpy as np
 
-from ..errors import InvalidParameterError
-from ..force import force, nonlinearity_ratio, stored_energy
-from .design_args import add_design_arguments, compression_from_args, design_from_args
-from .output import format_table, print_json
+from tmpjump.errors import InvalidParameterError
+from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
+from tmpjump.commands.design_args import add_design_arguments, compression_from_args, design_from_args
+from tmpjump.commands.output import format_table, print_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     U = stored_energy(design, u)
     summary = {"F_max_N": float(F[-1]), "R_n": nonlinearity_ratio(design, u_max), "u_max_m": u_max}
     if args.plot:
-        from ..plotting import force_curve_figure
+        from tmpjump.report.plotting import force_curve_figure
 
         force_curve_figure([(args.preset, u, F)], args.plot, title=f"TMP force, preset {args.preset}")
     if args.json:

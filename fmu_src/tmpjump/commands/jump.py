@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from ..solver import SolverOptions, release_jump
-from .design_args import add_design_arguments, jumper_from_args
-from .output import print_json
+from tmpjump.simulation.solver import SolverOptions, release_jump
+from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.output import print_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     result = release_jump(jumper, options=options)
     linear = release_jump(jumper, linear=True, options=options)
     if args.plot:
-        from ..plotting import jump_figure
+        from tmpjump.report.plotting import jump_figure
 
         jump_figure(result, args.plot, linear=linear, title=f"Release jump, preset {args.preset}")
     out = result.metrics()

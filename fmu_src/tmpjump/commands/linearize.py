@@ -6,9 +6,9 @@ import argparse
 
 import numpy as np
 
-from ..linearize import MODES, linearize
-from .design_args import add_design_arguments, jumper_from_args
-from .output import print_json
+from tmpjump.simulation.linearize import MODES, linearize
+from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.output import print_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:

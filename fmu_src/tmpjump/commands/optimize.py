@@ -6,14 +6,14 @@ import argparse
 import math
 from pathlib import Path
 
-from ..errors import InvalidParameterError
-from ..readings import READINGS, reading
-from ..study_io import json_text, write_text_atomic
-from ..sweep import PARAMETERS, StudyBase, parameter, parse_bounds, parse_values, study_bounds
-from ..units import DEG, MM
-from .design_args import add_design_arguments, jumper_from_args
-from .output import format_table
-from .study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
+from tmpjump.errors import InvalidParameterError
+from tmpjump.report.readings import READINGS, reading
+from tmpjump.studies.study_io import json_text, write_text_atomic
+from tmpjump.studies.sweep import PARAMETERS, StudyBase, parameter, parse_bounds, parse_values, study_bounds
+from tmpjump.units import DEG, MM
+from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.output import format_table
+from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
                          release_from_args)
 
 
@@ -80,7 +80,7 @@ def _N_values(spec: str) -> list[int]:
 
 
 def run_linear(args: argparse.Namespace) -> int:
-    from ..optimize_linear import optimise_reading
+    from tmpjump.studies.optimize_linear import optimise_reading
 
     keys = [k.strip() for k in args.readings.split(",") if k.strip()]
     if not keys:
@@ -140,7 +140,7 @@ def run_linear(args: argparse.Namespace) -> int:
 
 # -- jump ----------------------------------------------------------------------------------------------
 def run_jump(args: argparse.Namespace) -> int:
-    from ..optimize_jump import JumpProblem, ReleaseLimits, maximise, prototype_jumps
+    from tmpjump.studies.optimize_jump import JumpProblem, ReleaseLimits, maximise, prototype_jumps
 
     if len(args.param) != len(args.values):
         raise InvalidParameterError("--param/--values", f"{len(args.param)} --param and {len(args.values)} --values",

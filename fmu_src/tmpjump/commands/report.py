@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..report import write_paper_report
+    from tmpjump.report.paper_report import write_paper_report
 
     path = write_paper_report(args.out)
     print(path)

@@ -6,10 +6,10 @@ import argparse
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
-from ..batch import ENGINES, BatchOptions
-from ..distributed import DEFAULT_CHUNK_SIZE
-from ..errors import InvalidParameterError
-from ..presets import preset_experiment
+from tmpjump.simulation.batch import ENGINES, BatchOptions
+from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE
+from tmpjump.errors import InvalidParameterError
+from tmpjump.model.presets import preset_experiment
 
 
 def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,7 +46,7 @@ def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execution(args: argparse.Namespace) -> dict:
-    """Keyword arguments of :func:`tmpjump.distributed.evaluate` from the flags."""
+    """Keyword arguments of :func:`tmpjump.studies.distributed.evaluate` from the flags."""
     if args.workers is not None and args.workers < 1:
         raise InvalidParameterError("--workers", args.workers, "an integer >= 1")
     if args.chunk_size < 1:

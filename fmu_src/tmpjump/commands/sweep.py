@@ -9,15 +9,15 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..batch import METRIC_KEYS
-from ..errors import InvalidParameterError
-from ..force import force
-from ..study_io import csv_text, json_text, write_text_atomic
-from ..sweep import (PARAMETERS, PointResult, StudyBase, grid, parameter, parse_bounds, parse_values,
+from tmpjump.simulation.batch import METRIC_KEYS
+from tmpjump.errors import InvalidParameterError
+from tmpjump.model.bellow_force import force
+from tmpjump.studies.study_io import csv_text, json_text, write_text_atomic
+from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, grid, parameter, parse_bounds, parse_values,
                      random_points, run_study, study_bounds)
-from .design_args import add_design_arguments, jumper_from_args
-from .output import format_table
-from .study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
+from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.output import format_table
+from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
                          release_from_args)
 
 EXAMPLES = """\
@@ -142,7 +142,7 @@ def _label(name: str, value: float) -> str:
 
 def write_figures(plot_dir: Path, kind: str, names: Sequence[str], rows: Sequence[PointResult]) -> list[Path]:
     """The study's figures: Fig. 8/9 style for one or two parameters, scatter plots otherwise."""
-    from ..study_plots import force_curves_figure, jump_trends_figure, sample_scatter_figure
+    from tmpjump.studies.study_plots import force_curves_figure, jump_trends_figure, sample_scatter_figure
 
     written = []
     axis = lambda n: f"{n} [{PARAMETERS[n].unit}]" if PARAMETERS[n].unit else n  # noqa: E731

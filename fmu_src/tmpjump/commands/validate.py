@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import TMPJumpError
-from ..paths import default_fmu_dir
-from .output import print_json
+from tmpjump.errors import TMPJumpError
+from tmpjump.paths import default_fmu_dir
+from tmpjump.commands.output import print_json
 
 MAX_EXIT_STATUS = 255
 
@@ -45,7 +45,7 @@ def _fmus(args: argparse.Namespace) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.report import default_report_dir, run_validation
+    from tmpjump.harness.report import default_report_dir, run_validation
 
     out_dir = args.out or default_report_dir()
     summary = run_validation(_fmus(args), out_dir, quick=args.quick, cosim=args.cosim)

@@ -6,6 +6,6 @@ and raises :class:`~tmpjump.errors.TMPJumpError` with a clear message if a tool 
 """
 
 TARGETS: dict[str, str] = {
-    "python": "tmpjump.fmubuild.python_fmus",
-    "native": "tmpjump.fmubuild.native_fmus",
+    "python": "tmpjump.fmi.python_fmus",
+    "native": "tmpjump.fmi.native_fmus",
 }

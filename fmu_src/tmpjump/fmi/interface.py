@@ -4,18 +4,18 @@ ARCHITECTURE.md asks for "the same names in every FMU" and for the model descrip
 generated "from one table". This module is that table: names, types, causality, variability,
 initial, SI units with their display units, min/max, start values, descriptions, the
 ModelStructure dependencies, the log categories, the enumerations, and per model its description
-and DefaultExperiment. It is pure data plus small helpers and imports only :mod:`tmpjump.design`
-(at import time) and :mod:`tmpjump.presets` (for the start values, when asked), so it can be used
+and DefaultExperiment. It is pure data plus small helpers and imports only :mod:`tmpjump.model.design`
+(at import time) and :mod:`tmpjump.model.presets` (for the start values, when asked), so it can be used
 by the builders, by the pythonfmu slaves at run time (a pythonfmu FMU carries the whole tmpjump
 package) and by anyone who wants to know an FMU's interface without opening one.
 
 Who reads it
 
-* ``tmpjump.fmubuild.native_codegen`` writes from it the FMI 2 and FMI 3 ``modelDescription.xml``
+* ``tmpjump.fmi.native_codegen`` writes from it the FMI 2 and FMI 3 ``modelDescription.xml``
   of the native FMUs and their C header ``<Model>_variables.h`` (value references, values struct,
   variable table).
 * ``fmu_src/pythonfmu/tmpjump_interface.py`` maps it to what pythonfmu can express; the slaves
-  register their variables from that, and ``tmpjump.fmubuild.python_fmus`` completes pythonfmu's
+  register their variables from that, and ``tmpjump.fmi.python_fmus`` completes pythonfmu's
   ``modelDescription.xml`` from the same rows.
 
 Where the two kinds of FMU legitimately differ (everything else is identical, and
@@ -40,7 +40,7 @@ value declared.
 Conventions of the rows
 
 * ``start="preset"`` takes the start value from the ``nonlinear`` preset
-  (``tmpjump.presets.preset_jumper("nonlinear").to_dict()``), ``start="preset:u_max"`` the
+  (``tmpjump.model.presets.preset_jumper("nonlinear").to_dict()``), ``start="preset:u_max"`` the
   preset's value of another name; :func:`start_value` resolves both (an Enumeration's to the value
   of its item). ``start=None`` with ``initial="calculated"`` means the FMU computes the value.
 * ``min``/``max`` are the validity limits of MODEL.md ("Limits") that a fixed bound can express;
@@ -62,7 +62,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Union
 
-from .design import CREASE_LAWS, LIFTOFF_CRITERIA
+from tmpjump.model.design import CREASE_LAWS, LIFTOFF_CRITERIA
 
 SPRING = "TMPSpringDamper"
 JUMPER = "TMPJumper"
@@ -444,7 +444,7 @@ def model_variables(model: str) -> list[Variable]:
 
 @lru_cache(maxsize=1)
 def _preset_values() -> dict[str, Any]:
-    from .presets import preset_jumper  # only when start values are asked for
+    from tmpjump.model.presets import preset_jumper  # only when start values are asked for
 
     return preset_jumper("nonlinear").to_dict()
 
@@ -519,5 +519,5 @@ def table_problems() -> list[str]:
         values = [item.value for item in enumeration.items]
         if choices != ENUMERATION_CHOICES.get(name) or sorted(values) != list(range(len(values))):
             problems.append(f"enumeration {name}: items {choices} with values {values}, expected "
-                            f"{ENUMERATION_CHOICES.get(name)} numbered from 0 (tmpjump.design)")
+                            f"{ENUMERATION_CHOICES.get(name)} numbered from 0 (tmpjump.model.design)")
     return problems

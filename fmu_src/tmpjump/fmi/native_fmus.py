@@ -2,7 +2,7 @@
 
 ``build(out_dir)`` writes ``out_dir/fmi2/{TMPSpringDamper,TMPJumper}.fmu`` (binaries/linux64)
 and ``out_dir/fmi3/...`` (binaries/x86_64-linux). The model descriptions and the C variable
-headers are generated from :mod:`tmpjump.fmu_interface` (:mod:`.native_codegen`); the binaries are
+headers are generated from :mod:`tmpjump.fmi.interface` (:mod:`.native_codegen`); the binaries are
 compiled with gcc (``-Wall -Wextra -Werror``, hidden symbols except the FMI API,
 ``-static-libgcc``) against the FMI headers that fmpy ships in ``fmpy/c-code``. Every FMU carries
 its ``sources/`` (listed in the FMI 2 model description; ``buildDescription.xml`` for FMI 3) so
@@ -24,9 +24,9 @@ import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from ..errors import TMPJumpError
-from ..paths import fmu_src_dir
-from . import native_codegen as codegen
+from tmpjump.errors import TMPJumpError
+from tmpjump.paths import fmu_src_dir
+from tmpjump.fmi import native_codegen as codegen
 
 MODELS: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
 PLATFORM_DIRS = {2: "linux64", 3: "x86_64-linux"}

@@ -8,7 +8,7 @@ Steps, for each model:
    runs wherever Python with numpy and scipy is installed;
 2. run ``python -m pythonfmu build`` on it in a subprocess (so that the builder's imports do not
    leak into the calling process), with FMU state handling and serialization enabled;
-3. finish ``modelDescription.xml`` from the interface table (:mod:`tmpjump.fmu_interface`, the
+3. finish ``modelDescription.xml`` from the interface table (:mod:`tmpjump.fmi.interface`, the
    table of every tmpjump FMU, as ``tmpjump_interface`` maps it for pythonfmu): descriptions,
    SI units with ``UnitDefinitions`` and display units, min/max, exact (repr) start values, and a
    complete ``ModelStructure`` (pythonfmu writes no ``InitialUnknowns``, which fmpy's validator
@@ -36,9 +36,9 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, Iterable
 
-from .. import fmu_interface
-from ..errors import TMPJumpError
-from ..paths import fmu_src_dir
+from tmpjump.fmi import interface as fmu_interface
+from tmpjump.errors import TMPJumpError
+from tmpjump.paths import fmu_src_dir
 
 MODEL_NAMES: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
 SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py")
@@ -70,7 +70,7 @@ def build(out_dir: Path) -> list[Path]:
     _check_tools()
     problems = fmu_interface.table_problems()
     if problems:
-        raise TMPJumpError("the FMU interface table tmpjump.fmu_interface is inconsistent: " + "; ".join(problems))
+        raise TMPJumpError("the FMU interface table tmpjump.fmi.interface is inconsistent: " + "; ".join(problems))
     target = Path(out_dir) / "python"
     target.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -236,11 +236,11 @@ def finish_model_description(xml: bytes, variables: list[Any], units: dict[str, 
     variables : list of tmpjump_interface.Var
         The FMU's interface in value-reference order.
     units : dict
-        ``tmpjump_interface.UNITS`` (:data:`tmpjump.fmu_interface.UNITS`).
+        ``tmpjump_interface.UNITS`` (:data:`tmpjump.fmi.interface.UNITS`).
     """
     root = ET.fromstring(xml)
     root.attrib.pop("generationDateAndTime", None)  # reproducible builds
-    root.set("generationTool", f"{root.get('generationTool', 'PythonFMU')} + tmpjump.fmubuild.python_fmus")
+    root.set("generationTool", f"{root.get('generationTool', 'PythonFMU')} + tmpjump.fmi.python_fmus")
     model_variables = root.find("ModelVariables")
     nodes = [] if model_variables is None else list(model_variables)
     names = [n.get("name") for n in nodes]

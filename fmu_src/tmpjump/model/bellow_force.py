@@ -19,10 +19,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import quad
 
-from . import elementwise as ew
-from . import kinematics as kin
-from .crease import Crease
-from .design import TMPDesign
+from tmpjump.model import elementwise as ew
+from tmpjump.model import kinematics as kin
+from tmpjump.model.crease import Crease
+from tmpjump.model.design import TMPDesign
 
 FloatArray = NDArray[np.float64]
 
@@ -104,7 +104,7 @@ def stored_energy(design: TMPDesign, u: ArrayLike) -> FloatArray:
     """Stored energy U(u) = integral of F from 0 to u, J, from the crease energies (closed form).
 
     ``U = A_M (N-1) E_M(theta_M) + A_S N E_S(theta_S)``, with E the crease energy of
-    :meth:`tmpjump.crease.Crease.energy`.
+    :meth:`tmpjump.model.crease.Crease.energy`.
     """
     st = fold_state(design, u)
     return (design.main_fold_coefficient * (design.N - 1) * main_crease(design).energy(st.theta_M)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from . import elementwise as ew
+from tmpjump.model import elementwise as ew
 
 
 def damping_ratio(eta: float) -> float:

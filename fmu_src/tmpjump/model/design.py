@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Literal
 
-from . import elementwise as ew
-from .errors import InvalidParameterError
-from .units import DEG, GRAM, MM
+from tmpjump.model import elementwise as ew
+from tmpjump.errors import InvalidParameterError
+from tmpjump.units import DEG, GRAM, MM
 
 CreaseLaw = Literal["secant", "tangent"]
 LiftoffCriterion = Literal["contact-force", "spring-only"]
@@ -312,14 +312,14 @@ class Jumper:
     @cached_property
     def F_max(self) -> float:
         """Bellow force at the release compression, F(u_max), N."""
-        from .force import force
+        from tmpjump.model.bellow_force import force
 
         return float(force(self.design, self.u_max))
 
     @cached_property
     def stored_energy(self) -> float:
         """Energy stored at the release compression, U(u_max), J."""
-        from .force import stored_energy
+        from tmpjump.model.bellow_force import stored_energy
 
         return float(stored_energy(self.design, self.u_max))
 
@@ -331,21 +331,21 @@ class Jumper:
     @cached_property
     def R_n(self) -> float:
         """Nonlinearity ratio U(u_max) / (F(u_max) u_max / 2)."""
-        from .force import nonlinearity_ratio
+        from tmpjump.model.bellow_force import nonlinearity_ratio
 
         return float(nonlinearity_ratio(self.design, self.u_max))
 
     @cached_property
     def C(self) -> float:
         """Equivalent viscous damping coefficient between the masses (eqs. 12-13), N s/m."""
-        from .damping import damping_coefficient
+        from tmpjump.model.damping import damping_coefficient
 
         return damping_coefficient(self.eta, self.k_eq, self.m1, self.m2)
 
     @property
     def folding_ratio(self) -> float:
         """Folding ratio R_F at the release compression (eq. 7)."""
-        from .kinematics import folding_ratio, theta_M
+        from tmpjump.model.kinematics import folding_ratio, theta_M
 
         return float(folding_ratio(theta_M(self.design, self.u_max)))
 
@@ -366,6 +366,6 @@ def compression_from(
             "exactly one of a compression (mm) or a folding ratio R_F")
     if compression_mm is not None:
         return _finite("u_max", compression_mm) * MM
-    from .kinematics import compression_for_folding_ratio
+    from tmpjump.model.kinematics import compression_for_folding_ratio
 
     return compression_for_folding_ratio(design, _finite("folding_ratio", folding_ratio))

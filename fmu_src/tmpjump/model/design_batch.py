@@ -1,9 +1,9 @@
 """Many designs at once: TMP designs and jumpers whose parameters are NumPy arrays.
 
-A :class:`DesignBatch` holds n validated :class:`~tmpjump.design.TMPDesign` s as one array per
-parameter; a :class:`JumperBatch` does the same for :class:`~tmpjump.design.Jumper` s. The
-physics functions of :mod:`tmpjump.kinematics`, :mod:`tmpjump.force` and
-:mod:`tmpjump.damping` accept them in place of a single design, with ``u`` an array of n
+A :class:`DesignBatch` holds n validated :class:`~tmpjump.model.design.TMPDesign` s as one array per
+parameter; a :class:`JumperBatch` does the same for :class:`~tmpjump.model.design.Jumper` s. The
+physics functions of :mod:`tmpjump.model.kinematics`, :mod:`tmpjump.model.bellow_force` and
+:mod:`tmpjump.model.damping` accept them in place of a single design, with ``u`` an array of n
 compressions (one per design, or anything that broadcasts against shape (n,)): the physics
 is written once and evaluated for every design in one vectorised call.
 
@@ -22,10 +22,10 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .damping import damping_coefficient
-from .design import Jumper, TMPDesign
-from .errors import InvalidParameterError
-from .force import force, nonlinearity_ratio, stored_energy
+from tmpjump.model.damping import damping_coefficient
+from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.errors import InvalidParameterError
+from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]

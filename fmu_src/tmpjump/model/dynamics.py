@@ -21,8 +21,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from . import force as tmp_force
-from .design import Jumper, TMPDesign
+from tmpjump.model import bellow_force as tmp_force
+from tmpjump.model.design import Jumper, TMPDesign
 
 FloatArray = NDArray[np.float64]
 
@@ -56,7 +56,7 @@ class ForceLaw(Protocol):
 
 @dataclass(frozen=True)
 class TMPForceLaw:
-    """The TMP bellow of a design (the physics of :mod:`tmpjump.force`)."""
+    """The TMP bellow of a design (the physics of :mod:`tmpjump.model.bellow_force`)."""
 
     design: TMPDesign
     name: str = "tmp"
@@ -167,7 +167,7 @@ class JumperSystem:
     def derivatives(self, x: FloatArray, mode: int | NDArray[np.int_], F_ext: float = 0.0) -> FloatArray:
         """dx/dt in ``mode`` under the external force ``F_ext`` (N, downward on m2).
 
-        For a batch of jumpers (:class:`~tmpjump.design_batch.JumperBatch`), ``x`` has shape
+        For a batch of jumpers (:class:`~tmpjump.model.design_batch.JumperBatch`), ``x`` has shape
         (4, n) and ``mode`` may be an integer array of n modes, one per jumper.
         """
         j = self.jumper

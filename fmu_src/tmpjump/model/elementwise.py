@@ -1,8 +1,8 @@
 """Elementary functions of design parameters, for one design or for a batch of designs.
 
 The physics functions take a design whose parameters are Python floats (a
-:class:`~tmpjump.design.TMPDesign`) or NumPy arrays, one entry per design (a
-:class:`~tmpjump.design_batch.DesignBatch`). For a Python float these call :mod:`math`,
+:class:`~tmpjump.model.design.TMPDesign`) or NumPy arrays, one entry per design (a
+:class:`~tmpjump.model.design_batch.DesignBatch`). For a Python float these call :mod:`math`,
 so the one-design path is bit-for-bit what it always was (and stays fast); for an array
 they call the NumPy ufunc.
 """

@@ -11,10 +11,10 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import elementwise as ew
-from .design import TMPDesign
-from .errors import InvalidParameterError, OutOfRangeError
-from .units import MM
+from tmpjump.model import elementwise as ew
+from tmpjump.model.design import TMPDesign
+from tmpjump.errors import InvalidParameterError, OutOfRangeError
+from tmpjump.units import MM
 
 FloatArray = NDArray[np.float64]
 

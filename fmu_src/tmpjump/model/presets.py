@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .design import Jumper, TMPDesign, compression_from
-from .errors import InvalidParameterError
+from tmpjump.model.design import Jumper, TMPDesign, compression_from
+from tmpjump.errors import InvalidParameterError
 
 PRESET_NAMES: tuple[str, ...] = ("nonlinear", "linear", "baseline", "parametric-base")
 

@@ -2,7 +2,7 @@
 
 Computation (:func:`paper_comparison`, :func:`trend_study`) is separate from writing
 (:func:`write_paper_report`). Each section is computed for every named reading of
-:mod:`tmpjump.readings`; nothing is tuned to agree with the paper.
+:mod:`tmpjump.report.readings`; nothing is tuned to agree with the paper.
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ from typing import Sequence
 
 import numpy as np
 
-from . import paper
-from .force import force, force_parts
-from .kinematics import compression_for_folding_ratio
-from .presets import preset_design
-from .readings import READINGS, Reading
-from .solver import JumpResult, release_jump
-from .trends import STUDY_VALUES, StudyRow, classify
+from tmpjump.report import paper
+from tmpjump.model.bellow_force import force, force_parts
+from tmpjump.model.kinematics import compression_for_folding_ratio
+from tmpjump.model.presets import preset_design
+from tmpjump.report.readings import READINGS, Reading
+from tmpjump.simulation.solver import JumpResult, release_jump
+from tmpjump.report.trends import STUDY_VALUES, StudyRow, classify
 
 REPRODUCED_WITHIN = 0.01
 """A paper number counts as reproduced when the model is within this relative difference."""
@@ -142,7 +142,7 @@ def paper_comparison(reading: Reading, *, trends: bool = True,
 def trend_study(reading: Reading, values: dict[str, Sequence[float]] | None = None) -> dict[str, list[StudyRow]]:
     """The one-at-a-time study of N, d and alpha (Section 4) for a reading, on the batch engine
     (which agrees with the reference solver to about 1e-8, tests/test_batch.py)."""
-    from .sweep import one_at_a_time_rows
+    from tmpjump.studies.sweep import one_at_a_time_rows
 
     values = values or STUDY_VALUES
     return {param: one_at_a_time_rows(param, vals, reading, serial=True) for param, vals in values.items()}
@@ -206,7 +206,7 @@ def _trend_tables(trends: dict[str, list[StudyRow]]) -> str:
 
 
 def _figures(cmp: ReadingComparison, out_dir: Path) -> list[Path]:
-    from .plotting import force_curve_figure, jump_figure
+    from tmpjump.report.plotting import force_curve_figure, jump_figure
 
     key = cmp.reading.key
     curves = []
@@ -226,7 +226,7 @@ def _figures(cmp: ReadingComparison, out_dir: Path) -> list[Path]:
 
 def baseline_figure(reading: Reading, path: Path) -> Path:
     """Fig. 2c: the baseline's force, its main- and sub-fold parts, with and without the stiffening."""
-    from .plotting import parts_figure
+    from tmpjump.report.plotting import parts_figure
 
     design = preset_design("baseline").replace(**reading.overrides)
     # theta_1 -> 0 and theta_2 -> 90 deg switch the sec^2 stiffening off over the whole range.

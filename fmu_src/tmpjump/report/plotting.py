@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
-from .solver import JumpResult  # noqa: E402
+from tmpjump.simulation.solver import JumpResult  # noqa: E402
 
 
 def force_curve_figure(

@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from .design import Jumper
-from .presets import preset_design, preset_jumper
-from .units import DEG
+from tmpjump.model.design import Jumper
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.units import DEG
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ READINGS: tuple[Reading, ...] = (
 
 def reading(key: str) -> Reading:
     """The reading called ``key``."""
-    from .errors import InvalidParameterError
+    from tmpjump.errors import InvalidParameterError
 
     for r in READINGS:
         if r.key == key:

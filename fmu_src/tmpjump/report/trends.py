@@ -2,7 +2,7 @@
 
 For each value of one parameter of the ``parametric-base`` design, at R_F = 0.75: the TMP
 jump, the equivalent linear jump, their ratios, and R_n (computed by
-:func:`tmpjump.sweep.one_at_a_time_rows`). A design that fails (a fold limit, no lift-off) is a
+:func:`tmpjump.studies.sweep.one_at_a_time_rows`). A design that fails (a fold limit, no lift-off) is a
 row with its reason. Trends are classified from the computed values.
 """
 

@@ -5,7 +5,7 @@ size, mode and events:
 
 * Dormand-Prince 8(5,3) (DOP853, the coefficients of :mod:`scipy.integrate`), with the error
   norm and the step-size control of scipy's ``DOP853``, applied per lane;
-* lift-off (the lift-off indicator of :class:`~tmpjump.dynamics.JumperSystem` falls to 0),
+* lift-off (the lift-off indicator of :class:`~tmpjump.model.dynamics.JumperSystem` falls to 0),
   landing (y1 falls to 0), the apexes of the lower mass (v1 falls to 0) and the fold limits
   (theta_M reaching 90 deg or 0 deg) located per lane on DOP853's 7th-order dense interpolant,
   by a vectorised bracketing root finder;
@@ -17,8 +17,8 @@ size, mode and events:
   events that only end a lane or record a value are located at the end, many lanes at a time.
 
 The vector field is :meth:`JumperSystem.derivatives` of the reference, evaluated for all lanes
-in one call on a :class:`~tmpjump.design_batch.JumperBatch`; the force is
-:func:`tmpjump.force.force` on a :class:`~tmpjump.design_batch.DesignBatch`. Nothing of the
+in one call on a :class:`~tmpjump.model.design_batch.JumperBatch`; the force is
+:func:`tmpjump.model.bellow_force.force` on a :class:`~tmpjump.model.design_batch.DesignBatch`. Nothing of the
 physics is written here.
 
 The per-lane arithmetic is element-wise only (no BLAS reductions), so a lane's result does
@@ -36,12 +36,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate._ivp import dop853_coefficients as dop853  # the published DOP853 tableau
 
-from .design import Jumper
-from .design_batch import DesignBatch, JumperBatch, group_by_options
-from .dynamics import _DOMAIN_MARGIN, FLIGHT, GROUND, JumperSystem, LinearForceLaw
-from .errors import FoldLimitError, InvalidParameterError
-from .force import breakpoint_angles, force, stored_energy, tangent_stiffness
-from .kinematics import compression_at
+from tmpjump.model.design import Jumper
+from tmpjump.model.design_batch import DesignBatch, JumperBatch, group_by_options
+from tmpjump.model.dynamics import _DOMAIN_MARGIN, FLIGHT, GROUND, JumperSystem, LinearForceLaw
+from tmpjump.errors import FoldLimitError, InvalidParameterError
+from tmpjump.model.bellow_force import breakpoint_angles, force, stored_energy, tangent_stiffness
+from tmpjump.model.kinematics import compression_at
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -71,7 +71,7 @@ _D_ROWS = tuple(_nonzero(row) for row in _D)
 RUNNING, DONE, FAILED = 0, 1, 2
 
 ENGINES: tuple[str, ...] = ("numpy", "c")
-"""The batch engines: this module's NumPy integrator, or the C library (tmpjump.batch_native)."""
+"""The batch engines: this module's NumPy integrator, or the C library (tmpjump.simulation.batch_native)."""
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ class BatchOptions:
     """End a step at each crossing of a kink of the crease law (see the module notes)."""
     engine: str = "numpy"
     """``"numpy"``: the vectorised integrator of this module; ``"c"``: the native C release jump of
-    :mod:`tmpjump.batch_native` (needs gcc and the source checkout; faster, see bench_batch.py)."""
+    :mod:`tmpjump.simulation.batch_native` (needs gcc and the source checkout; faster, see bench_batch.py)."""
 
     def __post_init__(self) -> None:
         for name in ("rtol", "atol"):
@@ -118,7 +118,7 @@ class BatchOptions:
 class BatchTMPForceLaw:
     """The TMP bellows of a :class:`DesignBatch` as a force law, vectorised over the lanes.
 
-    Like :class:`~tmpjump.dynamics.TMPForceLaw`, a trial state outside the reachable range is
+    Like :class:`~tmpjump.model.dynamics.TMPForceLaw`, a trial state outside the reachable range is
     evaluated at the nearest admissible compression; the fold-limit events end such a lane.
     """
 
@@ -165,7 +165,7 @@ class BatchJumps:
     Attributes
     ----------
     airtime, clearance, t_liftoff, t_landing : ndarray
-        As :class:`~tmpjump.solver.JumpResult`, s and m.
+        As :class:`~tmpjump.simulation.solver.JumpResult`, s and m.
     error : list of str
         Empty for a lane that landed, else why it failed.
     steps : ndarray of int
@@ -645,7 +645,7 @@ class _Integrator:
 
 def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchOptions = BatchOptions(),
                   progress: Callable[[int], None] | None = None) -> BatchJumps:
-    """The release jump of every jumper of a batch (vectorised :func:`tmpjump.solver.release_jump`).
+    """The release jump of every jumper of a batch (vectorised :func:`tmpjump.simulation.solver.release_jump`).
 
     Parameters
     ----------
@@ -664,7 +664,7 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchO
         Airtime, clearance, lift-off and landing times per jumper; the reason where one failed.
     """
     if options.engine == "c":
-        from .batch_native import release_jumps_native
+        from tmpjump.simulation.batch_native import release_jumps_native
 
         out = release_jumps_native(jumpers, linear=linear, rtol=options.rtol, atol=options.atol, t_end=options.t_end)
         if progress is not None:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .design_batch import JumperBatch
+from tmpjump.model.design_batch import JumperBatch
 
 # Codes of the C library's enumerations (fmu_src/c/README.md).
 _CREASE_LAW_CODES = {"secant": 0.0, "tangent": 1.0}
@@ -25,7 +25,7 @@ _LIFTOFF_CODES = {"contact-force": 0.0, "spring-only": 1.0}
 @lru_cache(maxsize=1)
 def physics_library() -> ctypes.CDLL:
     """``libtmpphysics.so``, compiled into a temporary directory the first time a process asks."""
-    from .fmubuild.native_fmus import build_physics_library, load_physics_library
+    from tmpjump.fmi.native_fmus import build_physics_library, load_physics_library
 
     return load_physics_library(build_physics_library(Path(tempfile.mkdtemp(prefix="tmpjump-lib-"))))
 
@@ -48,7 +48,7 @@ def parameter_matrix(jumpers: JumperBatch, lib: ctypes.CDLL) -> np.ndarray:
 def release_jumps_native(jumpers: JumperBatch, *, linear: bool = False, rtol: float, atol: float,
                          t_end: float):
     """The release jump of every jumper with the C engine; same result type as :func:`batch.release_jumps`."""
-    from .batch import BatchJumps
+    from tmpjump.simulation.batch import BatchJumps
 
     lib = physics_library()
     P = parameter_matrix(jumpers, lib)

@@ -13,7 +13,7 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from .errors import InvalidParameterError
+from tmpjump.errors import InvalidParameterError
 
 
 class ForceHistory(Protocol):

@@ -12,7 +12,7 @@ outputs ``y2`` (m) and ``u = H0 - (y2 - y1)`` (m). Two operating points:
   (gravity is uniform, so positions and the common velocity do not enter A or B). The relative
   motion is an oscillator about u = 0; the centre of mass adds a double integrator (two poles at 0).
 
-The matrices come from the analytic Jacobian of :class:`~tmpjump.dynamics.JumperSystem`
+The matrices come from the analytic Jacobian of :class:`~tmpjump.model.dynamics.JumperSystem`
 (``jacobian`` / ``input_jacobian``); nothing here differentiates numerically.
 """
 
@@ -25,9 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from .design import Jumper
-from .dynamics import FLIGHT, GROUND, MODE_NAMES, STATE_NAMES, JumperSystem
-from .errors import InvalidParameterError, TMPJumpError
+from tmpjump.model.design import Jumper
+from tmpjump.model.dynamics import FLIGHT, GROUND, MODE_NAMES, STATE_NAMES, JumperSystem
+from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 FloatArray = NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 """The reference solver: the jumper simulated with scipy's ``solve_ivp`` and terminal events.
 
-Numerics only: the vector field is :class:`~tmpjump.dynamics.JumperSystem`, the output is a
+Numerics only: the vector field is :class:`~tmpjump.model.dynamics.JumperSystem`, the output is a
 :class:`Simulation` (every segment between events, with dense output) or, for the paper's
 release experiment, a :class:`JumpResult` with the metrics.
 
@@ -21,10 +21,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import OdeSolution, solve_ivp
 
-from .design import Jumper
-from .dynamics import FLIGHT, GROUND, JumperSystem
-from .errors import FoldLimitError, InvalidParameterError, TMPJumpError
-from .history import ForceHistory, as_history
+from tmpjump.model.design import Jumper
+from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem
+from tmpjump.errors import FoldLimitError, InvalidParameterError, TMPJumpError
+from tmpjump.simulation.history import ForceHistory, as_history
 
 FloatArray = NDArray[np.float64]
 

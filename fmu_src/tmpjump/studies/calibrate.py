@@ -29,15 +29,15 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from .batch import BatchOptions
-from .design import Jumper, TMPDesign
-from .distributed import evaluate
-from .errors import InvalidParameterError, OutOfRangeError, TMPJumpError
-from .force import force
-from .paper import JUMP_ANALYTICAL, JUMP_EXPERIMENTAL, JumpMeasurement
-from .presets import preset_jumper
-from .study_io import csv_float, read_csv_table
-from .units import DEG, MM
+from tmpjump.simulation.batch import BatchOptions
+from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.studies.distributed import evaluate
+from tmpjump.errors import InvalidParameterError, OutOfRangeError, TMPJumpError
+from tmpjump.model.bellow_force import force
+from tmpjump.report.paper import JUMP_ANALYTICAL, JUMP_EXPERIMENTAL, JumpMeasurement
+from tmpjump.model.presets import preset_jumper
+from tmpjump.studies.study_io import csv_float, read_csv_table
+from tmpjump.units import DEG, MM
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 The designs are cut into chunks whose size depends only on the number of designs (never on
 the number of workers), and each chunk is one call of
-:func:`tmpjump.batch.evaluate_jumpers`. Because the batch engine's arithmetic is element-wise,
+:func:`tmpjump.simulation.batch.evaluate_jumpers`. Because the batch engine's arithmetic is element-wise,
 the same chunk gives bit-identical results in any process, so a run on a cluster equals the
 serial run exactly.
 
@@ -21,9 +21,9 @@ import os
 from contextlib import contextmanager
 from typing import Callable, Iterator, Sequence, TypeVar
 
-from .batch import BatchEvaluation, BatchOptions, evaluate_jumpers
-from .design import Jumper
-from .errors import InvalidParameterError, TMPJumpError
+from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers
+from tmpjump.model.design import Jumper
+from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 DEFAULT_CHUNK_SIZE = 1000
 """Designs per chunk. The batch engine's cost per chunk is about a fixed 1.5 s plus 2 ms per

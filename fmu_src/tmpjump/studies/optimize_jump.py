@@ -24,15 +24,15 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy.optimize import brentq, differential_evolution
 
-from .batch import BatchOptions
-from .design import Jumper, TMPDesign
-from .distributed import evaluate
-from .errors import InvalidParameterError, TMPJumpError
-from .force import force
-from .kinematics import compression_for_folding_ratio
-from .presets import preset_jumper
-from .sweep import StudyBase, parameter
-from .units import MM
+from tmpjump.simulation.batch import BatchOptions
+from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.studies.distributed import evaluate
+from tmpjump.errors import InvalidParameterError, TMPJumpError
+from tmpjump.model.bellow_force import force
+from tmpjump.model.kinematics import compression_for_folding_ratio
+from tmpjump.model.presets import preset_jumper
+from tmpjump.studies.sweep import StudyBase, parameter
+from tmpjump.units import MM
 
 OBJECTIVES: dict[str, str] = {"airtime": "airtime_s", "clearance": "clearance_m"}
 

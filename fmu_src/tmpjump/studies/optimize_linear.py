@@ -18,7 +18,7 @@ Choices the appendix leaves open, made here (and printed with every result):
 * **The force constraint** is met exactly by *scaling* (default): F is affine in the main-fold
   length L = c + l + m (the main-fold term is proportional to kM0 = kM_hat L, the sub-fold term
   does not depend on L), so for each candidate the common factor on c, l, m that gives
-  F(u_max) = F_target is solved in closed form from :func:`tmpjump.force.force_parts`. A scaled
+  F(u_max) = F_target is solved in closed form from :func:`tmpjump.model.bellow_force.force_parts`. A scaled
   length outside the bounds makes the candidate infeasible (a penalty proportional to the
   violation). With ``constraint="penalty"`` the lengths are free and
   ``n_points * |F(u_max) - F_target|`` is added to e instead.
@@ -38,12 +38,12 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from .design import TMPDesign
-from .errors import InvalidParameterError, OutOfRangeError, TMPJumpError
-from .force import force, force_parts, nonlinearity_ratio
-from .paper import LINEAR_TMP_OPTIMA, PARAMETRIC_RANGES, RELEASE_COMPRESSION_M, LinearTMPOptimum
-from .presets import preset_design
-from .readings import Reading
+from tmpjump.model.design import TMPDesign
+from tmpjump.errors import InvalidParameterError, OutOfRangeError, TMPJumpError
+from tmpjump.model.bellow_force import force, force_parts, nonlinearity_ratio
+from tmpjump.report.paper import LINEAR_TMP_OPTIMA, PARAMETRIC_RANGES, RELEASE_COMPRESSION_M, LinearTMPOptimum
+from tmpjump.model.presets import preset_design
+from tmpjump.report.readings import Reading
 
 STIFF_CREASE = 0.0946
 """Stiff PALEO crease, N/rad per unit length (Table of the appendix)."""
@@ -175,7 +175,7 @@ class LinearOptimum:
 
     def as_dict(self) -> dict:
         """JSON form with the design in MODEL.md names, SI."""
-        from .units import DEG, MM
+        from tmpjump.units import DEG, MM
 
         return {"method": self.method, "constraint": self.constraint, "feasible": self.feasible,
                 "design": {"N": self.N, "alpha": self.alpha_deg * DEG, "c": self.c_mm * MM, "d": self.d_mm * MM,

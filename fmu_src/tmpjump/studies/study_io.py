@@ -17,7 +17,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
-from .errors import TMPJumpError
+from tmpjump.errors import TMPJumpError
 
 
 class StudyInputError(TMPJumpError):

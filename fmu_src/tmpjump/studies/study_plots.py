@@ -1,7 +1,7 @@
 """Figures of the design studies, in the style of the paper's Fig. 8 and Fig. 9 (matplotlib, no screen).
 
-Plotting only: the data come from :mod:`tmpjump.sweep` (the commands assemble them). Every
-figure is written atomically (:func:`tmpjump.study_io.atomic_path`).
+Plotting only: the data come from :mod:`tmpjump.studies.sweep` (the commands assemble them). Every
+figure is written atomically (:func:`tmpjump.studies.study_io.atomic_path`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
-from .study_io import atomic_path  # noqa: E402
+from tmpjump.studies.study_io import atomic_path  # noqa: E402
 
 
 def _save(fig: "plt.Figure", path: str | Path) -> Path:

@@ -3,12 +3,12 @@
 A study is a list of *points*, each a few parameter values in user units (alpha in deg, lengths
 in mm, masses in g, N an integer), applied to a *base* experiment (a preset with design
 flags). Points come from one parameter's values, a full grid over several, or a random sample
-inside bounds. Each point becomes a validated :class:`~tmpjump.design.Jumper` (or a row with the
+inside bounds. Each point becomes a validated :class:`~tmpjump.model.design.Jumper` (or a row with the
 reason it is invalid) and all jumpers go through the batch engine together
-(:func:`tmpjump.distributed.evaluate`), serially or on dask.
+(:func:`tmpjump.studies.distributed.evaluate`), serially or on dask.
 
 :func:`one_at_a_time_rows` is the paper's one-at-a-time study in the row format of
-:mod:`tmpjump.trends`, on the batch engine.
+:mod:`tmpjump.report.trends`, on the batch engine.
 """
 
 from __future__ import annotations
@@ -20,15 +20,15 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .batch import METRIC_KEYS, BatchOptions
-from .design import Jumper, TMPDesign, compression_from
-from .distributed import DEFAULT_CHUNK_SIZE, evaluate
-from .errors import InvalidParameterError
-from .paper import PARAMETRIC_RANGES
-from .presets import preset_design, preset_jumper
-from .readings import Reading
-from .trends import StudyRow as TrendRow
-from .units import DEG, GRAM, MM
+from tmpjump.simulation.batch import METRIC_KEYS, BatchOptions
+from tmpjump.model.design import Jumper, TMPDesign, compression_from
+from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE, evaluate
+from tmpjump.errors import InvalidParameterError
+from tmpjump.report.paper import PARAMETRIC_RANGES
+from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.report.readings import Reading
+from tmpjump.report.trends import StudyRow as TrendRow
+from tmpjump.units import DEG, GRAM, MM
 
 
 @dataclass(frozen=True)
@@ -307,7 +307,7 @@ def one_at_a_time_rows(
     options: BatchOptions = BatchOptions(),
     **run: Any,
 ) -> list[TrendRow]:
-    """The paper's one-at-a-time study on the batch engine, as rows of :mod:`tmpjump.trends`.
+    """The paper's one-at-a-time study on the batch engine, as rows of :mod:`tmpjump.report.trends`.
 
     Parameters
     ----------
@@ -327,8 +327,8 @@ def one_at_a_time_rows(
 
     Returns
     -------
-    list of tmpjump.trends.StudyRow
-        Rows of :class:`tmpjump.trends.StudyRow`: NaN and ``error`` where a design failed.
+    list of tmpjump.report.trends.StudyRow
+        Rows of :class:`tmpjump.report.trends.StudyRow`: NaN and ``error`` where a design failed.
     """
     p = parameter(parameter_name)
     design = preset_design("parametric-base").replace(**reading.overrides)

@@ -1,0 +1,2 @@
+"""Design studies on the batch engines: sweeps, optimisation, calibration, their dask distribution,
+and the study files and figures they write."""
