@@ -15,7 +15,8 @@ from typing import Any
 import fmpy
 from fmpy.model_description import ModelDescription, ScalarVariable
 
-from tmpjump.model.design import CREASE_LAWS, Jumper
+from tmpjump.model.design import CREASE_LAWS
+from tmpjump.model.jumper import Jumper
 from tmpjump.errors import TMPJumpError
 
 MODELS: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")

@@ -48,7 +48,7 @@ from typing import Any, Callable
 import numpy as np
 from fmpy import simulate_fmu
 
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.dynamics import FLIGHT, GROUND
 from tmpjump.simulation.linearize import MODES, LinearModel, linearize
 from tmpjump.model.presets import preset_jumper

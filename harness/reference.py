@@ -25,7 +25,7 @@ from fmpy.util import validate_signal
 
 from tmpjump.model import bellow_force as tmp_force
 from tmpjump.model import kinematics
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.presets import preset_jumper
 from tmpjump.simulation.solver import JumpResult, Simulation, release_jump, simulate
 

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 
 
 def oracle_params(design: TMPDesign, jumper: Jumper | None = None) -> dict:

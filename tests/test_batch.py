@@ -14,7 +14,7 @@ import pytest
 import oracle_model as om
 from helpers import oracle_params, random_designs, relative_error
 from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers, release_jumps
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.design_batch import DesignBatch, JumperBatch, group_by_options
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy, tangent_stiffness

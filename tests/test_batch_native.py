@@ -8,7 +8,7 @@ import pytest
 
 from tmpjump import preset_jumper, release_jump
 from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.errors import FoldLimitError, InvalidParameterError
 
 from helpers import random_designs, relative_error

@@ -23,7 +23,8 @@ import pytest
 
 import oracle_model as oracle
 from tmpjump.model import bellow_force as py_force
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem
 from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.simulation.solver import release_jump

@@ -12,7 +12,7 @@ from tmpjump import (FLIGHT, GROUND, FoldLimitError, JumperSystem, NoLiftoffErro
                      preset_jumper, release_jump, simulate)
 from tmpjump.model.bellow_force import force, tangent_stiffness
 from tmpjump.simulation.history import ConstantForce, compress_release_cycles
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 
 from helpers import oracle_params, random_designs, relative_error
 import oracle_model as oracle

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.errors import OutOfRangeError, TMPJumpError
 from tmpjump.model.bellow_force import force, stored_energy
 from tmpjump.model.kinematics import check_reachable, folding_ratio, theta_M

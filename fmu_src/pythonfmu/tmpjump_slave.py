@@ -31,7 +31,8 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fm
 from pythonfmu.enums import Fmi2Status
 
 import tmpjump
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 from tmpjump_interface import (CALCULATED_PARAMETER, DEFAULT_EXPERIMENTS, INPUT, MODEL_DESCRIPTIONS, OUTPUT,

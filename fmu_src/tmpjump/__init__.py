@@ -11,7 +11,8 @@ The model is defined once in MODEL.md; this package is its Python reference:
 Everything is SI (m, kg, s, N, rad); see :mod:`tmpjump.units` for the conversions at the edge.
 """
 
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem, LinearForceLaw, TMPForceLaw
 from tmpjump.errors import FoldLimitError, InvalidParameterError, OutOfRangeError, TMPJumpError
 # The force *function* is not re-exported: it would shadow the module tmpjump.model.bellow_force.

@@ -8,7 +8,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from tmpjump.model.design import CREASE_LAWS, LIFTOFF_CRITERIA, Jumper, TMPDesign, compression_from
+from tmpjump.model.design import CREASE_LAWS, LIFTOFF_CRITERIA, TMPDesign
+from tmpjump.model.jumper import Jumper, compression_from
 from tmpjump.model.presets import PRESET_NAMES, preset_design, preset_experiment, preset_jumper
 
 # flag -> keyword of TMPDesign.from_user_units

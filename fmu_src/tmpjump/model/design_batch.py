@@ -1,7 +1,7 @@
 """Many designs at once: TMP designs and jumpers whose parameters are NumPy arrays.
 
 A :class:`DesignBatch` holds n validated :class:`~tmpjump.model.design.TMPDesign` s as one array per
-parameter; a :class:`JumperBatch` does the same for :class:`~tmpjump.model.design.Jumper` s. The
+parameter; a :class:`JumperBatch` does the same for :class:`~tmpjump.model.jumper.Jumper` s. The
 physics functions of :mod:`tmpjump.model.kinematics`, :mod:`tmpjump.model.bellow_force` and
 :mod:`tmpjump.model.damping` accept them in place of a single design, with ``u`` an array of n
 compressions (one per design, or anything that broadcasts against shape (n,)): the physics
@@ -23,7 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tmpjump.model.damping import damping_coefficient
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 from tmpjump.errors import InvalidParameterError
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 

@@ -22,7 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tmpjump.model import bellow_force as tmp_force
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 
 FloatArray = NDArray[np.float64]
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from tmpjump.model.design import Jumper, TMPDesign, compression_from
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper, compression_from
 from tmpjump.errors import InvalidParameterError
 
 PRESET_NAMES: tuple[str, ...] = ("nonlinear", "linear", "baseline", "parametric-base")

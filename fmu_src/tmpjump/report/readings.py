@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.units import DEG
 

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate._ivp import dop853_coefficients as dop853  # the published DOP853 tableau
 
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.design_batch import DesignBatch, JumperBatch, group_by_options
 from tmpjump.model.dynamics import _DOMAIN_MARGIN, FLIGHT, GROUND, JumperSystem, LinearForceLaw
 from tmpjump.errors import FoldLimitError, InvalidParameterError

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.dynamics import FLIGHT, GROUND, MODE_NAMES, STATE_NAMES, JumperSystem
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import OdeSolution, solve_ivp
 
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem
 from tmpjump.errors import FoldLimitError, InvalidParameterError, TMPJumpError
 from tmpjump.simulation.history import ForceHistory, as_history

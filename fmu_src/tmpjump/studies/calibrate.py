@@ -30,7 +30,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from tmpjump.simulation.batch import BatchOptions
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 from tmpjump.studies.distributed import evaluate
 from tmpjump.errors import InvalidParameterError, OutOfRangeError, TMPJumpError
 from tmpjump.model.bellow_force import force

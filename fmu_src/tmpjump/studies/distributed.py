@@ -22,7 +22,7 @@ from contextlib import contextmanager
 from typing import Callable, Iterator, Sequence, TypeVar
 
 from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers
-from tmpjump.model.design import Jumper
+from tmpjump.model.jumper import Jumper
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 DEFAULT_CHUNK_SIZE = 1000

@@ -25,7 +25,8 @@ import numpy as np
 from scipy.optimize import brentq, differential_evolution
 
 from tmpjump.simulation.batch import BatchOptions
-from tmpjump.model.design import Jumper, TMPDesign
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper
 from tmpjump.studies.distributed import evaluate
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 from tmpjump.model.bellow_force import force

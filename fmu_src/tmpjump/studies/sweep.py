@@ -3,7 +3,7 @@
 A study is a list of *points*, each a few parameter values in user units (alpha in deg, lengths
 in mm, masses in g, N an integer), applied to a *base* experiment (a preset with design
 flags). Points come from one parameter's values, a full grid over several, or a random sample
-inside bounds. Each point becomes a validated :class:`~tmpjump.model.design.Jumper` (or a row with the
+inside bounds. Each point becomes a validated :class:`~tmpjump.model.jumper.Jumper` (or a row with the
 reason it is invalid) and all jumpers go through the batch engine together
 (:func:`tmpjump.studies.distributed.evaluate`), serially or on dask.
 
@@ -21,7 +21,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from tmpjump.simulation.batch import METRIC_KEYS, BatchOptions
-from tmpjump.model.design import Jumper, TMPDesign, compression_from
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.jumper import Jumper, compression_from
 from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE, evaluate
 from tmpjump.errors import InvalidParameterError
 from tmpjump.report.paper import PARAMETRIC_RANGES
