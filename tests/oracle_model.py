@@ -1,4 +1,4 @@
-"""Independent oracle implementation of the TMP jumper model (``/work/shared/MODEL.md``).
+"""Independent oracle implementation of the TMP jumper model (``docs/MODEL.md``).
 
 This module is a *second* implementation of the model, written on purpose in a
 different style from the obvious vectorised one so that a mistake shared with

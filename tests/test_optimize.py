@@ -17,9 +17,9 @@ from helpers import oracle_params, relative_error
 from tmpjump.cli import main
 from tmpjump.studies.optimize_jump import JumpProblem, ReleaseLimits, maximise
 from tmpjump.studies.optimize_linear import Problem, nonlinear_target, optimise_reading, search
-from tmpjump.report.paper import LINEAR_TMP_OPTIMA
+from tmpjump.paper.published import LINEAR_TMP_OPTIMA
 from tmpjump.model.presets import preset_jumper
-from tmpjump.report.readings import reading
+from tmpjump.paper.readings import reading
 from tmpjump.simulation.solver import release_jump
 from tmpjump.studies.sweep import StudyBase
 

@@ -6,10 +6,10 @@ import re
 
 import pytest
 
-from tmpjump.report import paper
-from tmpjump.report.readings import READINGS, reading
+from tmpjump.paper import published as paper
+from tmpjump.paper.readings import READINGS, reading
 from tmpjump.report.paper_report import paper_comparison, trend_checks, write_comparisons, write_paper_report
-from tmpjump.report.trends import classify
+from tmpjump.paper.trends import classify
 
 from helpers import relative_error
 import oracle_model as oracle

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 from tmpjump.errors import InvalidParameterError
-from tmpjump.report.readings import READINGS, reading
+from tmpjump.paper.readings import READINGS, reading
 from tmpjump.studies.study_io import json_text, write_text_atomic
 from tmpjump.studies.sweep import PARAMETERS, StudyBase, parameter, parse_bounds, parse_values, study_bounds
 from tmpjump.units import DEG, MM

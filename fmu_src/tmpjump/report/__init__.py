@@ -1,1 +1,2 @@
-"""The paper's numbers and readings of its model, the paper-reproduction report, trends and figures."""
+"""The paper-reproduction report (every number of the paper the model can compute, side by side) and
+its figures."""

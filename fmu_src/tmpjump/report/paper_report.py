@@ -2,7 +2,7 @@
 
 Computation (:func:`paper_comparison`, :func:`trend_study`) is separate from writing
 (:func:`write_paper_report`). Each section is computed for every named reading of
-:mod:`tmpjump.report.readings`; nothing is tuned to agree with the paper.
+:mod:`tmpjump.paper.readings`; nothing is tuned to agree with the paper.
 """
 
 from __future__ import annotations
@@ -14,13 +14,14 @@ from typing import Sequence
 
 import numpy as np
 
-from tmpjump.report import paper
+from tmpjump.paper import published as paper
 from tmpjump.model.bellow_force import force, force_parts
 from tmpjump.model.kinematics import compression_for_folding_ratio
 from tmpjump.model.presets import preset_design
-from tmpjump.report.readings import READINGS, Reading
+from tmpjump.paper.readings import READINGS, Reading
 from tmpjump.simulation.solver import JumpResult, release_jump
-from tmpjump.report.trends import STUDY_VALUES, StudyRow, classify
+from tmpjump.studies.sweep import one_at_a_time_rows
+from tmpjump.paper.trends import STUDY_VALUES, StudyRow, classify
 
 REPRODUCED_WITHIN = 0.01
 """A paper number counts as reproduced when the model is within this relative difference."""
@@ -142,8 +143,6 @@ def paper_comparison(reading: Reading, *, trends: bool = True,
 def trend_study(reading: Reading, values: dict[str, Sequence[float]] | None = None) -> dict[str, list[StudyRow]]:
     """The one-at-a-time study of N, d and alpha (Section 4) for a reading, on the batch engine
     (which agrees with the reference solver to about 1e-8, tests/test_batch.py)."""
-    from tmpjump.studies.sweep import one_at_a_time_rows
-
     values = values or STUDY_VALUES
     return {param: one_at_a_time_rows(param, vals, reading, serial=True) for param, vals in values.items()}
 

@@ -35,7 +35,7 @@ from tmpjump.model.jumper import Jumper
 from tmpjump.studies.distributed import evaluate
 from tmpjump.errors import InvalidParameterError, OutOfRangeError, TMPJumpError
 from tmpjump.model.bellow_force import force
-from tmpjump.report.paper import JUMP_ANALYTICAL, JUMP_EXPERIMENTAL, JumpMeasurement
+from tmpjump.paper.published import JUMP_ANALYTICAL, JUMP_EXPERIMENTAL, JumpMeasurement
 from tmpjump.model.presets import preset_jumper
 from tmpjump.studies.study_io import csv_float, read_csv_table
 from tmpjump.units import DEG, MM

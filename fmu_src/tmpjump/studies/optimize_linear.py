@@ -41,9 +41,9 @@ from scipy.optimize import minimize
 from tmpjump.model.design import TMPDesign
 from tmpjump.errors import InvalidParameterError, OutOfRangeError, TMPJumpError
 from tmpjump.model.bellow_force import force, force_parts, nonlinearity_ratio
-from tmpjump.report.paper import LINEAR_TMP_OPTIMA, PARAMETRIC_RANGES, RELEASE_COMPRESSION_M, LinearTMPOptimum
+from tmpjump.paper.published import LINEAR_TMP_OPTIMA, PARAMETRIC_RANGES, RELEASE_COMPRESSION_M, LinearTMPOptimum
 from tmpjump.model.presets import preset_design
-from tmpjump.report.readings import Reading
+from tmpjump.paper.readings import Reading
 
 STIFF_CREASE = 0.0946
 """Stiff PALEO crease, N/rad per unit length (Table of the appendix)."""

@@ -8,7 +8,7 @@ reason it is invalid) and all jumpers go through the batch engine together
 (:func:`tmpjump.studies.distributed.evaluate`), serially or on dask.
 
 :func:`one_at_a_time_rows` is the paper's one-at-a-time study in the row format of
-:mod:`tmpjump.report.trends`, on the batch engine.
+:mod:`tmpjump.paper.trends`, on the batch engine.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ from tmpjump.model.design import TMPDesign
 from tmpjump.model.jumper import Jumper, compression_from
 from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE, evaluate
 from tmpjump.errors import InvalidParameterError
-from tmpjump.report.paper import PARAMETRIC_RANGES
+from tmpjump.paper.published import PARAMETRIC_RANGES
 from tmpjump.model.presets import preset_design, preset_jumper
-from tmpjump.report.readings import Reading
-from tmpjump.report.trends import StudyRow as TrendRow
+from tmpjump.paper.readings import Reading
+from tmpjump.paper.trends import StudyRow as TrendRow
 from tmpjump.units import DEG, GRAM, MM
 
 
@@ -308,7 +308,7 @@ def one_at_a_time_rows(
     options: BatchOptions = BatchOptions(),
     **run: Any,
 ) -> list[TrendRow]:
-    """The paper's one-at-a-time study on the batch engine, as rows of :mod:`tmpjump.report.trends`.
+    """The paper's one-at-a-time study on the batch engine, as rows of :mod:`tmpjump.paper.trends`.
 
     Parameters
     ----------
@@ -328,8 +328,8 @@ def one_at_a_time_rows(
 
     Returns
     -------
-    list of tmpjump.report.trends.StudyRow
-        Rows of :class:`tmpjump.report.trends.StudyRow`: NaN and ``error`` where a design failed.
+    list of tmpjump.paper.trends.StudyRow
+        Rows of :class:`tmpjump.paper.trends.StudyRow`: NaN and ``error`` where a design failed.
     """
     p = parameter(parameter_name)
     design = preset_design("parametric-base").replace(**reading.overrides)

@@ -1,0 +1,161 @@
+"""The layout of docs/ARCHITECTURE.md holds: imports run downward through the layers, the package has
+no import cycles, and no file names a document that the repository does not carry."""
+
+from __future__ import annotations
+
+import ast
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "fmu_src" / "tmpjump"
+HARNESS = ROOT / "harness"
+
+# docs/ARCHITECTURE.md, "Layers": a module may import only from its own layer or below.
+LAYERS: dict[str, int] = {
+    "errors": 0, "units": 0, "paths": 0, "process_exit": 0,
+    "model": 1,
+    "fmi": 2, "paper": 2,
+    "simulation": 3,
+    "studies": 4,
+    "report": 5,
+    "harness": 6,
+    "commands": 7, "cli": 7,
+}
+
+
+# The batch engine's results class still lives in the module that dispatches to the C engine; the
+# batch split (issue 10, which rewrites both modules) removes this cycle and this entry.
+KNOWN_CYCLES = [["tmpjump.simulation.batch", "tmpjump.simulation.batch_native"]]
+
+
+def module_files() -> dict[str, Path]:
+    """Every module of the installed package, by dotted name (the harness as tmpjump.harness)."""
+    out = {}
+    for base, prefix in ((PACKAGE, "tmpjump"), (HARNESS, "tmpjump.harness")):
+        for path in base.rglob("*.py"):
+            parts = path.relative_to(base).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join((prefix, *parts))] = path
+    return out
+
+
+def imported_modules(name: str, path: Path, known: set[str]) -> set[str]:
+    """The package modules that ``path`` imports anywhere in its body (function-level imports too)."""
+    tree = ast.parse(path.read_text(), str(path))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            targets = [base] + [f"{base}.{a.name}" for a in node.names]
+        else:
+            continue
+        for target in targets:
+            while target and target not in known:
+                target = target.rpartition(".")[0]
+            if target and target != name:
+                found.add(target)
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    files = module_files()
+    return {name: imported_modules(name, path, set(files)) for name, path in files.items()}
+
+
+def layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def test_every_module_belongs_to_a_layer() -> None:
+    unknown = sorted({layer(m) for m in module_files()} - set(LAYERS) - {"__init__"})
+    assert not unknown, f"modules outside the layers of docs/ARCHITECTURE.md: {unknown}"
+
+
+def test_imports_run_downward() -> None:
+    upward = []
+    for module, targets in import_graph().items():
+        if layer(module) == "__init__":
+            continue  # the package's public API re-exports from every layer
+        for target in targets:
+            if target == "tmpjump" or LAYERS[layer(target)] > LAYERS[layer(module)]:
+                upward.append(f"{module} -> {target}")
+    assert not upward, "imports that run upward through the layers:\n" + "\n".join(sorted(upward))
+
+
+def test_no_import_cycles() -> None:
+    graph = import_graph()
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:  # Tarjan's strongly connected components
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in graph:
+                continue
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            # A package's __init__ importing its own submodules is not a cycle of the design.
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    cycles = [c for c in cycles if c not in KNOWN_CYCLES]
+    assert not cycles, f"import cycles: {cycles}"
+
+
+def tracked_text_files() -> list[Path]:
+    listed = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    files = [ROOT / line for line in listed.splitlines()]
+    return [f for f in files if f.is_file() and f.suffix in {".py", ".md", ".c", ".h", ".toml", ".txt", ".cfg", ""}]
+
+
+@pytest.mark.parametrize("check", ["documents", "outside paths"])
+def test_no_file_names_what_the_repository_does_not_carry(check: str) -> None:
+    documents = {p.name for p in ROOT.rglob("*.md") if ".git" not in p.parts}
+    problems = []
+    for path in tracked_text_files():
+        try:
+            text = path.read_text()
+        except UnicodeDecodeError:
+            continue
+        if check == "documents":
+            # Documents are named in capitals (MODEL.md) or under docs/; lower-case *.md are outputs.
+            names = re.findall(r"(?<![\w.])([A-Z][A-Z0-9_-]*\.md)\b", text)
+            names += re.findall(r"docs/([\w-]+\.md)\b", text)
+            for name in set(names):
+                if name not in documents:
+                    problems.append(f"{path.relative_to(ROOT)} names {name}")
+        else:
+            for hit in re.findall(r"(?:\.\./shared|/work/|/home/|/root/|/tmp/tmp\w+)[\w./-]*", text):
+                problems.append(f"{path.relative_to(ROOT)} names {hit}")
+    assert not problems, "\n".join(sorted(problems))
