@@ -503,8 +503,8 @@ def test_illegal_call_sequences_are_errors_with_a_message(unzipped, key) -> None
     assert "unknown value reference 10000" in cs.messages[-1][2]
     assert call_status(get, cs.vr("jumps")) == ERROR  # wrong type
     raw = cs.fmu.dll  # fmpy's slave class has no Model Exchange methods: call the C function
-    assert raw[f"fmi{cs.fmi}EnterEventMode"](ctypes.c_void_p(cs.fmu.component)) == ERROR  # ME only
-    assert "a Model Exchange function, not available" in cs.messages[-1][2]
+    assert raw[f"fmi{cs.fmi}EnterEventMode"](ctypes.c_void_p(cs.fmu.component)) == ERROR  # ME, FMI 3 CS event mode
+    assert ("a Model Exchange function, not available" if cs.fmi == 2 else "eventModeUsed = false") in cs.messages[-1][2]
     assert call_status(cs.fmu.doStep, 0.0, -0.01) == ERROR
     cs.step(0.0, 0.01)  # still usable after all these
     assert finite_outputs(cs)

@@ -304,7 +304,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
     CHECK(c);
     return (fmi2Status)tmp_do_step(INST(c), "fmi2DoStep", currentCommunicationPoint, communicationStepSize, NULL,
-                                   NULL);
+                                   NULL, NULL, NULL);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {

@@ -1,10 +1,13 @@
 /*
  * fmu_fmi3.c -- the FMI 3.0 API (Model Exchange and Co-Simulation in one binary) as thin
  * adapters onto fmu_instance.c. Model-independent: the same file serves both FMUs.
- * Not provided (Error with a message): Scheduled Execution, Co-Simulation event mode and
- * early return, clocks, configuration mode, binary/string/other integer types (the models have
- * none), variable dependencies at run time (the modelDescription.xml lists them).
+ * Co-Simulation of a model with events (TMPJumper): event mode (eventModeUsed), early return and
+ * the intermediate-update callback at the events, see fmi3InstantiateCoSimulation.
+ * Not provided (Error with a message): Scheduled Execution, clocks, configuration mode,
+ * binary/string/other integer types (the models have none), intermediate inputs, variable
+ * dependencies at run time (the modelDescription.xml lists them).
  */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -14,12 +17,26 @@
 typedef struct fmi3_context {
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback log_message;
+    fmi3IntermediateUpdateCallback intermediate_update;
 } fmi3_context;
 
 static void fmi3_sink(const tmp_instance *inst, tmp_fmi_status status, const char *category, const char *message) {
     const fmi3_context *ctx = (const fmi3_context *)inst->sink_context;
     if (!ctx || !ctx->log_message) return;
     ctx->log_message(ctx->environment, (fmi3Status)status, category, message);
+}
+
+/* The intermediate update at an event: outputs may be read, no inputs are taken (no variable has
+ * intermediateUpdate = true but the outputs), the internal step is finished. */
+static int fmi3_intermediate(const tmp_instance *inst, double time, int can_return_early, double *early_return_time) {
+    const fmi3_context *ctx = (const fmi3_context *)inst->sink_context;
+    fmi3Boolean requested = fmi3False;
+    fmi3Float64 when = time;
+    if (!ctx || !ctx->intermediate_update) return 0;
+    ctx->intermediate_update(ctx->environment, time, fmi3False, fmi3True, fmi3True,
+                             can_return_early ? fmi3True : fmi3False, &requested, &when);
+    *early_return_time = when;
+    return requested ? 1 : 0;
 }
 
 #define INST(c) ((tmp_instance *)(c))
@@ -75,21 +92,41 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3InstanceEnvironment instanceEnvironment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
+    /* A model with events (TMPJumper) declares hasEventMode, mightReturnEarlyFromDoStep,
+     * providesIntermediateUpdate and canReturnEarlyAfterIntermediateUpdate, and marks its outputs
+     * intermediateUpdate = true; a model without (TMPSpringDamper) declares none of these. */
+    const int has_events = tmp_model.n_event_indicators > 0;
+    tmp_instance *inst;
+    char message[200];
     (void)resourcePath;
     (void)visible;
-    (void)earlyReturnAllowed; /* allowed, never used: doStep always completes or discards */
-    (void)requiredIntermediateVariables;
-    (void)nRequiredIntermediateVariables;
-    (void)intermediateUpdate;
-    if (eventModeUsed) {
+    message[0] = '\0';
+    if (eventModeUsed && !has_events) {
+        snprintf(message, sizeof message, "eventModeUsed = true, but %s has hasEventMode = false (it has no events)",
+                 tmp_model.identifier);
+    }
+    for (size_t i = 0; i < nRequiredIntermediateVariables && !message[0]; i++) {
+        const fmi3ValueReference vr = requiredIntermediateVariables[i];
+        if (!has_events || vr >= tmp_model.n_variables ||
+            tmp_model.variables[vr].causality != TMP_CAUSALITY_OUTPUT) {
+            snprintf(message, sizeof message,
+                     "requiredIntermediateVariables[%zu] = %u is not a variable with intermediateUpdate = true "
+                     "(those are the outputs of a model with events)", i, (unsigned)vr);
+        }
+    }
+    if (message[0]) {
         if (logMessage)
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "fmi3InstantiateCoSimulation: eventModeUsed = true, but this FMU has hasEventMode = false "
-                       "(lift-off and landing are handled inside doStep)");
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError", message);
         return NULL;
     }
-    return instantiate("fmi3InstantiateCoSimulation", instanceName, instantiationToken, loggingOn,
+    inst = instantiate("fmi3InstantiateCoSimulation", instanceName, instantiationToken, loggingOn,
                        TMP_CO_SIMULATION, instanceEnvironment, logMessage);
+    if (!inst) return NULL;
+    ((fmi3_context *)inst->sink_context)->intermediate_update = has_events ? intermediateUpdate : NULL;
+    inst->cs.event_mode_used = eventModeUsed ? 1 : 0;
+    inst->cs.early_return_allowed = (earlyReturnAllowed && has_events) ? 1 : 0;
+    inst->cs.intermediate_update = (intermediateUpdate && has_events) ? fmi3_intermediate : NULL;
+    return inst;
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -561,8 +598,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
     CHECK(instance);
-    return (fmi3Status)tmp_unsupported(INST(instance), "fmi3EnterStepMode",
-                                       "Co-Simulation event mode is not provided: the FMU is in Step Mode after initialisation");
+    return (fmi3Status)tmp_enter_step_mode(INST(instance), "fmi3EnterStepMode");
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -580,15 +616,16 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
-    int terminate = 0;
+    int terminate = 0, early = 0, event = 0;
     double last = 0.0;
     tmp_fmi_status st;
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(instance);
-    st = tmp_do_step(INST(instance), "fmi3DoStep", currentCommunicationPoint, communicationStepSize, &last, &terminate);
-    if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
+    st = tmp_do_step(INST(instance), "fmi3DoStep", currentCommunicationPoint, communicationStepSize, &last, &terminate,
+                     &early, &event);
+    if (eventHandlingNeeded) *eventHandlingNeeded = event ? fmi3True : fmi3False;
     if (terminateSimulation) *terminateSimulation = terminate ? fmi3True : fmi3False;
-    if (earlyReturn) *earlyReturn = fmi3False;
+    if (earlyReturn) *earlyReturn = early ? fmi3True : fmi3False;
     if (lastSuccessfulTime) *lastSuccessfulTime = last;
     return (fmi3Status)st;
 }

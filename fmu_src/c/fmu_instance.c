@@ -20,9 +20,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define ALL_STATES 0x7f
+#define ALL_STATES 0xff
 #define GET_STATES (TMP_STATE_INITIALIZATION | TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP \
-                    | TMP_STATE_TERMINATED | TMP_STATE_ERROR)
+                    | TMP_STATE_TERMINATED | TMP_STATE_ERROR | TMP_STATE_INTERMEDIATE_UPDATE)
 #define RUN_STATES (TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP)
 
 static const char *const CATEGORY_OF_STATUS[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
@@ -61,6 +61,7 @@ const char *tmp_state_name(int state) {
         case TMP_STATE_STEP: return "Step Mode";
         case TMP_STATE_TERMINATED: return "Terminated";
         case TMP_STATE_ERROR: return "Error (after an earlier error: only getters, reset and freeInstance)";
+        case TMP_STATE_INTERMEDIATE_UPDATE: return "Intermediate Update Mode (only getters)";
         default: return "unknown";
     }
 }
@@ -486,7 +487,9 @@ tmp_fmi_status tmp_exit_initialization(tmp_instance *inst, const char *function)
         }
     }
     if ((st = ensure_values(inst)) != TMP_FMI_OK) return fail(inst, st);
-    inst->core.state = inst->interface == TMP_MODEL_EXCHANGE ? TMP_STATE_EVENT : TMP_STATE_STEP;
+    /* FMI 3 CS with eventModeUsed starts in Event Mode, like Model Exchange */
+    inst->core.state = (inst->interface == TMP_MODEL_EXCHANGE || inst->cs.event_mode_used) ? TMP_STATE_EVENT
+                                                                                           : TMP_STATE_STEP;
     inst->core.last_successful_time = inst->core.time;
     return TMP_FMI_OK;
 }
@@ -507,11 +510,25 @@ tmp_fmi_status tmp_reset(tmp_instance *inst, const char *function) {
     return TMP_FMI_OK;
 }
 
-/* ---- Model Exchange ------------------------------------------------------------------------- */
+/* ---- Event Mode (Model Exchange; Co-Simulation with eventModeUsed) --------------------------- */
+
+/* Event Mode in Co-Simulation exists only in FMI 3, when the master declared eventModeUsed. */
+static int cs_event_mode_allowed(tmp_instance *inst, const char *function) {
+    if (!inst || inst->interface != TMP_CO_SIMULATION || inst->cs.event_mode_used) return 1;
+    if (inst->fmi_version < 3) return tmp_allowed(inst, function, ALL_STATES, TMP_MODEL_EXCHANGE);
+    tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+            "%s: not allowed in Co-Simulation instantiated with eventModeUsed = false", function);
+    return 0;
+}
 
 tmp_fmi_status tmp_enter_event_mode(tmp_instance *inst, const char *function) {
-    if (!tmp_allowed(inst, function, TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME, TMP_MODEL_EXCHANGE))
+    if (inst && inst->interface == TMP_CO_SIMULATION) {
+        if (!cs_event_mode_allowed(inst, function) ||
+            !tmp_allowed(inst, function, TMP_STATE_EVENT | TMP_STATE_STEP, TMP_CO_SIMULATION))
+            return TMP_FMI_ERROR;
+    } else if (!tmp_allowed(inst, function, TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME, TMP_MODEL_EXCHANGE)) {
         return TMP_FMI_ERROR;
+    }
     inst->core.state = TMP_STATE_EVENT;
     tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s() at t = %.17g s", function, inst->core.time);
     return TMP_FMI_OK;
@@ -522,10 +539,15 @@ tmp_fmi_status tmp_update_discrete_states(tmp_instance *inst, const char *functi
                                           double *next_time) {
     tmp_fmi_status st;
     int changed = 0, more = 0;
-    if (!tmp_allowed(inst, function, TMP_STATE_EVENT, TMP_MODEL_EXCHANGE)) return TMP_FMI_ERROR;
+    if (!cs_event_mode_allowed(inst, function) || !tmp_allowed(inst, function, TMP_STATE_EVENT, -1))
+        return TMP_FMI_ERROR;
     if ((st = ensure_values(inst)) != TMP_FMI_OK) return fail(inst, st);
     st = model_event_update(inst, &changed, &more);
     inst->core.values_dirty = 1;
+    if (inst->interface == TMP_CO_SIMULATION) {
+        inst->core.event_pending = 0;
+        changed = 0; /* valuesOfContinuousStatesChanged is a Model Exchange flag */
+    }
     if (again) *again = more;
     if (terminate) *terminate = 0;
     if (nominals_changed) *nominals_changed = 0;
@@ -533,6 +555,20 @@ tmp_fmi_status tmp_update_discrete_states(tmp_instance *inst, const char *functi
     if (next_time_defined) *next_time_defined = 0;
     if (next_time) *next_time = 0.0;
     if (st != TMP_FMI_OK) return fail(inst, st);
+    return TMP_FMI_OK;
+}
+
+tmp_fmi_status tmp_enter_step_mode(tmp_instance *inst, const char *function) {
+    if (!cs_event_mode_allowed(inst, function) || !tmp_allowed(inst, function, TMP_STATE_EVENT, TMP_CO_SIMULATION))
+        return TMP_FMI_ERROR;
+    if (inst->core.event_pending) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: the event at t = %.17g s is not handled yet: call fmi3UpdateDiscreteStates first", function,
+                inst->core.time);
+        return TMP_FMI_ERROR;
+    }
+    inst->core.state = TMP_STATE_STEP;
+    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s() at t = %.17g s", function, inst->core.time);
     return TMP_FMI_OK;
 }
 
@@ -621,12 +657,32 @@ tmp_fmi_status tmp_get_nominals(tmp_instance *inst, const char *function, double
 
 /* ---- Co-Simulation -------------------------------------------------------------------------- */
 
+int tmp_intermediate_update(tmp_instance *inst, double t, int can_return_early, double *early_return_time) {
+    const int state = inst->core.state;
+    const double time = inst->core.time;
+    int requested;
+    if (!inst->cs.intermediate_update) return 0;
+    /* the master may read the values at t (and nothing else may happen) while it is called back */
+    inst->core.state = TMP_STATE_INTERMEDIATE_UPDATE;
+    inst->core.time = t;
+    inst->core.values_dirty = 1;
+    *early_return_time = t;
+    requested = inst->cs.intermediate_update(inst, t, can_return_early, early_return_time);
+    inst->core.state = state;
+    inst->core.time = time;
+    inst->core.values_dirty = 1;
+    return can_return_early && requested;
+}
+
 tmp_fmi_status tmp_do_step(tmp_instance *inst, const char *function, double t, double h, double *last_time,
-                           int *terminate) {
+                           int *terminate, int *early_return, int *event_handling_needed) {
     tmp_fmi_status st;
     double reached = inst ? inst->core.time : 0.0;
+    int early = 0, pending = 0;
     if (terminate) *terminate = 0;
     if (last_time) *last_time = reached;
+    if (early_return) *early_return = 0;
+    if (event_handling_needed) *event_handling_needed = 0;
     if (!tmp_allowed(inst, function, TMP_STATE_STEP, TMP_CO_SIMULATION)) return TMP_FMI_ERROR;
     tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s(currentCommunicationPoint=%.17g, communicationStepSize=%.17g)",
             function, t, h);
@@ -642,6 +698,12 @@ tmp_fmi_status tmp_do_step(tmp_instance *inst, const char *function, double t, d
                 inst->core.time);
         return TMP_FMI_ERROR;
     }
+    if (inst->core.event_pending) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: illegal call sequence: the event at t = %.17g s needs handling first (fmi3EnterEventMode, "
+                "fmi3UpdateDiscreteStates, fmi3EnterStepMode)", function, inst->core.time);
+        return TMP_FMI_ERROR;
+    }
     if (inst->core.terminated_by_model) {
         if (terminate) *terminate = 1;
         tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
@@ -651,8 +713,14 @@ tmp_fmi_status tmp_do_step(tmp_instance *inst, const char *function, double t, d
     }
     if (h == 0.0) return TMP_FMI_OK;
     if ((st = ensure_prepared(inst)) != TMP_FMI_OK) return fail(inst, st);
-    st = model_do_step(inst, t + h, &reached);
-    inst->core.time = st == TMP_FMI_OK ? t + h : reached;
+    st = model_do_step(inst, t + h, &reached, &early, &pending);
+    /* t + h (not the engine's sum of steps) when the step completed, so that times add up exactly */
+    inst->core.time = (st == TMP_FMI_OK && !early) ? t + h : reached;
+    if (st == TMP_FMI_OK && early) {
+        inst->core.event_pending = pending;
+        if (early_return) *early_return = 1;
+        if (event_handling_needed) *event_handling_needed = pending;
+    }
     inst->core.last_successful_time = inst->core.time;
     inst->core.values_dirty = 1;
     if (last_time) *last_time = inst->core.time;

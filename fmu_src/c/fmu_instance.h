@@ -45,7 +45,7 @@ tmp_fmi_status tmp_no_such_variables(tmp_instance *inst, const char *function, c
 /* An optional capability this FMU does not provide. */
 tmp_fmi_status tmp_unsupported(tmp_instance *inst, const char *function, const char *why);
 
-/* Model Exchange. */
+/* Model Exchange; enter_event_mode and update_discrete_states also in Co-Simulation event mode. */
 tmp_fmi_status tmp_enter_event_mode(tmp_instance *inst, const char *function);
 tmp_fmi_status tmp_update_discrete_states(tmp_instance *inst, const char *function, int *again, int *terminate,
                                           int *nominals_changed, int *values_changed, int *next_time_defined,
@@ -61,8 +61,12 @@ tmp_fmi_status tmp_get_event_indicators(tmp_instance *inst, const char *function
 tmp_fmi_status tmp_get_nominals(tmp_instance *inst, const char *function, double *x, size_t n);
 
 /* Co-Simulation. */
+/* early_return, event_handling_needed (FMI 3; NULL in FMI 2): the step stopped before t + h, at an
+ * event that needs Event Mode when event_handling_needed. */
 tmp_fmi_status tmp_do_step(tmp_instance *inst, const char *function, double t, double h, double *last_time,
-                           int *terminate);
+                           int *terminate, int *early_return, int *event_handling_needed);
+/* Co-Simulation with eventModeUsed: Event Mode -> Step Mode. */
+tmp_fmi_status tmp_enter_step_mode(tmp_instance *inst, const char *function);
 
 /* Derivatives: sensitivity = J seed (directional), or seed^T J (adjoint), J = d unknowns / d knowns. */
 tmp_fmi_status tmp_directional_derivative(tmp_instance *inst, const char *function, const unsigned *unknowns,

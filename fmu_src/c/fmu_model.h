@@ -89,7 +89,8 @@ enum {
     TMP_STATE_CONTINUOUS_TIME = 1 << 3,
     TMP_STATE_STEP = 1 << 4,
     TMP_STATE_TERMINATED = 1 << 5,
-    TMP_STATE_ERROR = 1 << 6
+    TMP_STATE_ERROR = 1 << 6,
+    TMP_STATE_INTERMEDIATE_UPDATE = 1 << 7  /* FMI 3 CS: inside the master's intermediate-update callback */
 };
 
 /* The part of an instance that an FMU state snapshot holds besides the model data block. */
@@ -103,6 +104,7 @@ typedef struct tmp_core {
     int prepared;              /* the model's parameters were validated and its physics prepared */
     int terminated_by_model;   /* the model ended (a fold limit); no further steps */
     double last_successful_time;
+    int event_pending;         /* CS event mode: doStep stopped at an event that fmi3UpdateDiscreteStates handles */
 } tmp_core;
 
 typedef struct tmp_instance tmp_instance;
@@ -110,6 +112,18 @@ typedef struct tmp_instance tmp_instance;
 /* Where log messages go: the FMI 2 or FMI 3 glue turns them into its callback. */
 typedef void (*tmp_log_sink)(const tmp_instance *instance, tmp_fmi_status status, const char *category,
                              const char *message);
+
+/* The FMI 3 Co-Simulation master's intermediate-update callback, as the FMI 3 glue forwards it:
+ * returns 1 if the master requests an early return (at *early_return_time, s). */
+typedef int (*tmp_intermediate_sink)(const tmp_instance *instance, double time, int can_return_early,
+                                     double *early_return_time);
+
+/* What an FMI 3 Co-Simulation master declared at instantiation (all zero in FMI 2 and ME). */
+typedef struct tmp_cs_options {
+    int event_mode_used;       /* eventModeUsed: the master handles events in Event Mode */
+    int early_return_allowed;  /* earlyReturnAllowed */
+    tmp_intermediate_sink intermediate_update; /* NULL: no intermediate updates */
+} tmp_cs_options;
 
 struct tmp_instance {
     const tmp_model_info *model;
@@ -120,6 +134,7 @@ struct tmp_instance {
     void *sink_context;        /* the glue's callbacks and environment */
     int logging_on;
     unsigned log_mask;         /* bit i: category i enabled (when logging_on) */
+    tmp_cs_options cs;
     tmp_core core;
     unsigned char *data;       /* the model's data block, model->data_size bytes */
     char scratch[1024];        /* message formatting */
@@ -136,6 +151,12 @@ void tmp_log(tmp_instance *inst, tmp_fmi_status status, int category, const char
     ;
 /* Is logging on for a category (to skip formatting work)? */
 int tmp_log_enabled(const tmp_instance *inst, int category);
+
+/* Co-Simulation: call the master's intermediate-update callback at time t (s) inside doStep, with
+ * the model's values at t readable; the model has put its state into the values struct. Returns
+ * 1 if the master requested an early return (at *early_return_time), 0 otherwise or without a
+ * callback. */
+int tmp_intermediate_update(tmp_instance *inst, double t, int can_return_early, double *early_return_time);
 
 /* ---- hooks each model implements ------------------------------------------------------------- */
 
@@ -158,12 +179,14 @@ tmp_fmi_status model_check_input(tmp_instance *inst, unsigned vr, double value);
 /* Compute outputs, derivatives and event indicators from time, inputs and states. */
 tmp_fmi_status model_update(tmp_instance *inst);
 
-/* Model Exchange event update; sets *states_changed when the continuous states changed and
- * *again when another event iteration is needed. */
+/* Event update (Model Exchange, and Co-Simulation in event mode); sets *states_changed when the
+ * continuous states changed and *again when another event iteration is needed. */
 tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *again);
 
-/* Co-Simulation step from core.time to t_end; *t_reached is where the model stopped. */
-tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached);
+/* Co-Simulation step from core.time to t_end; *t_reached is where the model stopped. The model
+ * may stop early when inst->cs allows it: *early = 1 with *t_reached < t_end, and *event_pending = 1
+ * when it stopped at an event whose update model_event_update applies (CS event mode). */
+tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached, int *early, int *event_pending);
 
 /* Partial derivative d(unknown)/d(known) at the current point (after model_update). Returns
  * TMP_FMI_OK, or TMP_FMI_ERROR for a pair that is not an unknown and a known of the model. */

@@ -8,7 +8,12 @@
  * v1 := 0 at landing, with the state moved just past the switching surface after lift-off
  * (tmp_jumper_event_update). Co-Simulation: doStep runs the internal Dormand-Prince 5(4)
  * integrator, which locates every event inside the step, so the accuracy does not depend on
- * the communication step size.
+ * the communication step size. FMI 3 masters may ask for more (fmu_model.h, tmp_cs_options):
+ * with eventModeUsed and earlyReturnAllowed doStep returns at each lift-off, landing and apex
+ * before its update (the outputs are the state just before the event), which the master's
+ * fmi3UpdateDiscreteStates then applies; with an intermediate-update callback the master is
+ * called at each event (after its update when the FMU handles it itself) and may ask for an
+ * early return.
  */
 #include <math.h>
 #include <string.h>
@@ -175,12 +180,36 @@ static void observe(void *context, double t, int events, const double x[4], cons
     log_events((tmp_instance *)context, t, events, x, disc);
 }
 
+/* Co-Simulation event mode: the update of the event doStep stopped at (or of one due now). */
+static tmp_fmi_status cs_event_update(tmp_instance *inst, int *states_changed, int *again) {
+    model_data *d = DATA(inst);
+    tmp_sim_outcome out;
+    const int st = tmp_sim_event_update(&d->sim, &d->jumper, &out, observe, inst);
+    put_state(&d->v, d->sim.ode.x);
+    *states_changed = 0;
+    *again = 0;
+    if (st == TMP_ERR_FOLD_LIMIT) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
+                out.t_stop, limit_name(out.which_limit), out.u_stop * 1e3);
+        return TMP_FMI_ERROR;
+    }
+    if (st == TMP_ERR_CHATTER) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
+                TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, out.t_stop);
+        return TMP_FMI_ERROR;
+    }
+    return TMP_FMI_OK;
+}
+
 tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *again) {
     model_data *d = DATA(inst);
     const double t = inst->core.time;
     double x[4];
     int events = 0, changed = 0, limit = 0, st;
     const int mode_before = d->sim.disc.mode;
+    if (inst->interface == TMP_CO_SIMULATION) return cs_event_update(inst, states_changed, again);
     get_state(&d->v, x);
     *again = 0;
     st = tmp_jumper_event_update(&d->jumper, t, x, &d->sim.disc, &events, &changed, &limit);
@@ -209,12 +238,58 @@ tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *
     return TMP_FMI_OK;
 }
 
-tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached) {
+static const char *event_name(int indicator) {
+    switch (indicator) {
+        case TMP_Z_LIFTOFF: return "lift-off";
+        case TMP_Z_LANDING: return "landing";
+        default: return "apex";
+    }
+}
+
+/* Advance to t_end, stopping at the events when the master asked for event mode (with early
+ * return) or for intermediate updates. Returns a TMP_* status; *early and *event_pending as in
+ * model_do_step. */
+static int advance_cs(tmp_instance *inst, double t_end, tmp_sim_outcome *out, int *early, int *event_pending) {
     model_data *d = DATA(inst);
+    const tmp_cs_options *cs = &inst->cs;
+    const int event_mode = cs->event_mode_used && cs->early_return_allowed;
+    const int stop = (event_mode || cs->intermediate_update) ? TMP_SIM_STOP_AT_EVENT : TMP_SIM_RUN_THROUGH;
+    double t_stop = t_end;
+    int st;
+    for (;;) {
+        double t_event, t_return;
+        st = tmp_sim_advance(&d->sim, &d->jumper, t_stop, d->v.F_ext, &d->ode, stop, out, observe, inst);
+        put_state(&d->v, d->sim.ode.x);
+        if (st != TMP_OK || !out->pending) break;
+        t_event = out->t_stop;
+        if (event_mode) {
+            /* return on the event; fmi3UpdateDiscreteStates applies its update */
+            tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "doStep returns at the %s at t = %.17g s (eventHandlingNeeded)",
+                    event_name(out->pending - 1), t_event);
+            tmp_intermediate_update(inst, t_event, 0, &t_return);
+            *early = 1;
+            *event_pending = 1;
+            return TMP_OK;
+        }
+        st = tmp_sim_event_update(&d->sim, &d->jumper, out, observe, inst);
+        put_state(&d->v, d->sim.ode.x);
+        if (st != TMP_OK) break;
+        if (tmp_intermediate_update(inst, t_event, cs->early_return_allowed, &t_return)) {
+            /* the master's early return: at its time if that lies ahead in this step, else here */
+            t_stop = fmin(t_stop, fmax(t_return, t_event));
+            *early = t_stop < t_end;
+            if (t_stop <= t_event) break;
+        }
+    }
+    return st;
+}
+
+tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached, int *early, int *event_pending) {
     tmp_sim_outcome out;
     int st;
-    st = tmp_sim_advance(&d->sim, &d->jumper, t_end, d->v.F_ext, &d->ode, 0, &out, observe, inst);
-    put_state(&d->v, d->sim.ode.x);
+    *early = 0;
+    *event_pending = 0;
+    st = advance_cs(inst, t_end, &out, early, event_pending);
     *t_reached = out.t_stop;
     switch (st) {
         case TMP_OK:

@@ -112,9 +112,11 @@ tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *
     return TMP_FMI_OK;
 }
 
-tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached) {
+tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached, int *early, int *event_pending) {
     (void)inst;
-    *t_reached = t_end; /* algebraic: nothing to integrate */
+    *t_reached = t_end; /* algebraic: nothing to integrate, no events */
+    *early = 0;
+    *event_pending = 0;
     return TMP_FMI_OK;
 }
 

@@ -75,34 +75,43 @@ static int finish(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out, 
     return status;
 }
 
-int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
-                    const tmp_ode_options *options, int stop_at_landing, tmp_sim_outcome *out,
-                    tmp_sim_event_observer observer, void *observer_context) {
-    field_context ctx;
-    double z0[TMP_NUMBER_OF_EVENT_INDICATORS], z1[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
-    int st;
+int tmp_sim_event_update(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out,
+                         tmp_sim_event_observer observer, void *observer_context) {
+    double z[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
+    int due = s->event_pending != 0;
     out->status = TMP_OK;
     out->events = 0;
     out->which_limit = 0;
-    ctx.jumper = j;
-    ctx.F_ext = F_ext;
+    out->pending = 0;
     if (s->ended) {
         out->which_limit = s->which_limit;
         return finish(s, j, out, TMP_ERR_FOLD_LIMIT);
     }
-    if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
-
-    /* An event may be due at the start: a release whose pull already exceeds m1 g lifts off at once. */
-    ctx.mode = s->disc.mode;
     memcpy(x, s->ode.x, sizeof x);
-    tmp_jumper_event_indicators(j, x, ctx.mode, z0);
-    for (int i = 0; i < TMP_NUMBER_OF_EVENT_INDICATORS; i++) {
-        if (z0[i] <= 0.0 && !(i == TMP_Z_APEX)) {
-            st = handle_event(s, j, s->ode.t, x, out, observer, observer_context);
-            if (st != TMP_OK) return finish(s, j, out, st);
-            break;
+    if (!due) {
+        /* An event may be due here: a release whose pull already exceeds m1 g lifts off at once. */
+        tmp_jumper_event_indicators(j, x, s->disc.mode, z);
+        for (int i = 0; i < TMP_NUMBER_OF_EVENT_INDICATORS; i++) {
+            if (z[i] <= 0.0 && i != TMP_Z_APEX) due = 1;
         }
     }
+    s->event_pending = 0;
+    if (!due) return finish(s, j, out, TMP_OK);
+    return finish(s, j, out, handle_event(s, j, s->ode.t, x, out, observer, observer_context));
+}
+
+int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
+                    const tmp_ode_options *options, int stop, tmp_sim_outcome *out,
+                    tmp_sim_event_observer observer, void *observer_context) {
+    field_context ctx;
+    double z0[TMP_NUMBER_OF_EVENT_INDICATORS], z1[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
+    int st;
+    ctx.jumper = j;
+    ctx.F_ext = F_ext;
+    /* the pending or due event at the start first (this also resets *out) */
+    st = tmp_sim_event_update(s, j, out, observer, observer_context);
+    if (st != TMP_OK) return st;
+    if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
 
     while (s->ode.t < t_end) {
         double t_event;
@@ -116,9 +125,16 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
         which = tmp_ode_locate_event(&s->ode, indicators, &ctx, TMP_NUMBER_OF_EVENT_INDICATORS, z0, z1,
                                      &t_event, x);
         if (which < 0) continue;
+        if (stop == TMP_SIM_STOP_AT_EVENT && which != TMP_Z_STRETCH && which != TMP_Z_FOLDED) {
+            /* stop on the event, its update left to tmp_sim_event_update (the caller's event mode) */
+            tmp_ode_restart(&s->ode, t_event, x);
+            s->event_pending = which + 1;
+            out->pending = which + 1;
+            break;
+        }
         st = handle_event(s, j, t_event, x, out, observer, observer_context);
         if (st != TMP_OK) return finish(s, j, out, st);
-        if (stop_at_landing && (out->events & TMP_EVENT_LANDING)) break;
+        if (stop == TMP_SIM_STOP_AFTER_LANDING && (out->events & TMP_EVENT_LANDING)) break;
     }
     return finish(s, j, out, TMP_OK);
 }
@@ -130,7 +146,7 @@ int tmp_jumper_release_jump(const tmp_jumper *j, const tmp_ode_options *options,
     int st;
     const double u = j->p.u_max;
     tmp_sim_start(&sim, j, 0.0, NULL, u);
-    st = tmp_sim_advance(&sim, j, t_max, 0.0, options, 1, &out, NULL, NULL);
+    st = tmp_sim_advance(&sim, j, t_max, 0.0, options, TMP_SIM_STOP_AFTER_LANDING, &out, NULL, NULL);
 
     r->F_max = tmp_jumper_spring_force(j, u);
     r->stored_energy = tmp_jumper_spring_energy(j, u);

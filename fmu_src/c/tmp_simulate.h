@@ -28,7 +28,17 @@ typedef struct tmp_jumper_sim {
     int quick_switches;          /* mode switches in a row closer than TMP_CHATTER_WINDOW */
     int ended;                   /* a fold limit was reached: the model ended at ode.t */
     int which_limit;             /* 1 full stretch, 2 fully folded (when ended) */
+    int event_pending;           /* TMP_SIM_STOP_AT_EVENT stopped at an event (index + 1 of its
+                                    indicator) whose update tmp_sim_event_update has not yet applied */
 } tmp_jumper_sim;
+
+/* Where tmp_sim_advance stops before t_end. */
+enum {
+    TMP_SIM_RUN_THROUGH = 0,         /* handle every event inside the interval */
+    TMP_SIM_STOP_AFTER_LANDING = 1,  /* return right after the first landing */
+    TMP_SIM_STOP_AT_EVENT = 2        /* return at the first lift-off, landing or apex, before its update
+                                        (Co-Simulation event mode); fold limits end the run as always */
+};
 
 /* What one call of tmp_sim_advance did. */
 typedef struct tmp_sim_outcome {
@@ -37,6 +47,8 @@ typedef struct tmp_sim_outcome {
     double t_stop;    /* time reached, s (t_end unless an error or a landing stopped the call) */
     int which_limit;  /* with TMP_ERR_FOLD_LIMIT: 1 full stretch, 2 fully folded */
     double u_stop;    /* compression at t_stop, m */
+    int pending;      /* with TMP_SIM_STOP_AT_EVENT: index + 1 of the indicator of the event at t_stop
+                         whose update is pending (0: none, t_stop = t_end) */
 } tmp_sim_outcome;
 
 /* Optional observer of the events (for logging): called after each event update. */
@@ -47,11 +59,19 @@ typedef void (*tmp_sim_event_observer)(void *context, double t, int events, cons
 void tmp_sim_start(tmp_jumper_sim *s, const tmp_jumper *j, double t0, const double *x0, double u0);
 
 /* Advance to t_end under the constant external force F_ext (N, downward on m2). Events inside
- * the interval are located on the dense output and handled by tmp_jumper_event_update; with
- * stop_at_landing the call returns right after the first landing (t_stop = landing time). */
+ * the interval are located on the dense output and handled by tmp_jumper_event_update; `stop`
+ * (TMP_SIM_*) says where the call may return before t_end (t_stop = the event time). A pending
+ * event (TMP_SIM_STOP_AT_EVENT) is updated first. */
 int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
-                    const tmp_ode_options *options, int stop_at_landing, tmp_sim_outcome *out,
+                    const tmp_ode_options *options, int stop, tmp_sim_outcome *out,
                     tmp_sim_event_observer observer, void *observer_context);
+
+/* The event update at the current point (ode.t, ode.x): of the pending event, or of any event
+ * whose indicator (apex excepted) is already <= 0 there (e.g. a release that lifts off at once);
+ * nothing if there is none. out->events gets what happened. Returns TMP_OK, TMP_ERR_FOLD_LIMIT
+ * or TMP_ERR_CHATTER. */
+int tmp_sim_event_update(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out,
+                         tmp_sim_event_observer observer, void *observer_context);
 
 /* Results of the paper's release experiment (from rest at u = u_max, F_ext = 0, until landing). */
 typedef struct tmp_jump_result {

@@ -233,11 +233,18 @@ def _fmi2_variable(mt: ModelTable, v: Variable) -> list[str]:
             f"    <ScalarVariable {head}>", f"      {element}", "    </ScalarVariable>"]
 
 
+def _has_cs_events(mt: ModelTable) -> bool:
+    """Does the FMI 3 Co-Simulation of this model offer event mode, early return and intermediate
+    updates at its events (fmu_fmi3.c decides the same from the number of event indicators)?"""
+    return bool(mt.event_indicators)
+
+
 def _fmi3_variable(mt: ModelTable, v: Variable) -> str:
     tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}[v.type]
     start = _start_text(v, mt.starts[v.name])
     common = dict(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
-                  causality=v.causality, variability=v.variability, initial=v.fmi_initial)
+                  causality=v.causality, variability=v.variability, initial=v.fmi_initial,
+                  intermediateUpdate=True if _has_cs_events(mt) and v.causality == "output" else None)
     if v.type == "Real":
         extra = dict(unit=v.unit, displayUnit=v.display_unit,
                      min=None if v.min is None else float(v.min), max=None if v.max is None else float(v.max),
@@ -346,8 +353,10 @@ def model_description_fmi3(mt: ModelTable) -> str:
                  generationTool=GENERATION_TOOL, variableNamingConvention="structured") + ">",
              "  <ModelExchange " + _attrs(modelIdentifier=mt.model, needsCompletedIntegratorStep=False, **caps) + "/>",
              "  <CoSimulation " + _attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
-                                         maxOutputDerivativeOrder="0", hasEventMode=False,
-                                         providesIntermediateUpdate=False, mightReturnEarlyFromDoStep=False,
+                                         maxOutputDerivativeOrder="0", hasEventMode=_has_cs_events(mt),
+                                         providesIntermediateUpdate=_has_cs_events(mt),
+                                         mightReturnEarlyFromDoStep=_has_cs_events(mt),
+                                         canReturnEarlyAfterIntermediateUpdate=_has_cs_events(mt),
                                          **caps) + "/>"]
     lines += _unit_definitions(mt, 3) + _type_definitions(mt, 3) + _log_categories(mt)
     lines.append(_default_experiment(mt))
