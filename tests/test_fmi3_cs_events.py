@@ -260,8 +260,8 @@ def test_a_master_reacting_to_liftoff_gets_the_model_exchange_trajectory(jumper3
     """At lift-off the master pushes the upper mass down with 0.2 N (F_ext); Model Exchange with
     the same reaction at the same instant (the harness's ME master: DOP853 at rtol 1e-11 on the
     FMU's ME equations and event indicators) gives the same states on the 50 ms grid."""
-    from harness.fmus import inspect_fmu
-    from harness.me_driver import simulate_me
+    from tmpjump.harness.fmus import inspect_fmu
+    from tmpjump.harness.me_driver import simulate_me
 
     F = 0.2
     # the master's tolerance 1e-12 (the engine's default is 1e-10): the comparison below is at 1e-9
