@@ -18,8 +18,10 @@ from fmpy.model_description import ModelDescription, ScalarVariable
 from tmpjump.model.design import CREASE_LAWS
 from tmpjump.model.jumper import Jumper
 from tmpjump.errors import TMPJumpError
+from tmpjump.fmi import interface
 
-MODELS: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
+MODELS: tuple[str, ...] = tuple(interface.MODELS)
+"""The models of the project (the interface table's list)."""
 """The model identifiers of ARCHITECTURE.md the harness knows how to validate."""
 
 PRESETS: tuple[str, ...] = ("nonlinear", "linear")

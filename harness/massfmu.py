@@ -2,26 +2,23 @@
 
 Two of them with a TMPSpringDamper between them make the jumper as a co-simulated system
 (:mod:`tmpjump.harness.cosim`). The C source is ``harness/mass_fmu/TMPMass.c``; this module writes its
-modelDescription.xml from one table and compiles the binary against the FMI headers that fmpy
-ships (``fmpy/c-code``).
+modelDescription.xml from one table and compiles the binary with the native FMU builder's
+compiler and flags (:func:`tmpjump.fmi.native_fmus.compile_shared`).
 """
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
 import tempfile
-import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-import fmpy
-
+from tmpjump.errors import TMPJumpError
+from tmpjump.fmi.fmu_archive import write_fmu_archive
+from tmpjump.fmi.native_fmus import compile_shared, fmi_header_dir
 from tmpjump.harness.fmus import HarnessError
 
 SOURCE = Path(__file__).resolve().parent / "mass_fmu" / "TMPMass.c"
-GUID = "{3f1d0a52-6a3e-4bb8-9c55-7a5c3d2e9b11}"  # also in TMPMass.c
+GUID = "{3f1d0a52-6a3e-4bb8-9c55-7a5c3d2e9b11}"  # compiled into TMPMass.c as TMPMASS_GUID
 
 # name, valueReference, type, causality, variability, initial, start, unit, description
 VARIABLES: tuple[tuple, ...] = (
@@ -110,29 +107,22 @@ def model_description() -> str:
 
 
 def build_mass_fmu(out_dir: Path) -> Path:
-    """Compile TMPMass.c and write ``out_dir/TMPMass.fmu``; returns its path.
+    """Compile TMPMass.c with the FMU builder's compiler and flags and write ``out_dir/TMPMass.fmu``.
+
+    The GUID is defined here only and handed to the C source as a macro.
 
     Raises
     ------
     HarnessError
         If no C compiler is found or the compilation fails.
     """
-    cc = os.environ.get("CC", "gcc")
-    if shutil.which(cc) is None:
-        raise HarnessError(f"the co-simulation needs a C compiler for its mass FMU: '{cc}' was not found "
-                           "(apt-get install gcc, or set CC)")
-    headers = Path(fmpy.__file__).resolve().parent / "c-code"
-    out_dir.mkdir(parents=True, exist_ok=True)
     fmu = out_dir / "TMPMass.fmu"
     with tempfile.TemporaryDirectory(prefix="tmpmass_") as tmp:
         lib = Path(tmp) / "TMPMass.so"
-        cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-fPIC", "-shared", "-static-libgcc",
-               f"-I{headers}", str(SOURCE), "-o", str(lib), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise HarnessError(f"compiling TMPMass.c failed: {proc.stderr.strip()[:2000]}")
-        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", model_description())
-            z.write(lib, "binaries/linux64/TMPMass.so")
-            z.write(SOURCE, "sources/TMPMass.c")
-    return fmu
+        try:
+            compile_shared([SOURCE], lib, [fmi_header_dir()], "TMPMass.c", defines=(f'TMPMASS_GUID="{GUID}"',))
+        except TMPJumpError as exc:
+            raise HarnessError(f"the co-simulation's mass FMU: {exc}") from exc
+        entries = {"modelDescription.xml": model_description().encode(),
+                   "binaries/linux64/TMPMass.so": lib.read_bytes(), "sources/TMPMass.c": SOURCE.read_bytes()}
+        return write_fmu_archive(fmu, entries)

@@ -144,6 +144,8 @@ def test_no_file_names_what_the_repository_does_not_carry(check: str) -> None:
     documents = {p.name for p in ROOT.rglob("*.md") if ".git" not in p.parts}
     problems = []
     for path in tracked_text_files():
+        if path == Path(__file__).resolve():
+            continue  # this file spells the patterns it looks for
         try:
             text = path.read_text()
         except UnicodeDecodeError:

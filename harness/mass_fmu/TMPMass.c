@@ -19,7 +19,10 @@
 
 #include "fmi2Functions.h"
 
-#define GUID "{3f1d0a52-6a3e-4bb8-9c55-7a5c3d2e9b11}"
+#ifndef TMPMASS_GUID
+#error "TMPMASS_GUID is defined by the builder (tmpjump.harness.massfmu), the one place of the GUID"
+#endif
+#define GUID TMPMASS_GUID
 
 enum {
     VR_M = 0, VR_G = 1, VR_Y0 = 2, VR_V0 = 3, VR_OFFSET = 4, /* parameters */

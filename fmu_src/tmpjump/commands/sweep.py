@@ -7,11 +7,8 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
-
 from tmpjump.simulation.batch import METRIC_KEYS
 from tmpjump.errors import InvalidParameterError
-from tmpjump.model.bellow_force import force
 from tmpjump.studies.study_io import csv_text, json_text, write_text_atomic
 from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, grid, parameter, parse_bounds, parse_values,
                      random_points, run_study, study_bounds)
@@ -127,63 +124,6 @@ def csv_columns(names: Sequence[str]) -> list[str]:
             "status", "error"]
 
 
-def _series(rows: Sequence[PointResult]) -> dict[str, np.ndarray]:
-    get = {"airtime": "airtime_s", "airtime_linear": "airtime_linear_s", "clearance": "clearance_m",
-           "clearance_linear": "clearance_linear_m", "airtime_ratio": "airtime_ratio",
-           "clearance_ratio": "clearance_ratio"}
-    return {k: np.array([r.metrics.get(v, math.nan) for r in rows]) for k, v in get.items()}
-
-
-def _label(name: str, value: float) -> str:
-    p = PARAMETERS[name]
-    shown = f"{int(value)}" if p.integer else f"{value:g}"
-    return f"{name} = {shown}" + (f" {p.unit}" if p.unit else "")
-
-
-def write_figures(plot_dir: Path, kind: str, names: Sequence[str], rows: Sequence[PointResult]) -> list[Path]:
-    """The study's figures: Fig. 8/9 style for one or two parameters, scatter plots otherwise."""
-    from tmpjump.studies.study_plots import force_curves_figure, jump_trends_figure, sample_scatter_figure
-
-    written = []
-    axis = lambda n: f"{n} [{PARAMETERS[n].unit}]" if PARAMETERS[n].unit else n  # noqa: E731
-    if kind == "grid" and len(names) <= 2:
-        curves = []
-        for r in rows:
-            if r.jumper is None or len(rows) > 24:
-                continue
-            u = np.linspace(0.0, r.jumper.u_max, 200)
-            label = ", ".join(_label(n, r.point[n]) for n in names)
-            rn = r.metrics.get("R_n", math.nan)
-            curves.append((f"{label} (R_n = {rn:.3f})", u, force(r.jumper.design, u)))
-        if curves:
-            written.append(force_curves_figure(curves, plot_dir / "force_curves.png",
-                                               title="Compression force per design (Fig. 8 style)"))
-        first = names[0]
-        if len(names) == 1:
-            groups = {"": list(rows)}
-        else:
-            second = names[1]
-            groups = {}
-            for r in rows:
-                groups.setdefault(_label(second, r.point[second]), []).append(r)
-        xs = sorted({r.point[first] for r in rows})
-        series = {}
-        for g, rs in groups.items():
-            by_x = {r.point[first]: r for r in rs}
-            series[g] = _series([by_x[x] for x in xs])
-        written.append(jump_trends_figure(axis(first), xs, series, plot_dir / "jump_trends.png",
-                                          title="Jumping performance (Fig. 9 style)"))
-    else:
-        columns = {axis(n): [r.point[n] for r in rows] for n in names}
-        s = _series(rows)
-        metrics = {"airtime [s]": s["airtime"], "clearance [m]": s["clearance"],
-                   "airtime ratio": s["airtime_ratio"],
-                   "R_n": np.array([r.metrics.get("R_n", math.nan) for r in rows])}
-        written.append(sample_scatter_figure(columns, metrics, plot_dir / "scatter.png",
-                                             title=f"{len(rows)} designs"))
-    return written
-
-
 def run(args: argparse.Namespace) -> int:
     base_jumper = jumper_from_args(args)
     base = StudyBase.from_jumper(base_jumper, release_from_args(args))
@@ -196,7 +136,11 @@ def run(args: argparse.Namespace) -> int:
     # Outputs only once everything is computed: nothing is half-written.
     if args.csv is not None:
         write_text_atomic(args.csv, csv_text(csv_columns(names), flat))
-    figures = write_figures(args.plot_dir, kind, names, rows) if args.plot_dir is not None else []
+    figures = []
+    if args.plot_dir is not None:
+        from tmpjump.studies.study_plots import sweep_figures  # matplotlib only when figures are asked for
+
+        figures = sweep_figures(args.plot_dir, kind, names, rows)
     failed = sum(not r.ok for r in rows)
     if args.json:
         print(json_text({

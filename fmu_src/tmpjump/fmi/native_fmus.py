@@ -20,15 +20,14 @@ import os
 import shutil
 import subprocess
 import tempfile
-import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import fmu_src_dir
-from tmpjump.fmi import native_codegen as codegen
+from tmpjump.fmi import interface, native_codegen as codegen
+from tmpjump.fmi.fmu_archive import write_fmu_archive
 
-MODELS: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
 PLATFORM_DIRS = {2: "linux64", 3: "x86_64-linux"}
 C_STANDARD = "-std=c99"
 WARNINGS = ("-Wall", "-Wextra", "-Werror")
@@ -38,8 +37,6 @@ FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.
 OUR_HEADERS = ("fmu_model.h", "fmu_instance.h", "tmp_physics.h", "tmp_ode.h", "tmp_simulate.h")
 PHYSICS_LIBRARY_SOURCES = ("tmp_physics.c", "tmp_ode.c", "tmp_simulate.c", "tmp_batch.c")
 PHYSICS_LIBRARY_NAME = "libtmpphysics.so"
-# A fixed time stamp for the zip entries: building twice gives byte-identical FMUs.
-_ZIP_DATE = (2024, 1, 1, 0, 0, 0)
 
 
 def c_source_dir() -> Path:
@@ -89,27 +86,18 @@ def _run(command: list[str], what: str) -> None:
         raise TMPJumpError(f"compiling {what} failed:\n{' '.join(command)}\n{result.stdout}{result.stderr}")
 
 
-def compile_shared(sources: list[Path], output: Path, include_dirs: list[Path], what: str) -> Path:
-    """Compile C sources into a shared library with the project's flags; returns ``output``."""
+def compile_shared(sources: list[Path], output: Path, include_dirs: list[Path], what: str,
+                   defines: tuple[str, ...] = ()) -> Path:
+    """Compile C sources into a shared library with the project's flags; returns ``output``.
+
+    ``defines`` are preprocessor definitions ``NAME=VALUE`` (passed as ``-DNAME=VALUE``).
+    """
     output.parent.mkdir(parents=True, exist_ok=True)
     command = [compiler(), C_STANDARD, *OPTIMISATION, *WARNINGS, "-fPIC", "-shared", "-fvisibility=hidden",
                "-static-libgcc", "-Wl,-z,defs",
-               *[f"-I{d}" for d in include_dirs], "-o", str(output), *[str(s) for s in sources], "-lm"]
+               *[f"-I{d}" for d in include_dirs], *[f"-D{d}" for d in defines], "-o", str(output), *[str(s) for s in sources], "-lm"]
     _run(command, what)
     return output
-
-
-def _write_fmu(path: Path, files: dict[str, bytes]) -> None:
-    """Write a zip archive with fixed time stamps (reproducible builds)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".fmu.part")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-        for name in sorted(files):
-            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            zf.writestr(info, files[name])
-    tmp.replace(path)
 
 
 def build_fmu(model: str, fmi: int, out_dir: Path, work: Path) -> Path:
@@ -137,7 +125,7 @@ def build_fmu(model: str, fmi: int, out_dir: Path, work: Path) -> Path:
         files["sources/buildDescription.xml"] = codegen.build_description_fmi3(mt).encode()
     files["documentation/index.html"] = _documentation(mt, fmi).encode()
     path = out_dir / f"fmi{fmi}" / f"{model}.fmu"
-    _write_fmu(path, files)
+    write_fmu_archive(path, files)
     return path
 
 
@@ -165,7 +153,7 @@ def build(out_dir: Path) -> list[Path]:
     compiler()
     fmi_header_dir()
     codegen.check_table()
-    jobs = [(model, fmi) for fmi in (2, 3) for model in MODELS]
+    jobs = [(model, fmi) for fmi in (2, 3) for model in interface.MODELS]
     with tempfile.TemporaryDirectory(prefix="tmpjump-native-") as work:
         # gcc runs in subprocesses: threads compile the four binaries in parallel
         with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:

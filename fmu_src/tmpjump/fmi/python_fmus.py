@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import io
 import math
 import os
 import shutil
@@ -37,14 +36,13 @@ from types import ModuleType
 from typing import Any, Iterable
 
 from tmpjump.fmi import interface as fmu_interface
+from tmpjump.fmi.fmu_archive import write_fmu_archive
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import fmu_src_dir
 
-MODEL_NAMES: tuple[str, ...] = ("TMPSpringDamper", "TMPJumper")
 SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py")
 BUILD_TIMEOUT_S = 600.0
 
-_ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest zip time stamp: reproducible archives
 _GUID_NAMESPACE = uuid.UUID("6f0c0eb1-cde4-50d4-8a5e-7c3a2b1f0e11")
 
 
@@ -77,10 +75,10 @@ def build(out_dir: Path) -> list[Path]:
     with tempfile.TemporaryDirectory(prefix="tmpjump-pythonfmu-") as tmp:
         stage = _stage_sources(fmu_src_dir(), Path(tmp) / "stage")
         interface = _load_interface(stage / "tmpjump_interface.py")
-        for name in MODEL_NAMES:
+        for name in fmu_interface.MODELS:
             raw = _run_pythonfmu(stage, name, Path(tmp) / "raw")
             fmu = target / f"{name}.fmu"
-            _write_fmu(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS))
+            write_fmu_archive(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS))
             _validate(fmu)
             written.append(fmu)
     return written
@@ -107,7 +105,7 @@ def _check_tools() -> None:
 def _stage_sources(src: Path, stage: Path) -> Path:
     """Copy the slave scripts, the shared slave modules and the tmpjump package to ``stage``."""
     slaves = src / "pythonfmu"
-    needed = [slaves / f"{n}.py" for n in MODEL_NAMES] + [slaves / m for m in SLAVE_MODULES]
+    needed = [slaves / f"{n}.py" for n in fmu_interface.MODELS] + [slaves / m for m in SLAVE_MODULES]
     missing = [str(p) for p in needed if not p.is_file()]
     if missing:
         raise TMPJumpError("the pythonfmu slave sources are incomplete: missing " + ", ".join(missing))
@@ -280,20 +278,6 @@ def _finished_entries(raw_fmu: Path, variables: list[Any], units: dict[str, Any]
     root.set("guid", "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}")
     entries["modelDescription.xml"] = _xml_bytes(root)
     return entries
-
-
-def _write_fmu(path: Path, entries: dict[str, bytes]) -> None:
-    """Write a reproducible zip (sorted names, fixed dates), replacing ``path`` atomically."""
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w") as archive:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
-            archive.writestr(info, entries[name])
-    partial = path.with_name(path.name + ".partial")
-    partial.write_bytes(buffer.getvalue())
-    os.replace(partial, path)
 
 
 def _validate(fmu: Path) -> None:

@@ -7,6 +7,7 @@ figure is written atomically (:func:`tmpjump.studies.study_io.atomic_path`).
 from __future__ import annotations
 
 from pathlib import Path
+import math
 from typing import Mapping, Sequence
 
 import matplotlib
@@ -16,7 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
+from tmpjump.model.bellow_force import force  # noqa: E402
 from tmpjump.studies.study_io import atomic_path  # noqa: E402
+from tmpjump.studies.sweep import PARAMETERS, PointResult  # noqa: E402
 
 
 def _save(fig: "plt.Figure", path: str | Path) -> Path:
@@ -107,3 +110,76 @@ def sample_scatter_figure(columns: Mapping[str, ArrayLike], metrics: Mapping[str
                 ax.set_ylabel(metric)
     fig.suptitle(title)
     return _save(fig, path)
+
+
+# -- the figures of a sweep (data from tmpjump.studies.sweep results) -------------------------------
+def _series(rows: Sequence[PointResult]) -> dict[str, np.ndarray]:
+    get = {"airtime": "airtime_s", "airtime_linear": "airtime_linear_s", "clearance": "clearance_m",
+           "clearance_linear": "clearance_linear_m", "airtime_ratio": "airtime_ratio",
+           "clearance_ratio": "clearance_ratio"}
+    return {k: np.array([r.metrics.get(v, math.nan) for r in rows]) for k, v in get.items()}
+
+
+def _label(name: str, value: float) -> str:
+    p = PARAMETERS[name]
+    shown = f"{int(value)}" if p.integer else f"{value:g}"
+    return f"{name} = {shown}" + (f" {p.unit}" if p.unit else "")
+
+
+def sweep_figures(plot_dir: Path, kind: str, names: Sequence[str], rows: Sequence[PointResult]) -> list[Path]:
+    """The figures of a sweep into ``plot_dir``: Fig. 8/9 style for one or two parameters, scatter plots otherwise.
+
+    Parameters
+    ----------
+    plot_dir : Path
+        Folder of the PNG files (``force_curves.png`` and ``jump_trends.png``, or ``scatter.png``).
+    kind : str
+        The sweep's kind (``"grid"`` for one parameter or a grid, else random samples).
+    names : sequence of str
+        The swept parameters (keys of :data:`tmpjump.studies.sweep.PARAMETERS`).
+    rows : sequence of PointResult
+        The sweep's results.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    written = []
+    axis = lambda n: f"{n} [{PARAMETERS[n].unit}]" if PARAMETERS[n].unit else n  # noqa: E731
+    if kind == "grid" and len(names) <= 2:
+        curves = []
+        for r in rows:
+            if r.jumper is None or len(rows) > 24:
+                continue
+            u = np.linspace(0.0, r.jumper.u_max, 200)
+            label = ", ".join(_label(n, r.point[n]) for n in names)
+            rn = r.metrics.get("R_n", math.nan)
+            curves.append((f"{label} (R_n = {rn:.3f})", u, force(r.jumper.design, u)))
+        if curves:
+            written.append(force_curves_figure(curves, plot_dir / "force_curves.png",
+                                               title="Compression force per design (Fig. 8 style)"))
+        first = names[0]
+        if len(names) == 1:
+            groups = {"": list(rows)}
+        else:
+            second = names[1]
+            groups = {}
+            for r in rows:
+                groups.setdefault(_label(second, r.point[second]), []).append(r)
+        xs = sorted({r.point[first] for r in rows})
+        series = {}
+        for g, rs in groups.items():
+            by_x = {r.point[first]: r for r in rs}
+            series[g] = _series([by_x[x] for x in xs])
+        written.append(jump_trends_figure(axis(first), xs, series, plot_dir / "jump_trends.png",
+                                          title="Jumping performance (Fig. 9 style)"))
+    else:
+        columns = {axis(n): [r.point[n] for r in rows] for n in names}
+        s = _series(rows)
+        metrics = {"airtime [s]": s["airtime"], "clearance [m]": s["clearance"],
+                   "airtime ratio": s["airtime_ratio"],
+                   "R_n": np.array([r.metrics.get("R_n", math.nan) for r in rows])}
+        written.append(sample_scatter_figure(columns, metrics, plot_dir / "scatter.png",
+                                             title=f"{len(rows)} designs"))
+    return written
