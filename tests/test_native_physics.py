@@ -9,8 +9,7 @@ tests/oracle_model.py (the paper's literal acos form), and the analytic stiffnes
 checked against finite differences of the C functions themselves.
 
 Measured on the development machine (x86_64, gcc 12, numpy 2.4): C and Python force, stiffness and
-energy are bit-identical at all 10,000 points (max relative difference 0); the C release jump
-agrees with the reference to about 2e-9 in airtime and 5e-9 in clearance.
+energy agree to within 4 ulps at all 10,000 points (measured: bit-identical).
 """
 
 from __future__ import annotations
@@ -111,7 +110,15 @@ def test_parameter_order_is_the_models(native_physics_library) -> None:
     assert results[:4] == ["airtime", "clearance", "t_liftoff", "t_landing"] and len(results) == 12
 
 
+def ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """|a - b| in units in the last place of b (the spacing of doubles at |b|)."""
+    return np.abs(a - b) / np.spacing(np.abs(b))
+
+
 def test_force_stiffness_energy_match_python_at_10000_random_points(native_physics_library, sample) -> None:
+    # The C and the Python physics perform the same operations (the same closed-form algebra for
+    # the fold angles, MODEL.md's formulas, the same order): they may differ only where a maths
+    # library function rounds differently (NumPy's ufuncs vs the C library), by a few ulps.
     worst = {"F": 0.0, "k_t": 0.0, "energy": 0.0, "theta_M": 0.0}
     for jumper, u in sample:
         F, k, U, th, status = bellow_curve(native_physics_library, jumper, u)
@@ -120,15 +127,9 @@ def test_force_stiffness_energy_match_python_at_10000_random_points(native_physi
         for key, c_value, py_value in (("F", F, py_force.force(d, u)), ("k_t", k, py_force.tangent_stiffness(d, u)),
                                        ("energy", U, py_force.stored_energy(d, u)),
                                        ("theta_M", th, np.arcsin(np.sin(d.theta_M0) - u / (d.N * d.d)))):
-            worst[key] = max(worst[key], float(np.max(np.abs(c_value - py_value) / np.abs(py_value))))
-    print("max relative difference C vs Python over 10,000 points:", worst)
-    assert worst["F"] < 1e-12
-    assert worst["k_t"] < 1e-12
-    assert worst["theta_M"] < 1e-14
-    # The closed-form energy is G(theta) - G(theta0), which cancels near u = 0 (U ~ u^2 there): a
-    # one-ulp difference of a library function would show up amplified, so the documented bound is
-    # looser than for the force. Measured here: 0 (the same operations in the same order).
-    assert worst["energy"] < 1e-9
+            worst[key] = max(worst[key], float(np.max(ulps(c_value, py_value))))
+    print("max difference C vs Python over 10,000 points, ulps:", worst)
+    assert max(worst.values()) <= 4.0
 
 
 def test_force_agrees_with_the_independent_oracle(native_physics_library, sample) -> None:

@@ -1,10 +1,15 @@
 /*
- * tmp_ode.c -- Dormand-Prince 5(4) with error control, dense output and event location.
+ * tmp_ode.c -- DOP853 with error control, dense output on demand and event location.
  *
- * The coefficients are those of the method (Dormand & Prince, J. Comp. Appl. Math. 6, 1980) and
- * of its continuous extension (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed., sec. II.6).
- * Step size control: the standard controller h_new = h * 0.9 err^(-1/5), limited to [0.2, 5],
- * and never growing right after a rejection.
+ * The coefficients are those of Hairer's dop853.f (the same decimal literals as
+ * scipy.integrate's dop853_coefficients.py); the error norm is Hairer's (the 5th-order
+ * estimate, corrected by the 3rd-order one). Step size control: h_new = h * 0.9 err^(-1/8),
+ * with Gustafsson's predictive correction (the factor shrinks further where the error grows
+ * from one accepted step to the next: the crease law stiffens towards its sec^2 poles there,
+ * and the plain controller would learn it from a rejection at every step), limited to
+ * [0.2, 10] and never growing right after a rejection. err^(-1/8) is computed as
+ * 1 / sqrt(sqrt(sqrt(err))) (three correctly rounded square roots instead of a pow call: the
+ * same value to about 2 ulp, which the safety factor 0.9 makes irrelevant).
  */
 #include "tmp_ode.h"
 
@@ -12,51 +17,130 @@
 #include <math.h>
 #include <string.h>
 
-/* nodes */
-#define C2 (1.0 / 5.0)
-#define C3 (3.0 / 10.0)
-#define C4 (4.0 / 5.0)
-#define C5 (8.0 / 9.0)
-/* stage coefficients */
-#define A21 (1.0 / 5.0)
-#define A31 (3.0 / 40.0)
-#define A32 (9.0 / 40.0)
-#define A41 (44.0 / 45.0)
-#define A42 (-56.0 / 15.0)
-#define A43 (32.0 / 9.0)
-#define A51 (19372.0 / 6561.0)
-#define A52 (-25360.0 / 2187.0)
-#define A53 (64448.0 / 6561.0)
-#define A54 (-212.0 / 729.0)
-#define A61 (9017.0 / 3168.0)
-#define A62 (-355.0 / 33.0)
-#define A63 (46732.0 / 5247.0)
-#define A64 (49.0 / 176.0)
-#define A65 (-5103.0 / 18656.0)
-#define A71 (35.0 / 384.0)
-#define A73 (500.0 / 1113.0)
-#define A74 (125.0 / 192.0)
-#define A75 (-2187.0 / 6784.0)
-#define A76 (11.0 / 84.0)
-/* error estimate: fifth- minus fourth-order weights */
-#define E1 (71.0 / 57600.0)
-#define E3 (-71.0 / 16695.0)
-#define E4 (71.0 / 1920.0)
-#define E5 (-17253.0 / 339200.0)
-#define E6 (22.0 / 525.0)
-#define E7 (-1.0 / 40.0)
-/* continuous extension */
-#define D1 (-12715105075.0 / 11282082432.0)
-#define D3 (87487479700.0 / 32700410799.0)
-#define D4 (-10690763975.0 / 1880347072.0)
-#define D5 (701980252875.0 / 199316789632.0)
-#define D6 (-1453857185.0 / 822651844.0)
-#define D7 (69997945.0 / 29380423.0)
+/* Nodes c_s of the 16 stages: 0-11 the step, 12 f(t + h, x_new), 13-15 the dense output's. */
+static const double NODE[16] = {
+    0.0, 0.526001519587677318785587544488e-01, 0.789002279381515978178381316732e-01,
+        0.118350341907227396726757197510,
+    0.281649658092772603273242802490, 0.333333333333333333333333333333, 0.25,
+        0.307692307692307692307692307692,
+    0.651282051282051282051282051282, 0.6, 0.857142857142857142857142857142, 1.0,
+    1.0, 0.1, 0.2, 0.777777777777777777777777777778,
+};
+/* Stage coefficients a_sj, only the nonzero ones: stage s uses COUPLING_COUNT[s] pairs
+ * (COUPLING_STAGE[s][k], COUPLING[s][k]). Row 12 is the 8th-order weights b_j. */
+#define MAX_COUPLINGS 9
+static const int COUPLING_COUNT[16] = {0, 1, 2, 2, 3, 3, 4, 5, 6, 7, 8, 9, 8, 8, 8, 8};
+static const unsigned char COUPLING_STAGE[16][MAX_COUPLINGS] = {
+    {0},
+    {0},
+    {0, 1},
+    {0, 2},
+    {0, 2, 3},
+    {0, 3, 4},
+    {0, 3, 4, 5},
+    {0, 3, 4, 5, 6},
+    {0, 3, 4, 5, 6, 7},
+    {0, 3, 4, 5, 6, 7, 8},
+    {0, 3, 4, 5, 6, 7, 8, 9},
+    {0, 3, 4, 5, 6, 7, 8, 9, 10},
+    {0, 5, 6, 7, 8, 9, 10, 11},
+    {0, 6, 7, 8, 9, 10, 11, 12},
+    {0, 5, 6, 7, 10, 11, 12, 13},
+    {0, 5, 6, 7, 8, 12, 13, 14},
+};
+static const double COUPLING[16][MAX_COUPLINGS] = {
+    {0},
+    {5.26001519587677318785587544488e-2},
+    {1.97250569845378994544595329183e-2, 5.91751709536136983633785987549e-2},
+    {2.95875854768068491816892993775e-2, 8.87627564304205475450678981324e-2},
+    {2.41365134159266685502369798665e-1, -8.84549479328286085344864962717e-1,
+         9.24834003261792003115737966543e-1},
+    {3.7037037037037037037037037037e-2, 1.70828608729473871279604482173e-1,
+         1.25467687566822425016691814123e-1},
+    {3.7109375e-2, 1.70252211019544039314978060272e-1, 6.02165389804559606850219397283e-2, -1.7578125e-2},
+    {3.70920001185047927108779319836e-2, 1.70383925712239993810214054705e-1,
+         1.07262030446373284651809199168e-1, -1.53194377486244017527936158236e-2,
+         8.27378916381402288758473766002e-3},
+    {6.24110958716075717114429577812e-1, -3.36089262944694129406857109825, -8.68219346841726006818189891453e-1,
+         2.75920996994467083049415600797e1, 2.01540675504778934086186788979e1,
+         -4.34898841810699588477366255144e1},
+    {4.77662536438264365890433908527e-1, -2.48811461997166764192642586468, -5.90290826836842996371446475743e-1,
+         2.12300514481811942347288949897e1, 1.52792336328824235832596922938e1,
+         -3.32882109689848629194453265587e1, -2.03312017085086261358222928593e-2},
+    {-9.3714243008598732571704021658e-1, 5.18637242884406370830023853209, 1.09143734899672957818500254654,
+         -8.14978701074692612513997267357, -1.85200656599969598641566180701e1,
+         2.27394870993505042818970056734e1, 2.49360555267965238987089396762, -3.0467644718982195003823669022},
+    {2.27331014751653820792359768449, -1.05344954667372501984066689879e1, -2.00087205822486249909675718444,
+         -1.79589318631187989172765950534e1, 2.79488845294199600508499808837e1,
+         -2.85899827713502369474065508674, -8.87285693353062954433549289258, 1.23605671757943030647266201528e1,
+         6.43392746015763530355970484046e-1},
+    {5.42937341165687622380535766363e-2, 4.45031289275240888144113950566, 1.89151789931450038304281599044,
+         -5.8012039600105847814672114227, 3.1116436695781989440891606237e-1,
+         -1.52160949662516078556178806805e-1, 2.01365400804030348374776537501e-1,
+         4.47106157277725905176885569043e-2},
+    {5.61675022830479523392909219681e-2, 2.53500210216624811088794765333e-1,
+         -2.46239037470802489917441475441e-1, -1.24191423263816360469010140626e-1,
+         1.5329179827876569731206322685e-1, 8.20105229563468988491666602057e-3,
+         7.56789766054569976138603589584e-3, -8.298e-3},
+    {3.18346481635021405060768473261e-2, 2.83009096723667755288322961402e-2,
+         5.35419883074385676223797384372e-2, -5.49237485713909884646569340306e-2,
+         -1.08347328697249322858509316994e-4, 3.82571090835658412954920192323e-4,
+         -3.40465008687404560802977114492e-4, 1.41312443674632500278074618366e-1},
+    {-4.28896301583791923408573538692e-1, -4.69762141536116384314449447206, 7.68342119606259904184240953878,
+         4.06898981839711007970213554331, 3.56727187455281109270669543021e-1,
+         -1.39902416515901462129418009734e-3, 2.9475147891527723389556272149,
+         -9.15095847217987001081870187138},
+};
+/* Error estimators: E5 (5th order) and E3 = b - bhat (3rd order), over stages 0-12. */
+static const double ERR5[13] = {0.1312004499419488073250102996e-1, 0.0, 0.0, 0.0, 0.0,
+    -0.1225156446376204440720569753e+1, -0.4957589496572501915214079952, 0.1664377182454986536961530415e+1,
+    -0.3503288487499736816886487290, 0.3341791187130174790297318841, 0.8192320648511571246570742613e-1,
+    -0.2235530786388629525884427845e-1, 0.0};
+static const double ERR3[13] = {
+    5.42937341165687622380535766363e-2 - 0.244094488188976377952755905512, 0.0, 0.0,
+    0.0, 0.0, 4.45031289275240888144113950566,
+    1.89151789931450038304281599044, -5.8012039600105847814672114227,
+        3.1116436695781989440891606237e-1 - 0.733846688281611857341361741547,
+    -1.52160949662516078556178806805e-1, 2.01365400804030348374776537501e-1,
+        4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1,
+    0.0,
+};
+/* Dense output: the 4 highest coefficients of the 7th-order interpolant, over the 16 stages. */
+static const double DENSE[4][16] = {
+    {-0.84289382761090128651353491142e+1, 0.0, 0.0, 0.0, 0.0, 0.56671495351937776962531783590,
+         -0.30689499459498916912797304727e+1, 0.23846676565120698287728149680e+1,
+     0.21170345824450282767155149946e+1, -0.87139158377797299206789907490, 0.22404374302607882758541771650e+1,
+         0.63157877876946881815570249290, -0.88990336451333310820698117400e-1,
+         0.18148505520854727256656404962e+2, -0.91946323924783554000451984436e+1,
+         -0.44360363875948939664310572000e+1},
+    {0.10427508642579134603413151009e+2, 0.0, 0.0, 0.0, 0.0, 0.24228349177525818288430175319e+3,
+         0.16520045171727028198505394887e+3, -0.37454675472269020279518312152e+3,
+     -0.22113666853125306036270938578e+2, 0.77334326684722638389603898808e+1,
+         -0.30674084731089398182061213626e+2, -0.93321305264302278729567221706e+1,
+         0.15697238121770843886131091075e+2, -0.31139403219565177677282850411e+2,
+         -0.93529243588444783865713862664e+1, 0.35816841486394083752465898540e+2},
+    {0.19985053242002433820987653617e+2, 0.0, 0.0, 0.0, 0.0, -0.38703730874935176555105901742e+3,
+         -0.18917813819516756882830838328e+3, 0.52780815920542364900561016686e+3,
+     -0.11573902539959630126141871134e+2, 0.68812326946963000169666922661e+1,
+         -0.10006050966910838403183860980e+1, 0.77771377980534432092869265740,
+         -0.27782057523535084065932004339e+1, -0.60196695231264120758267380846e+2,
+         0.84320405506677161018159903784e+2, 0.11992291136182789328035130030e+2},
+    {-0.25693933462703749003312586129e+2, 0.0, 0.0, 0.0, 0.0, -0.15418974869023643374053993627e+3,
+         -0.23152937917604549567536039109e+3, 0.35763911791061412378285349910e+3,
+     0.93405324183624310003907691704e+2, -0.37458323136451633156875139351e+2,
+         0.10409964950896230045147246184e+3, 0.29840293426660503123344363579e+2,
+         -0.43533456590011143754432175058e+2, 0.96324553959188282948394950600e+2,
+         -0.39177261675615439165231486172e+2, -0.14972683625798562581422125276e+3},
+};
 
 #define SAFETY 0.9
 #define FAC_MIN 0.2
-#define FAC_MAX 5.0
+#define FAC_MAX 10.0
 #define DEFAULT_MAX_STEPS 100000L
+/* Index of the stage f(t + h, x_new). */
+#define LAST_STAGE 12
+/* Cuts of one step at most (each estimate of where a kink lies improves as the attempt shrinks). */
+#define MAX_CUTS 4
 
 tmp_ode_options tmp_ode_default_options(void) {
     tmp_ode_options o;
@@ -77,8 +161,11 @@ void tmp_ode_restart(tmp_ode *s, double t, const double *x) {
     s->t = t;
     for (int i = 0; i < s->n; i++) s->x[i] = x[i];
     s->have_f = 0;
+    s->have_step = 0;
     s->have_dense = 0;
     s->rejected_last = 0;
+    s->err_accepted = 0.0;
+    s->h_accepted = 0.0;
 }
 
 static int all_finite(int n, const double *v) {
@@ -98,46 +185,86 @@ static int eval(tmp_ode *s, tmp_ode_rhs f, void *ctx, double t, const double *x,
 static double scaled_norm(int n, const double *v, const double *x, const tmp_ode_options *o) {
     double sum = 0.0;
     for (int i = 0; i < n; i++) {
-        const double sk = o->atol + o->rtol * fabs(x[i]);
-        const double r = v[i] / sk;
+        const double r = v[i] / (o->atol + o->rtol * fabs(x[i]));
         sum += r * r;
     }
     return sqrt(sum / n);
 }
 
-/* Hairer's initial step heuristic for a method of order 5. */
-static double initial_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_options *o) {
+/* Hairer's initial step heuristic for an error estimator of order 7 (scipy's select_initial_step). */
+static double initial_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_options *o, double interval) {
     double x1[TMP_ODE_MAX_DIM], f1[TMP_ODE_MAX_DIM], df[TMP_ODE_MAX_DIM];
     const int n = s->n;
     const double d0 = scaled_norm(n, s->x, s->x, o);
     const double d1 = scaled_norm(n, s->f0, s->x, o);
     double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
     double d2, h1;
+    if (interval > 0.0 && h0 > interval) h0 = interval;
     for (int i = 0; i < n; i++) x1[i] = s->x[i] + h0 * s->f0[i];
     if (eval(s, f, ctx, s->t + h0, x1, f1) != 0) return h0 * 1e-3;
     for (int i = 0; i < n; i++) df[i] = f1[i] - s->f0[i];
     d2 = scaled_norm(n, df, s->x, o) / h0;
-    h1 = (fmax(d1, d2) <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / fmax(d1, d2), 0.2);
-    return fmin(100.0 * h0, h1);
+    h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / fmax(d1, d2), 1.0 / 8.0);
+    h1 = fmin(100.0 * h0, h1);
+    return (interval > 0.0 && h1 > interval) ? interval : h1;
 }
 
-int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_options *o, double t_limit) {
-    const int n = s->n;
-    double k2[TMP_ODE_MAX_DIM], k3[TMP_ODE_MAX_DIM], k4[TMP_ODE_MAX_DIM], k5[TMP_ODE_MAX_DIM],
-        k6[TMP_ODE_MAX_DIM], k7[TMP_ODE_MAX_DIM], y[TMP_ODE_MAX_DIM], y1[TMP_ODE_MAX_DIM], err[TMP_ODE_MAX_DIM];
-    const double *k1 = s->f0;
-    const long max_attempts = o->max_steps > 0 ? o->max_steps : DEFAULT_MAX_STEPS;
+/* x + h sum_j a_sj K_j for stage s (the nonzero couplings only). All TMP_ODE_MAX_DIM components
+ * are computed (the unused ones are zero), which lets the compiler vectorise the loop. */
+static void stage_state(const tmp_ode *s, int stage, double h, const double *x, double *y) {
+    const int count = COUPLING_COUNT[stage];
+    double sum[TMP_ODE_MAX_DIM] = {0.0};
+    for (int k = 0; k < count; k++) {
+        const double a = COUPLING[stage][k];
+        const double *Kj = s->K[COUPLING_STAGE[stage][k]];
+        for (int i = 0; i < TMP_ODE_MAX_DIM; i++) sum[i] += a * Kj[i];
+    }
+    for (int i = 0; i < TMP_ODE_MAX_DIM; i++) y[i] = x[i] + h * sum[i];
+}
 
+/* Hairer's error norm of a step of size h from x to x_new (DOP853's err, before comparing with 1). */
+static double error_norm(const tmp_ode *s, const tmp_ode_options *o, double h, const double *x_new) {
+    double e5 = 0.0, e3 = 0.0;
+    for (int i = 0; i < s->n; i++) {
+        const double scale = o->atol + o->rtol * fmax(fabs(s->x[i]), fabs(x_new[i]));
+        double a = 0.0, b = 0.0;
+        for (int j = 0; j <= LAST_STAGE; j++) {
+            a += ERR5[j] * s->K[j][i];
+            b += ERR3[j] * s->K[j][i];
+        }
+        a /= scale;
+        b /= scale;
+        e5 += a * a;
+        e3 += b * b;
+    }
+    if (e5 == 0.0 && e3 == 0.0) return 0.0;
+    return fabs(h) * e5 / sqrt((e5 + 0.01 * e3) * s->n);
+}
+
+/* 0.9 err^(-1/8) without pow (see the file comment). */
+static double step_factor(double err) {
+    return SAFETY / sqrt(sqrt(sqrt(err)));
+}
+
+int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tmp_ode_options *o, double t_limit) {
+    const int n = s->n;
+    double y[TMP_ODE_MAX_DIM], x_new[TMP_ODE_MAX_DIM];
+    const long max_attempts = o->max_steps > 0 ? o->max_steps : DEFAULT_MAX_STEPS;
+    int cuts = 0, was_cut = 0;
+    double h_uncut = 0.0;
+
+    s->have_step = 0;
+    s->have_dense = 0;
     if (!s->have_f) {
         if (eval(s, f, ctx, s->t, s->x, s->f0) != 0) return 2;
         s->have_f = 1;
     }
-    if (!(s->h > 0.0)) s->h = initial_step(s, f, ctx, o);
+    if (!(s->h > 0.0)) s->h = initial_step(s, f, ctx, o, t_limit - s->t);
 
     for (long attempt = 0; attempt < max_attempts; attempt++) {
         const double h_guess = (o->h_max > 0.0 && s->h > o->h_max) ? o->h_max : s->h;
-        double h = h_guess, e, fac;
-        int clipped = 0, failed;
+        double h = h_guess, err, fac;
+        int clipped = 0, failed = 0;
         if (s->t + h >= t_limit) {
             h = t_limit - s->t;
             clipped = 1;
@@ -151,30 +278,14 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_options *o,
             return 1;
         }
 
-        for (int i = 0; i < n; i++) y[i] = s->x[i] + h * (A21 * k1[i]);
-        failed = eval(s, f, ctx, s->t + C2 * h, y, k2);
-        if (!failed) {
-            for (int i = 0; i < n; i++) y[i] = s->x[i] + h * (A31 * k1[i] + A32 * k2[i]);
-            failed = eval(s, f, ctx, s->t + C3 * h, y, k3);
+        for (int i = 0; i < n; i++) s->K[0][i] = s->f0[i];
+        for (int st = 1; st < LAST_STAGE && !failed; st++) {
+            stage_state(s, st, h, s->x, y);
+            failed = eval(s, f, ctx, s->t + NODE[st] * h, y, s->K[st]);
         }
         if (!failed) {
-            for (int i = 0; i < n; i++) y[i] = s->x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-            failed = eval(s, f, ctx, s->t + C4 * h, y, k4);
-        }
-        if (!failed) {
-            for (int i = 0; i < n; i++)
-                y[i] = s->x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-            failed = eval(s, f, ctx, s->t + C5 * h, y, k5);
-        }
-        if (!failed) {
-            for (int i = 0; i < n; i++)
-                y[i] = s->x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-            failed = eval(s, f, ctx, s->t + h, y, k6);
-        }
-        if (!failed) {
-            for (int i = 0; i < n; i++)
-                y1[i] = s->x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-            failed = eval(s, f, ctx, s->t + h, y1, k7);
+            stage_state(s, LAST_STAGE, h, s->x, x_new);
+            failed = eval(s, f, ctx, s->t + h, x_new, s->K[LAST_STAGE]);
         }
         if (failed) {
             /* A trial state the vector field refuses: retry with a much smaller step. */
@@ -183,77 +294,110 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_options *o,
             s->n_rejected++;
             continue;
         }
-        for (int i = 0; i < n; i++) {
-            err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-        }
-        {
-            double sum = 0.0;
-            for (int i = 0; i < n; i++) {
-                const double sk = o->atol + o->rtol * fmax(fabs(s->x[i]), fabs(y1[i]));
-                const double r = err[i] / sk;
-                sum += r * r;
+        if (cut && cuts < MAX_CUTS) {
+            const double theta = cut(ctx, s, h, x_new);
+            if (theta > 0.0 && theta < 1.0) {
+                if (!was_cut) h_uncut = h;
+                cuts++;
+                s->h = theta * h;
+                s->n_rejected++;
+                was_cut = 1;
+                continue;
             }
-            e = sqrt(sum / n);
         }
-        if (!isfinite(e)) {
+        err = error_norm(s, o, h, x_new);
+        if (!isfinite(err)) {
             s->h = 0.25 * h;
             s->rejected_last = 1;
             s->n_rejected++;
             continue;
         }
-        fac = (e > 0.0) ? SAFETY * pow(e, -0.2) : FAC_MAX;
-        if (fac > FAC_MAX) fac = FAC_MAX;
-        if (fac < FAC_MIN) fac = FAC_MIN;
-        if (e <= 1.0) {
-            /* accepted: keep the dense output of [t, t + h] */
-            for (int i = 0; i < n; i++) {
-                const double dy = y1[i] - s->x[i];
-                const double bspl = h * k1[i] - dy;
-                s->rcont[0][i] = s->x[i];
-                s->rcont[1][i] = dy;
-                s->rcont[2][i] = bspl;
-                s->rcont[3][i] = dy - h * k7[i] - bspl;
-                s->rcont[4][i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        if (err < 1.0) {
+            fac = err == 0.0 ? FAC_MAX : step_factor(err);
+            if (err > 0.0 && s->err_accepted > 0.0 && !clipped && !was_cut) {
+                /* Gustafsson's predictive controller: where the error grows from step to step (the
+                 * creases stiffen towards their sec^2 poles), shrink before a rejection forces it. */
+                const double predicted = fac * (h / s->h_accepted) / sqrt(sqrt(sqrt(err / s->err_accepted)));
+                if (predicted < fac) fac = predicted;
+            }
+            if (fac > FAC_MAX) fac = FAC_MAX;
+            if (fac < FAC_MIN) fac = FAC_MIN;
+            if (s->rejected_last) fac = fmin(1.0, fac);
+            if (err > 0.0) {
+                s->err_accepted = err;
+                s->h_accepted = h;
             }
             s->t_old = s->t;
             s->h_last = h;
-            s->have_dense = 1;
-            s->t = clipped ? t_limit : s->t + h;
             for (int i = 0; i < n; i++) {
-                s->x[i] = y1[i];
-                s->f0[i] = k7[i];
+                s->x_old[i] = s->x[i];
+                s->x[i] = x_new[i];
+                s->f0[i] = s->K[LAST_STAGE][i];
             }
-            if (s->rejected_last && fac > 1.0) fac = 1.0;
+            s->have_step = 1;
+            s->t = clipped ? t_limit : s->t + h;
             s->rejected_last = 0;
             s->n_steps++;
             /* A step cut short to land on t_limit says little about the step size: keep the guess. */
             s->h = clipped ? fmax(h * fac, h_guess) : h * fac;
+            /* A step cut short to end at a kink says little about the step size either: go on
+             * with the size the controller had chosen before the cut. */
+            if (was_cut) s->h = h_uncut;
             return 0;
         }
-        s->h = h * fac;
+        was_cut = 0;
+        s->h = h * fmax(FAC_MIN, step_factor(err));
         s->rejected_last = 1;
         s->n_rejected++;
     }
     return 3;
 }
 
+int tmp_ode_dense_prepare(tmp_ode *s, tmp_ode_rhs f, void *ctx) {
+    const int n = s->n;
+    const double h = s->h_last;
+    double y[TMP_ODE_MAX_DIM];
+    if (!s->have_step) return 2;
+    if (s->have_dense) return 0;
+    for (int st = LAST_STAGE + 1; st < TMP_ODE_STAGES; st++) {
+        stage_state(s, st, h, s->x_old, y);
+        if (eval(s, f, ctx, s->t_old + NODE[st] * h, y, s->K[st]) != 0) return 2;
+    }
+    for (int i = 0; i < n; i++) {
+        const double delta = s->x[i] - s->x_old[i];
+        const double f_old = s->K[0][i], f_new = s->K[LAST_STAGE][i];
+        s->dense[0][i] = delta;
+        s->dense[1][i] = h * f_old - delta;
+        s->dense[2][i] = 2.0 * delta - h * (f_new + f_old);
+        for (int r = 0; r < 4; r++) {
+            double sum = 0.0;
+            for (int j = 0; j < TMP_ODE_STAGES; j++) sum += DENSE[r][j] * s->K[j][i];
+            s->dense[3 + r][i] = h * sum;
+        }
+    }
+    s->have_dense = 1;
+    return 0;
+}
+
 void tmp_ode_dense(const tmp_ode *s, double t, double *x) {
+    /* Hairer's nested form: the terms alternate the factors theta and 1 - theta. */
     const double theta = (t - s->t_old) / s->h_last;
     const double theta1 = 1.0 - theta;
     for (int i = 0; i < s->n; i++) {
-        x[i] = s->rcont[0][i]
-               + theta * (s->rcont[1][i]
-                          + theta1 * (s->rcont[2][i] + theta * (s->rcont[3][i] + theta1 * s->rcont[4][i])));
+        double y = 0.0;
+        for (int k = TMP_ODE_DENSE_TERMS - 1; k >= 0; k--) {
+            y = (y + s->dense[k][i]) * ((k % 2 == 0) ? theta : theta1);
+        }
+        x[i] = s->x_old[i] + y;
     }
 }
 
 /* The root of event function i inside [a, b] (z_i(a) > 0 >= z_i(b)) by the Illinois variant of
  * regula falsi on the dense output; returns the right end of the final bracket. */
-static double refine_root(const tmp_ode *s, tmp_ode_events g, void *ctx, int nz, int i, double a, double fa,
-                          double b, double fb) {
+static double refine_root(const tmp_ode *s, tmp_ode_events g, void *ctx, int i, double a, double fa, double b,
+                          double fb) {
     double x[TMP_ODE_MAX_DIM], z[TMP_ODE_MAX_EVENTS];
     int side = 0;
-    (void)nz;
     for (int iter = 0; iter < 200; iter++) {
         double m, fm;
         if (b - a <= 4.0 * DBL_EPSILON * fmax(fmax(fabs(a), fabs(b)), 1e-300)) break;
@@ -279,14 +423,14 @@ static double refine_root(const tmp_ode *s, tmp_ode_events g, void *ctx, int nz,
     return b;
 }
 
-int tmp_ode_locate_event(const tmp_ode *s, tmp_ode_events g, void *ctx, int nz, const double *z0,
-                         const double *z1, double *t_event, double *x_event) {
+int tmp_ode_locate_event(const tmp_ode *s, tmp_ode_events g, void *ctx, int nz, double t_from,
+                         const double *z_from, const double *z1, double *t_event, double *x_event) {
     int first = -1;
     double t_first = s->t;
     if (!s->have_dense || nz > TMP_ODE_MAX_EVENTS) return -1;
     for (int i = 0; i < nz; i++) {
-        if (z0[i] > 0.0 && z1[i] <= 0.0) {
-            const double tr = refine_root(s, g, ctx, nz, i, s->t_old, z0[i], s->t, z1[i]);
+        if (z_from[i] > 0.0 && z1[i] <= 0.0) {
+            const double tr = refine_root(s, g, ctx, i, t_from, z_from[i], s->t, z1[i]);
             if (first < 0 || tr < t_first) {
                 first = i;
                 t_first = tr;

@@ -136,23 +136,43 @@ static void crease_init(tmp_crease *c, double k0, double theta0, double theta_1,
 
 /* ---- kinematics (kinematics.py) ------------------------------------------------------------ */
 
-/* theta_S from theta_M: atan2(cos(alpha) sin(theta_M), cos(theta_M)). */
-static double theta_S_of(const tmp_bellow *b, double thM) {
-    return atan2(b->cos_alpha * sin(thM), cos(thM));
+/* The fold angles at one compression by algebra from sin(theta_M) of eq. 2 (kinematics.py
+ * fold_angles, the same operations): cos(theta_M) = sqrt((1 - s)(1 + s)) (no cancellation as
+ * s -> 1), theta_M = asin(s), and theta_S from tan(theta_S) = cos(alpha) tan(theta_M) with one
+ * atan. No sin, cos or atan2 of an angle the kinematics give in closed form. */
+typedef struct fold_angles {
+    double s, c;            /* sin and cos of theta_M */
+    double theta_M, theta_S;
+} fold_angles;
+
+/* theta_S at sin(theta_M) = s, cos(theta_M) = c: atan(cos(alpha) s / c). */
+static double sub_fold_angle(const tmp_bellow *b, double s, double c) {
+    return atan(b->cos_alpha * s / c);
 }
 
-/* d theta_S / d theta_M = cos(alpha) / (1 - (sin(alpha) sin(theta_M))^2). */
-static double dtheta_S_of(const tmp_bellow *b, double thM) {
-    const double s = b->sin_alpha * sin(thM);
-    return b->cos_alpha / (1.0 - s * s);
+static int fold_angles_at(const tmp_bellow *b, double u, fold_angles *f) {
+    double s;
+    if (!isfinite(u)) return TMP_ERR_NOT_FINITE;
+    s = b->sin_theta_M0 - u / b->Nd;
+    if (!(s > 0.0 && s < 1.0)) return TMP_ERR_RANGE;
+    f->s = s;
+    f->c = sqrt((1.0 - s) * (1.0 + s));
+    f->theta_M = asin(s);
+    f->theta_S = sub_fold_angle(b, s, f->c);
+    return TMP_OK;
 }
 
-/* Second derivative of theta_S with respect to theta_M. */
-static double d2theta_S_of(const tmp_bellow *b, double thM) {
+/* d theta_S / d theta_M = cos(alpha) / (1 - (sin(alpha) sin(theta_M))^2), at sin(theta_M) = s. */
+static double dtheta_S_of(const tmp_bellow *b, double s) {
+    const double q = b->sin_alpha * s;
+    return b->cos_alpha / (1.0 - q * q);
+}
+
+/* Second derivative of theta_S with respect to theta_M (sin 2 theta_M = 2 s c). */
+static double d2theta_S_of(const tmp_bellow *b, double s, double c) {
     const double s2a = b->sin_alpha * b->sin_alpha;
-    const double st = sin(thM);
-    const double denom = 1.0 - s2a * (st * st);
-    return b->cos_alpha * s2a * sin(2.0 * thM) / (denom * denom);
+    const double denom = 1.0 - s2a * (s * s);
+    return b->cos_alpha * s2a * (2.0 * s * c) / (denom * denom);
 }
 
 int tmp_bellow_theta_M(const tmp_bellow *b, double u, double *theta_M) {
@@ -175,19 +195,17 @@ double tmp_bellow_admissible(const tmp_bellow *b, double u) {
 int tmp_bellow_evaluate(const tmp_bellow *b, double u, tmp_bellow_point *out) {
     const tmp_design *d = &b->design;
     const double A_S = TMP_SUB_FOLD_COEFFICIENT;
-    double thM, thS, slope, mM, mS, cos_m, sin_m, lever;
-    int st = tmp_bellow_theta_M(b, u, &thM);
+    fold_angles f;
+    double slope, mM, mS, lever;
+    int st = fold_angles_at(b, u, &f);
     if (st != TMP_OK) return st;
-    thS = theta_S_of(b, thM);
-    slope = dtheta_S_of(b, thM);
-    mM = tmp_crease_moment(&b->main_crease, thM);
-    mS = tmp_crease_moment(&b->sub_crease, thS);
-    cos_m = cos(thM);
-    sin_m = sin(thM);
-    lever = -1.0 / (d->d * cos_m);
+    slope = dtheta_S_of(b, f.s);
+    mM = tmp_crease_moment(&b->main_crease, f.theta_M);
+    mS = tmp_crease_moment(&b->sub_crease, f.theta_S);
+    lever = -1.0 / (d->d * f.c);
 
-    out->theta_M = thM;
-    out->theta_S = thS;
+    out->theta_M = f.theta_M;
+    out->theta_S = f.theta_S;
     out->F_main = lever * d->main_fold_coefficient * (double)(d->N - 1) / (double)d->N * mM;
     out->F_sub = lever * A_S * slope * mS;
     out->F = out->F_main + out->F_sub;
@@ -196,29 +214,29 @@ int tmp_bellow_evaluate(const tmp_bellow *b, double u, tmp_bellow_point *out) {
     {
         const double a = d->main_fold_coefficient * (double)(d->N - 1) / (double)d->N;
         const double q = a * mM + A_S * slope * mS;
-        const double dq = a * tmp_crease_moment_slope(&b->main_crease, thM)
-                          + A_S * d2theta_S_of(b, thM) * mS
-                          + A_S * (slope * slope) * tmp_crease_moment_slope(&b->sub_crease, thS);
-        const double dlever = -sin_m / (d->d * (cos_m * cos_m));
-        const double dthM_du = -1.0 / ((double)d->N * d->d * cos_m);
+        const double dq = a * tmp_crease_moment_slope(&b->main_crease, f.theta_M)
+                          + A_S * d2theta_S_of(b, f.s, f.c) * mS
+                          + A_S * (slope * slope) * tmp_crease_moment_slope(&b->sub_crease, f.theta_S);
+        const double dlever = -f.s / (d->d * (f.c * f.c));
+        const double dthM_du = -1.0 / ((double)d->N * d->d * f.c);
         out->k_t = (dlever * q + lever * dq) * dthM_du;
     }
     /* U = A_M (N-1) E_M(theta_M) + A_S N E_S(theta_S). */
-    out->energy = d->main_fold_coefficient * (double)(d->N - 1) * tmp_crease_energy(&b->main_crease, thM)
-                  + A_S * (double)d->N * tmp_crease_energy(&b->sub_crease, thS);
+    out->energy = d->main_fold_coefficient * (double)(d->N - 1) * tmp_crease_energy(&b->main_crease, f.theta_M)
+                  + A_S * (double)d->N * tmp_crease_energy(&b->sub_crease, f.theta_S);
     return TMP_OK;
 }
 
 int tmp_bellow_force(const tmp_bellow *b, double u, double *F) {
     const tmp_design *d = &b->design;
-    double thM, thS, lever, main, sub;
-    int st = tmp_bellow_theta_M(b, u, &thM);
+    fold_angles f;
+    double lever, main, sub;
+    int st = fold_angles_at(b, u, &f);
     if (st != TMP_OK) return st;
-    thS = theta_S_of(b, thM);
-    lever = -1.0 / (d->d * cos(thM));
+    lever = -1.0 / (d->d * f.c);
     main = lever * d->main_fold_coefficient * (double)(d->N - 1) / (double)d->N
-           * tmp_crease_moment(&b->main_crease, thM);
-    sub = lever * TMP_SUB_FOLD_COEFFICIENT * dtheta_S_of(b, thM) * tmp_crease_moment(&b->sub_crease, thS);
+           * tmp_crease_moment(&b->main_crease, f.theta_M);
+    sub = lever * TMP_SUB_FOLD_COEFFICIENT * dtheta_S_of(b, f.s) * tmp_crease_moment(&b->sub_crease, f.theta_S);
     *F = main + sub;
     return TMP_OK;
 }
@@ -234,11 +252,11 @@ int tmp_bellow_force_stiffness(const tmp_bellow *b, double u, double *F, double 
 
 int tmp_bellow_energy(const tmp_bellow *b, double u, double *U) {
     const tmp_design *d = &b->design;
-    double thM;
-    int st = tmp_bellow_theta_M(b, u, &thM);
+    fold_angles f;
+    int st = fold_angles_at(b, u, &f);
     if (st != TMP_OK) return st;
-    *U = d->main_fold_coefficient * (double)(d->N - 1) * tmp_crease_energy(&b->main_crease, thM)
-         + TMP_SUB_FOLD_COEFFICIENT * (double)d->N * tmp_crease_energy(&b->sub_crease, theta_S_of(b, thM));
+    *U = d->main_fold_coefficient * (double)(d->N - 1) * tmp_crease_energy(&b->main_crease, f.theta_M)
+         + TMP_SUB_FOLD_COEFFICIENT * (double)d->N * tmp_crease_energy(&b->sub_crease, f.theta_S);
     return TMP_OK;
 }
 
@@ -312,8 +330,21 @@ int tmp_bellow_init(tmp_bellow *b, const tmp_design *d, char *msg, size_t n) {
     /* kM0 = kM_hat (l + m + c); kS0 = kS_hat d / sin(alpha); sub-folds rest at theta_S(theta_M0). */
     crease_init(&b->main_crease, d->kM_hat * (d->l + d->m + d->c), d->theta_M0, d->theta_1, d->theta_2,
                 d->crease_law);
-    crease_init(&b->sub_crease, d->kS_hat * (d->d / sin(d->alpha)), theta_S_of(b, d->theta_M0), d->theta_1,
-                d->theta_2, d->crease_law);
+    {
+        const double s0 = b->sin_theta_M0, c0 = sqrt((1.0 - s0) * (1.0 + s0));
+        crease_init(&b->sub_crease, d->kS_hat * (d->d / sin(d->alpha)), sub_fold_angle(b, s0, c0), d->theta_1,
+                    d->theta_2, d->crease_law);
+    }
+    /* The kinks (force.py breakpoint_angles): theta_M at theta_1, theta_2, and where theta_S is at
+     * them, tan(theta_M) = tan(theta_x) / cos(alpha). */
+    {
+        const double angles[4] = {d->theta_1, d->theta_2, atan(tan(d->theta_1) / cos(d->alpha)),
+                                  atan(tan(d->theta_2) / cos(d->alpha))};
+        b->n_kinks = 0;
+        for (int k = 0; k < 4; k++) {
+            if (angles[k] > 0.0 && angles[k] < half_pi) b->kink_u[b->n_kinks++] = b->Nd * (b->sin_theta_M0 - sin(angles[k]));
+        }
+    }
     return TMP_OK;
 }
 

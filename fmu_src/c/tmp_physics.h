@@ -102,6 +102,10 @@ typedef struct tmp_bellow {
     double H0;                 /* resting height N d sin(theta_M0), m */
     double u_lower, u_upper;   /* reachable range (full stretch, fully folded), m */
     double u_lower_admissible, u_upper_admissible; /* the range shrunk by TMP_DOMAIN_MARGIN */
+    /* Kinks of the force: compressions where a crease enters or leaves its linear range (the
+     * crease law is only C1 there), m; force.py breakpoint_angles. */
+    int n_kinks;
+    double kink_u[4];
 } tmp_bellow;
 
 /* Everything one evaluation of the bellow at a compression gives. */

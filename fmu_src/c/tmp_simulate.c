@@ -42,13 +42,18 @@ void tmp_sim_start(tmp_jumper_sim *s, const tmp_jumper *j, double t0, const doub
     s->t_last_switch = -INFINITY;
 }
 
-/* Apply the event update at (t, x); restart the integrator there. */
+/* Apply the event update at (t, x). The integrator restarts there when the update changed the
+ * state or the mode (or ended the model); an event that only records a value (an apex) leaves
+ * the step as it is, and *restarted (if not NULL) says which. */
 static int handle_event(tmp_jumper_sim *s, const tmp_jumper *j, double t, double x[4], tmp_sim_outcome *out,
-                        tmp_sim_event_observer observer, void *observer_context) {
-    int events = 0, changed = 0, limit = 0;
+                        tmp_sim_event_observer observer, void *observer_context, int *restarted) {
+    int events = 0, changed = 0, limit = 0, restart;
     const int mode_before = s->disc.mode;
     const int st = tmp_jumper_event_update(j, t, x, &s->disc, &events, &changed, &limit);
-    tmp_ode_restart(&s->ode, t, x);
+    restart = st != TMP_OK || changed || s->disc.mode != mode_before || (events & TMP_EVENT_LANDING)
+              || restarted == NULL;
+    if (restart) tmp_ode_restart(&s->ode, t, x);
+    if (restarted) *restarted = restart;
     if (st == TMP_ERR_FOLD_LIMIT) {
         s->ended = 1;
         s->which_limit = limit;
@@ -75,6 +80,47 @@ static int finish(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out, 
     return status;
 }
 
+/* Where an attempted step from (s->t, s->x) to x_new first crosses a kink of the bellow, as a
+ * fraction of the step, estimated on the cubic Hermite interpolant of u (from u and du/dt =
+ * v1 - v2 at both ends; no extra evaluation); 0 if it crosses none inside (1e-6, 1 - 1e-6) (a
+ * step that starts or ends a hair away from its kink is kept as it is). A tmp_ode_cut. */
+static double kink_fraction(void *context, const tmp_ode *o, double h, const double *x_new) {
+    const tmp_jumper *j = ((const field_context *)context)->jumper;
+    const tmp_bellow *b = &j->bellow;
+    double first = 2.0;
+    if (j->p.spring != TMP_SPRING_BELLOW || b->n_kinks == 0) return 0.0;
+    {
+        const double u0 = tmp_jumper_compression(j, o->x), u1 = tmp_jumper_compression(j, x_new);
+        const double hd0 = h * (o->K[0][0] - o->K[0][2]);
+        const double hd1 = h * (o->K[12][0] - o->K[12][2]);
+        for (int k = 0; k < b->n_kinks; k++) {
+            const double a0 = u0 - b->kink_u[k], a1 = u1 - b->kink_u[k];
+            double th;
+            if (!(a0 * a1 < 0.0)) continue;
+            th = a0 / (a0 - a1);
+            for (int it = 0; it < 4; it++) { /* Newton on the Hermite cubic p(theta) - u_kink */
+                const double t2 = th * th, t3 = t2 * th;
+                const double p = (2.0 * t3 - 3.0 * t2 + 1.0) * a0 + (t3 - 2.0 * t2 + th) * hd0
+                                 + (3.0 * t2 - 2.0 * t3) * a1 + (t3 - t2) * hd1;
+                const double dp = (6.0 * t2 - 6.0 * th) * (a0 - a1) + (3.0 * t2 - 4.0 * th + 1.0) * hd0
+                                  + (3.0 * t2 - 2.0 * th) * hd1;
+                if (dp != 0.0) th -= p / dp;
+                th = th < 0.0 ? 0.0 : (th > 1.0 ? 1.0 : th);
+            }
+            /* A crossing at an end of the attempt is one the step already stops at. */
+            if (th > 1e-6 && th < 1.0 - 1e-6 && th < first) first = th;
+        }
+    }
+    return first < 1.0 ? first : 0.0;
+}
+
+static int any_crossing(const double *z0, const double *z1) {
+    for (int i = 0; i < TMP_NUMBER_OF_EVENT_INDICATORS; i++) {
+        if (z0[i] > 0.0 && z1[i] <= 0.0) return 1;
+    }
+    return 0;
+}
+
 int tmp_sim_event_update(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out,
                          tmp_sim_event_observer observer, void *observer_context) {
     double z[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
@@ -97,7 +143,7 @@ int tmp_sim_event_update(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome
     }
     s->event_pending = 0;
     if (!due) return finish(s, j, out, TMP_OK);
-    return finish(s, j, out, handle_event(s, j, s->ode.t, x, out, observer, observer_context));
+    return finish(s, j, out, handle_event(s, j, s->ode.t, x, out, observer, observer_context, NULL));
 }
 
 int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
@@ -105,7 +151,7 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
                     tmp_sim_event_observer observer, void *observer_context) {
     field_context ctx;
     double z0[TMP_NUMBER_OF_EVENT_INDICATORS], z1[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
-    int st;
+    int st, have_z0 = 0;
     ctx.jumper = j;
     ctx.F_ext = F_ext;
     /* the pending or due event at the start first (this also resets *out) */
@@ -113,27 +159,54 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
     if (st != TMP_OK) return st;
     if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
 
+    ctx.mode = s->disc.mode;
     while (s->ode.t < t_end) {
-        double t_event;
-        int which;
-        ctx.mode = s->disc.mode;
-        tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z0);
-        st = tmp_ode_step(&s->ode, field, &ctx, options, t_end);
-        if (st != 0) return finish(s, j, out, TMP_ERR_SOLVER);
-        if (!s->ode.have_dense) continue; /* a step onto t_end below the resolution of t */
-        tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z1);
-        which = tmp_ode_locate_event(&s->ode, indicators, &ctx, TMP_NUMBER_OF_EVENT_INDICATORS, z0, z1,
-                                     &t_event, x);
-        if (which < 0) continue;
-        if (stop == TMP_SIM_STOP_AT_EVENT && which != TMP_Z_STRETCH && which != TMP_Z_FOLDED) {
-            /* stop on the event, its update left to tmp_sim_event_update (the caller's event mode) */
-            tmp_ode_restart(&s->ode, t_event, x);
-            s->event_pending = which + 1;
-            out->pending = which + 1;
-            break;
+        double t_from, t_event, z_from[TMP_NUMBER_OF_EVENT_INDICATORS];
+        int which, restarted;
+        /* z at the start of the step: the end of the previous one unless an event intervened. */
+        if (!have_z0) {
+            ctx.mode = s->disc.mode;
+            tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z0);
         }
-        st = handle_event(s, j, t_event, x, out, observer, observer_context);
-        if (st != TMP_OK) return finish(s, j, out, st);
+        have_z0 = 0;
+        st = tmp_ode_step(&s->ode, field, kink_fraction, &ctx, options, t_end);
+        if (st != 0) return finish(s, j, out, TMP_ERR_SOLVER);
+        if (!s->ode.have_step) continue; /* a step onto t_end below the resolution of t */
+        tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z1);
+        if (!any_crossing(z0, z1)) {
+            memcpy(z0, z1, sizeof z0);
+            have_z0 = 1;
+            continue;
+        }
+        /* An indicator changed sign: only now is the dense output needed (3 evaluations). */
+        if (tmp_ode_dense_prepare(&s->ode, field, &ctx) != 0) return finish(s, j, out, TMP_ERR_SOLVER);
+        t_from = s->ode.t_old;
+        memcpy(z_from, z0, sizeof z_from);
+        restarted = 0;
+        while (!restarted) {
+            which = tmp_ode_locate_event(&s->ode, indicators, &ctx, TMP_NUMBER_OF_EVENT_INDICATORS, t_from, z_from,
+                                         z1, &t_event, x);
+            if (which < 0) break;
+            if (stop == TMP_SIM_STOP_AT_EVENT && which != TMP_Z_STRETCH && which != TMP_Z_FOLDED) {
+                /* stop on the event, its update left to tmp_sim_event_update (the caller's event mode) */
+                tmp_ode_restart(&s->ode, t_event, x);
+                s->event_pending = which + 1;
+                out->pending = which + 1;
+                return finish(s, j, out, TMP_OK);
+            }
+            st = handle_event(s, j, t_event, x, out, observer, observer_context, &restarted);
+            if (st != TMP_OK) return finish(s, j, out, st);
+            if (!restarted) {
+                /* An event that only recorded a value: look for the next one later in the step. */
+                t_from = t_event;
+                tmp_jumper_event_indicators(j, x, ctx.mode, z_from);
+                z_from[which] = fmin(z_from[which], 0.0);
+            }
+        }
+        if (!restarted) {
+            memcpy(z0, z1, sizeof z0);
+            have_z0 = 1;
+        }
         if (stop == TMP_SIM_STOP_AFTER_LANDING && (out->events & TMP_EVENT_LANDING)) break;
     }
     return finish(s, j, out, TMP_OK);

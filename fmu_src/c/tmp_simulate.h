@@ -1,8 +1,15 @@
 /*
  * tmp_simulate.h -- the jumper as a hybrid system in time: the physics of tmp_physics.h
- * integrated by tmp_ode.h, with lift-off, apexes, landing and the fold limits located inside
- * each step (the Co-Simulation engine of the native TMPJumper FMU, and a batch engine for the
- * paper's release experiment).
+ * integrated by tmp_ode.h (DOP853), with lift-off, apexes, landing and the fold limits located
+ * inside each step (the Co-Simulation engine of the native TMPJumper FMU, and a batch engine for
+ * the paper's release experiment).
+ *
+ * Kinks: where a crease enters or leaves its linear range the crease law, and so the force, is
+ * only C1. An attempted step that crosses such a compression is redone so that it ends there
+ * (before its error is judged: a step across a kink would be rejected again and again): every step
+ * then integrates a smooth vector field, which keeps the 8th order of the method (and the
+ * reliability of its error estimate). The dense output (three extra evaluations) is built only
+ * for a step in which an event indicator changes sign.
  *
  * The whole simulation state is one plain struct (no pointers): copying it is a snapshot.
  */

@@ -46,6 +46,8 @@ def sub_crease(design: TMPDesign) -> Crease:
 class FoldState:
     """Fold angles and crease moments at a set of compressions (intermediate quantities of eq. 1)."""
 
+    sin_theta_M: FloatArray
+    cos_theta_M: FloatArray
     theta_M: FloatArray
     theta_S: FloatArray
     theta_S_slope: FloatArray
@@ -55,21 +57,22 @@ class FoldState:
 
 def fold_state(design: TMPDesign, u: ArrayLike) -> FoldState:
     """Fold angles and crease moments at compression ``u`` (m)."""
-    thM = kin.theta_M(design, u)
-    thS = kin.theta_S(design, thM)
+    ang = kin.fold_angles(design, u)
     return FoldState(
-        theta_M=thM,
-        theta_S=thS,
-        theta_S_slope=kin.dtheta_S_dtheta_M(design, thM),
-        moment_M=main_crease(design).moment(thM),
-        moment_S=sub_crease(design).moment(thS),
+        sin_theta_M=ang.sin_theta_M,
+        cos_theta_M=ang.cos_theta_M,
+        theta_M=ang.theta_M,
+        theta_S=ang.theta_S,
+        theta_S_slope=kin.sub_fold_slope(design, ang.sin_theta_M),
+        moment_M=main_crease(design).moment(ang.theta_M),
+        moment_S=sub_crease(design).moment(ang.theta_S),
     )
 
 
 def force_parts(design: TMPDesign, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """The main-fold and sub-fold contributions to F(u), N; they sum to :func:`force`."""
     st = fold_state(design, u)
-    lever = -1.0 / (design.d * np.cos(st.theta_M))
+    lever = -1.0 / (design.d * st.cos_theta_M)
     main = lever * design.main_fold_coefficient * (design.N - 1) / design.N * st.moment_M
     sub = lever * SUB_FOLD_COEFFICIENT * st.theta_S_slope * st.moment_S
     return main, sub
@@ -90,14 +93,14 @@ def tangent_stiffness(design: TMPDesign, u: ArrayLike) -> FloatArray:
     st = fold_state(design, u)
     a = design.main_fold_coefficient * (design.N - 1) / design.N
     b = SUB_FOLD_COEFFICIENT
-    cos_m, sin_m = np.cos(st.theta_M), np.sin(st.theta_M)
+    cos_m, sin_m = st.cos_theta_M, st.sin_theta_M
     q = a * st.moment_M + b * st.theta_S_slope * st.moment_S
     dq = (a * main_crease(design).moment_slope(st.theta_M)
-          + b * kin.d2theta_S_dtheta_M2(design, st.theta_M) * st.moment_S
-          + b * st.theta_S_slope**2 * sub_crease(design).moment_slope(st.theta_S))
+          + b * kin.sub_fold_curvature(design, sin_m, cos_m) * st.moment_S
+          + b * (st.theta_S_slope * st.theta_S_slope) * sub_crease(design).moment_slope(st.theta_S))
     lever = -1.0 / (design.d * cos_m)
-    dlever = -sin_m / (design.d * cos_m**2)
-    return (dlever * q + lever * dq) * kin.dtheta_M_du(design, st.theta_M)
+    dlever = -sin_m / (design.d * (cos_m * cos_m))
+    return (dlever * q + lever * dq) * kin.dtheta_M_du(design, cos_m)
 
 
 def stored_energy(design: TMPDesign, u: ArrayLike) -> FloatArray:

@@ -7,6 +7,7 @@ All functions are vectorised over the compression ``u`` (m) or the main-fold ang
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,42 +60,81 @@ def theta_G(design: TMPDesign, thM: ArrayLike) -> FloatArray:
     return 2.0 * np.arctan(ew.tan(design.alpha) * np.cos(np.asarray(thM, dtype=float)))
 
 
-def theta_S(design: TMPDesign, thM: ArrayLike) -> FloatArray:
-    """Sub-fold angle, rad: tan(theta_S) = cos(alpha) tan(theta_M).
+def sub_fold_angle(design: TMPDesign, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
+    """Sub-fold angle theta_S, rad, from sin and cos of theta_M: tan(theta_S) = cos(alpha) tan(theta_M).
 
-    The same as eq. 4, acos(sin(theta_G/2)/sin(alpha)), but without its loss of precision
-    near theta_M -> 0; written with atan2 so that theta_M -> 90 deg is safe too.
+    The same as eq. 4, acos(sin(theta_G/2)/sin(alpha)), but without its loss of precision near
+    theta_M -> 0 (and one atan instead of an atan2 of a sine and a cosine).
     """
+    return np.arctan(ew.cos(design.alpha) * np.asarray(sin_m, dtype=float) / np.asarray(cos_m, dtype=float))
+
+
+@dataclass(frozen=True)
+class FoldAngles:
+    """The fold angles at a set of compressions, and sin and cos of theta_M."""
+
+    sin_theta_M: FloatArray
+    cos_theta_M: FloatArray
+    theta_M: FloatArray
+    theta_S: FloatArray
+
+
+def fold_angles(design: TMPDesign, u: ArrayLike) -> FoldAngles:
+    """The fold angles at compression ``u`` (m) by algebra from sin(theta_M) of eq. 2.
+
+    ``cos(theta_M) = sqrt((1 - s)(1 + s))`` (no cancellation as s -> 1), ``theta_M = asin(s)``
+    and theta_S from :func:`sub_fold_angle`: one asin and one atan, no sin, cos or atan2 of an
+    angle the kinematics give in closed form. The C physics (tmp_physics.c, fold_angles_at)
+    performs the same operations. Raises outside the reachable range.
+    """
+    s = sin_theta_M(design, check_reachable(design, u))
+    c = np.sqrt((1.0 - s) * (1.0 + s))
+    return FoldAngles(s, c, np.arcsin(s), sub_fold_angle(design, s, c))
+
+
+def theta_S(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+    """Sub-fold angle at main-fold angle ``thM``, rad (:func:`sub_fold_angle` of its sine and cosine)."""
     th = np.asarray(thM, dtype=float)
-    return np.arctan2(ew.cos(design.alpha) * np.sin(th), np.cos(th))
+    return sub_fold_angle(design, np.sin(th), np.cos(th))
 
 
 def dtheta_S_dtheta_M(design: TMPDesign, thM: ArrayLike) -> FloatArray:
-    """d theta_S / d theta_M = cos(alpha) / (cos^2 theta_M + cos^2 alpha sin^2 theta_M).
+    """d theta_S / d theta_M at main-fold angle ``thM`` (see :func:`sub_fold_slope`)."""
+    return sub_fold_slope(design, np.sin(np.asarray(thM, dtype=float)))
+
+
+def sub_fold_slope(design: TMPDesign, sin_m: ArrayLike) -> FloatArray:
+    """d theta_S / d theta_M = cos(alpha) / (cos^2 theta_M + cos^2 alpha sin^2 theta_M), from sin(theta_M).
 
     Equals the sub-fold factor cos^3(theta_G/2) sin(theta_M) / (cos(alpha) sin(theta_S)) of
-    eq. 1, without its 0/0 at theta_M -> 0.
+    eq. 1, without its 0/0 at theta_M -> 0; written as cos(alpha) / (1 - (sin(alpha) sin(theta_M))^2).
     """
-    th = np.asarray(thM, dtype=float)
-    return ew.cos(design.alpha) / (1.0 - (ew.sin(design.alpha) * np.sin(th)) ** 2)
+    return ew.cos(design.alpha) / (1.0 - (ew.sin(design.alpha) * np.asarray(sin_m, dtype=float)) ** 2)
 
 
 def d2theta_S_dtheta_M2(design: TMPDesign, thM: ArrayLike) -> FloatArray:
-    """Second derivative of theta_S with respect to theta_M, 1/rad."""
+    """Second derivative of theta_S with respect to theta_M, 1/rad (see :func:`sub_fold_curvature`)."""
     th = np.asarray(thM, dtype=float)
+    return sub_fold_curvature(design, np.sin(th), np.cos(th))
+
+
+def sub_fold_curvature(design: TMPDesign, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
+    """d^2 theta_S / d theta_M^2 from sin and cos of theta_M, 1/rad (sin 2 theta_M = 2 s c)."""
+    s, c = np.asarray(sin_m, dtype=float), np.asarray(cos_m, dtype=float)
     s2a = ew.sin(design.alpha) ** 2
-    denom = 1.0 - s2a * np.sin(th) ** 2
-    return ew.cos(design.alpha) * s2a * np.sin(2.0 * th) / denom**2
+    denom = 1.0 - s2a * (s * s)
+    return ew.cos(design.alpha) * s2a * (2.0 * s * c) / (denom * denom)
 
 
 def theta_S0(design: TMPDesign) -> float:
-    """Resting sub-fold angle theta_S(theta_M0), rad."""
-    return ew.as_float(theta_S(design, design.theta_M0))
+    """Resting sub-fold angle theta_S(theta_M0), rad (at the rest's sin, with the cosine by algebra as in :func:`fold_angles`)."""
+    s0 = ew.sin(design.theta_M0)
+    return ew.as_float(sub_fold_angle(design, s0, ew.sqrt((1.0 - s0) * (1.0 + s0))))
 
 
-def dtheta_M_du(design: TMPDesign, thM: ArrayLike) -> FloatArray:
-    """d theta_M / du = -1 / (N d cos theta_M), rad/m."""
-    return -1.0 / (design.N * design.d * np.cos(np.asarray(thM, dtype=float)))
+def dtheta_M_du(design: TMPDesign, cos_m: ArrayLike) -> FloatArray:
+    """d theta_M / du = -1 / (N d cos theta_M), rad/m, from cos(theta_M)."""
+    return -1.0 / (design.N * design.d * np.asarray(cos_m, dtype=float))
 
 
 def compression_at(design: TMPDesign, thM: ArrayLike) -> FloatArray:
