@@ -2,7 +2,7 @@
 #ifndef PYTHONFMU_LOGGER_HPP
 #define PYTHONFMU_LOGGER_HPP
 
-#include "fmi/fmi2Functions.h"
+#include "fmi2Functions.h"
 
 #include <algorithm>
 #include <string>
@@ -31,9 +31,14 @@ public:
         log(s, "", message);
     }
 
+    // tmpjump change: warnings and errors reach the logger whatever loggingOn says (the FMI
+    // standard lets loggingOn and the categories filter debug messages, not errors; 0.7.0 dropped
+    // every message unless loggingOn was true).
     void log(fmi2Status s, const std::string& category, const std::string& message)
     {
-        if (debugLogging_) {
+        if (s != fmi2OK) {
+            debugLog(s, category, message);
+        } else if (debugLogging_) {
             if (categories_.empty() || std::find(categories_.begin(), categories_.end(), category) != categories_.end()) {
                 debugLog(s, category, message);
             }

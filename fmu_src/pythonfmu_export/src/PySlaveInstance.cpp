@@ -1,15 +1,14 @@
 
 #include "fmu_except.hpp"
 
-#include "pythonfmu/Logger.hpp"
-#include "pythonfmu/PyState.hpp"
-#include "pythonfmu/SlaveInstance.hpp"
+#include "Logger.hpp"
+#include "PyState.hpp"
+#include "SlaveInstance.hpp"
 
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <mutex>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -26,103 +25,111 @@ std::string getline(const std::filesystem::path& fileName)
     return line;
 }
 
+// tmpjump change: every reference is owned or borrowed as the C API documents (0.7.0 released
+// the module's dict, a borrowed reference, once per instantiation, so that the interpreter later
+// freed live objects), no Py_Finalize on a compile error, and every failure sets a Python error
+// that names what is wrong.
 PyObject* findClass(const std::string& resources, const std::string& moduleName)
 {
-    // Initialize the Python interpreter
     std::string filename = resources + "/" + moduleName + ".py";
-    std::string deepestFile;
-    int deepestChain = 0;
-
-    // Read and execute the Python file
-    std::ifstream file;
-    file.open(filename);
-
+    std::ifstream file(filename);
     if (!file.is_open()) {
+        PyErr_Format(PyExc_FileNotFoundError, "the slave script %s cannot be read", filename.c_str());
         return nullptr;
     }
-
     std::stringstream fileContents;
-    std::string line;
+    fileContents << file.rdbuf();
 
-    while (std::getline(file, line)) {
-        fileContents << line << "\n";
-    }
-
-    // Compile python code so classes are added to the namespace
     PyObject* pyModule = PyImport_ImportModule(moduleName.c_str());
-
     if (pyModule == nullptr) {
         return nullptr;
     }
-    PyObject* pGlobals = PyModule_GetDict(pyModule);
-    PyObject* pLocals = PyDict_New();
+    PyObject* pGlobals = PyModule_GetDict(pyModule); // borrowed
     PyObject* pCode = Py_CompileString(fileContents.str().c_str(), moduleName.c_str(), Py_file_input);
-
-    if (pCode != nullptr) {
-        PyObject* pResult = PyEval_EvalCode(pCode, pGlobals, pLocals);
-        Py_XDECREF(pResult);
-    } else {
-        PyErr_Print(); // Handle compilation error
-        Py_Finalize();
-        Py_DECREF(pGlobals);
+    if (pCode == nullptr) {
         Py_DECREF(pyModule);
-        Py_DECREF(pLocals);
-        Py_DECREF(pCode);
-        file.close();
         return nullptr;
     }
+    PyObject* pLocals = PyDict_New();
+    PyObject* pResult = PyEval_EvalCode(pCode, pGlobals, pLocals);
+    Py_DECREF(pCode);
+    if (pResult == nullptr) {
+        Py_DECREF(pLocals);
+        Py_DECREF(pyModule);
+        return nullptr;
+    }
+    Py_DECREF(pResult);
 
-    fileContents.clear();
+    // The class to instantiate: the one defined in the script with Fmi2Slave deepest in its MRO.
+    std::string deepestName;
+    Py_ssize_t deepestChain = 0;
     PyObject *key, *value;
     Py_ssize_t pos = 0;
-
     while (PyDict_Next(pLocals, &pos, &key, &value)) {
-        // Check if element in namespace is a class
         if (!PyType_Check(value)) {
             continue;
         }
-
-        PyObject* pMroAttribute = PyObject_GetAttrString(value, "__mro__");
-
-        if (pMroAttribute != nullptr && PySequence_Check(pMroAttribute)) {
-            std::regex pattern("<class '[^']+\\.([^']+)'");
-            PyObject* pMROList = PySequence_List(pMroAttribute);
-
-            for (Py_ssize_t i = 0; i < PyList_Size(pMROList); ++i) {
-                PyObject* pItem = PyList_GetItem(pMROList, i);
-                std::smatch match;
-                const char* className = PyBytes_AsString(PyUnicode_AsUTF8String(PyObject_Repr(pItem)));
-
-                std::string str(className);
-                const bool isMatch = std::regex_search(str, match, pattern);
-
-                // If regex match is successfull, and found Fmi2Slave at the deepest level then update state
-                if (isMatch && i > deepestChain && match[1] == "Fmi2Slave") {
-                    deepestFile = PyBytes_AsString(PyUnicode_AsUTF8String(key));
+        PyObject* pMro = PyObject_GetAttrString(value, "__mro__");
+        if (pMro == nullptr) {
+            PyErr_Clear();
+            continue;
+        }
+        PyObject* pMroList = PySequence_Check(pMro) ? PySequence_List(pMro) : nullptr;
+        Py_DECREF(pMro);
+        if (pMroList == nullptr) {
+            PyErr_Clear();
+            continue;
+        }
+        for (Py_ssize_t i = 0; i < PyList_Size(pMroList); ++i) {
+            PyObject* pRepr = PyObject_Repr(PyList_GetItem(pMroList, i));
+            PyObject* pUtf8 = pRepr ? PyUnicode_AsUTF8String(pRepr) : nullptr;
+            Py_XDECREF(pRepr);
+            if (pUtf8 == nullptr) {
+                PyErr_Clear();
+                continue;
+            }
+            const std::string str(PyBytes_AsString(pUtf8));
+            Py_DECREF(pUtf8);
+            // "<class 'pythonfmu.fmi2slave.Fmi2Slave'>" (0.7.0 matched the same with std::regex)
+            static const std::string suffix = ".Fmi2Slave'>";
+            const bool isFmi2Slave = str.rfind("<class '", 0) == 0 && str.size() > suffix.size() &&
+                str.compare(str.size() - suffix.size(), suffix.size(), suffix) == 0;
+            if (isFmi2Slave && i > deepestChain) {
+                PyObject* pKey = PyUnicode_AsUTF8String(key);
+                if (pKey != nullptr) {
+                    deepestName = PyBytes_AsString(pKey);
                     deepestChain = i;
+                    Py_DECREF(pKey);
+                } else {
+                    PyErr_Clear();
                 }
             }
         }
-        Py_DECREF(pMroAttribute);
+        Py_DECREF(pMroList);
     }
-
-    PyObject* pyClassName = Py_BuildValue("s", deepestFile.c_str());
-    PyObject* pyClass = PyObject_GetAttr(pyModule, pyClassName);
-
-    // Clean up Python objects
-    Py_DECREF(pCode);
     Py_DECREF(pLocals);
+
+    if (deepestName.empty()) {
+        Py_DECREF(pyModule);
+        PyErr_Format(PyExc_LookupError, "the slave script %s defines no subclass of Fmi2Slave", filename.c_str());
+        return nullptr;
+    }
+    PyObject* pyClass = PyObject_GetAttrString(pyModule, deepestName.c_str());
     Py_DECREF(pyModule);
-    Py_DECREF(pGlobals);
-    file.close();
-    Py_DECREF(pyClassName);
     return pyClass;
 }
 
+// tmpjump change: the GIL is released on every path, also when f throws (0.7.0 released it
+// inside handle_py_exception only, and kept it when anything else threw).
 void py_safe_run(const std::function<void(PyGILState_STATE gilState)>& f)
 {
     PyGILState_STATE gil_state = PyGILState_Ensure();
-    f(gil_state);
+    try {
+        f(gil_state);
+    } catch (...) {
+        PyGILState_Release(gil_state);
+        throw;
+    }
     PyGILState_Release(gil_state);
 }
 
@@ -134,25 +141,33 @@ public:
     explicit PySlaveInstance(fmu_data data)
         : data_(std::move(data))
     {
-        py_safe_run([this](PyGILState_STATE gilState) {
+        // tmpjump change: a resource location without the slave's files is refused before Python
+        // is touched (0.7.0 went on with an empty module name and called a null class: segfault).
+        const std::filesystem::path moduleFile = std::filesystem::path(resourceLocation()) / "slavemodule.txt";
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(moduleFile, ec)) {
+            throw std::runtime_error("the resource location '" + resourceLocation() +
+                "' is not the resources folder of this FMU (no slavemodule.txt there)");
+        }
+        const std::string moduleName = getline(moduleFile);
+        if (moduleName.empty()) {
+            throw std::runtime_error("the FMU's " + moduleFile.string() + " names no slave module");
+        }
+        py_safe_run([this, &moduleName](PyGILState_STATE gilState) {
             // Append resources path to python sys path
-            PyObject* sys_module = PyImport_ImportModule("sys");
-            if (sys_module == nullptr) {
-                handle_py_exception("[ctor] PyImport_ImportModule", gilState);
-            }
-            PyObject* sys_path = PyObject_GetAttrString(sys_module, "path");
-            Py_DECREF(sys_module);
+            PyObject* sys_path = PySys_GetObject("path"); // borrowed
             if (sys_path == nullptr) {
-                handle_py_exception("[ctor] PyObject_GetAttrString", gilState);
+                handle_py_exception("[ctor] sys.path", gilState);
             }
-            int success = PyList_Insert(sys_path, 0, PyUnicode_FromString(resourceLocation().c_str()));
-
-            Py_DECREF(sys_path);
+            PyObject* resources = PyUnicode_FromString(resourceLocation().c_str());
+            if (resources == nullptr) {
+                handle_py_exception("[ctor] PyUnicode_FromString", gilState);
+            }
+            const int success = PyList_Insert(sys_path, 0, resources);
+            Py_DECREF(resources);
             if (success != 0) {
                 handle_py_exception("[ctor] PyList_Insert", gilState);
             }
-
-            std::string moduleName = getline(resourceLocation() + "/slavemodule.txt");
 
             pClass_ = findClass(resourceLocation(), moduleName);
             if (pClass_ == nullptr) {
@@ -497,6 +512,7 @@ public:
             if (f == nullptr) {
                 handle_py_exception("[_set_fmu_state] PyObject_CallMethod", gilState);
             }
+            Py_DECREF(f);
             clearLogBuffer();
         });
     }
@@ -537,9 +553,14 @@ public:
             if (c == nullptr) {
                 handle_py_exception("[SerializeFMUstate] PyBytes_AsString", gilState);
             }
-            for (int i = 0; i < size; i++) {
-                bytes[i] = c[i];
+            // tmpjump change: copy only what the state has (0.7.0 read `size` bytes whatever it had).
+            const auto have = static_cast<size_t>(PyBytes_Size(pyStateBytes));
+            if (have != size) {
+                Py_DECREF(pyStateBytes);
+                throw std::runtime_error("fmi2SerializeFMUstate: the state has " + std::to_string(have) +
+                    " bytes, the buffer " + std::to_string(size));
             }
+            std::copy(c, c + size, bytes);
             Py_DECREF(pyStateBytes);
             clearLogBuffer();
         });
@@ -572,7 +593,7 @@ public:
 private:
     fmu_data data_;
 
-    PyObject* pClass_;
+    PyObject* pClass_{};
     PyObject* pInstance_{};
     PyObject* pMessages_{};
 
@@ -614,116 +635,46 @@ private:
         }
     }
 
-    void cleanPyObject() const
+    void cleanPyObject()
     {
         clearLogBuffer();
         clearLogStrBuffer();
         clearStrBuffer();
-        Py_XDECREF(pClass_);
-        Py_XDECREF(pInstance_);
-        Py_XDECREF(pMessages_);
+        Py_CLEAR(pClass_);
+        Py_CLEAR(pInstance_);
+        Py_CLEAR(pMessages_);
     }
 
-
-    void handle_py_exception(const std::string& what, PyGILState_STATE gilState) const
+    // tmpjump change: a Python exception is reported as an error of this call (a std::runtime_error,
+    // which the FMI functions answer with fmi2Error) and the instance stays intact. 0.7.0 released
+    // the instance's objects here without forgetting them, so that the next call or
+    // fmi2FreeInstance used freed memory, and threw even when no exception was set.
+    [[noreturn]] void handle_py_exception(const std::string& what, PyGILState_STATE) const
     {
-        const auto err = PyErr_Occurred();
-        if (err != nullptr) {
-            cleanPyObject();
-
-            PyObject *pExcType, *pExcValue, *pExcTraceback;
-            PyErr_Fetch(&pExcType, &pExcValue, &pExcTraceback);
-
-            std::ostringstream oss;
-            oss << "Fatal py exception encountered: ";
-            oss << what << "\n";
-            if (pExcValue != nullptr) {
-                PyObject* pRepr = PyObject_Repr(pExcValue);
-                PyObject* pyStr = PyUnicode_AsEncodedString(pRepr, "utf-8", nullptr);
-                oss << PyBytes_AsString(pyStr);
-                Py_DECREF(pyStr);
-                Py_DECREF(pRepr);
-            } else {
-                oss << "unknown error";
-            }
-
-            PyErr_Clear();
-
-            Py_XDECREF(pExcType);
-            Py_XDECREF(pExcValue);
-            Py_XDECREF(pExcTraceback);
-
-            PyGILState_Release(gilState);
-
-            throw fatal_error(oss.str());
+        std::ostringstream oss;
+        oss << "Python exception in " << what << ": ";
+        PyObject *pExcType, *pExcValue, *pExcTraceback;
+        PyErr_Fetch(&pExcType, &pExcValue, &pExcTraceback);
+        PyObject* pText = pExcValue != nullptr ? PyObject_Repr(pExcValue) : nullptr;
+        PyObject* pUtf8 = pText != nullptr ? PyUnicode_AsEncodedString(pText, "utf-8", "replace") : nullptr;
+        if (pUtf8 != nullptr) {
+            oss << PyBytes_AsString(pUtf8);
+        } else {
+            oss << (pExcType != nullptr ? "an exception without a readable message" : "no exception set");
         }
+        Py_XDECREF(pUtf8);
+        Py_XDECREF(pText);
+        Py_XDECREF(pExcType);
+        Py_XDECREF(pExcValue);
+        Py_XDECREF(pExcTraceback);
+        PyErr_Clear();
+        clearLogBuffer(); // what the slave logged before it raised
+        throw std::runtime_error(oss.str());
     }
 };
 
-namespace
-{
-
-std::mutex pyStateMutex{};
-std::shared_ptr<PyState> pyState{};
-
-} // namespace
-
 std::unique_ptr<SlaveInstance> pythonfmu::createInstance(fmu_data data)
 {
-    {
-        auto const ensurePyStateAlive = [&]() {
-            auto const lock = std::lock_guard{pyStateMutex};
-            if (nullptr == pyState) pyState = std::make_shared<PyState>();
-        };
-
-        ensurePyStateAlive();
-        auto c = std::make_unique<PySlaveInstance>(data);
-        data.pyState = pyState;
-        return c;
-    }
+    ensurePythonInterpreter();
+    return std::make_unique<PySlaveInstance>(std::move(data));
 }
-
-
-extern "C" {
-
-// The PyState instance owns it's own thread for constructing and destroying the Py* from the same thread.
-// Creation of an std::thread increments ref counter of a shared library. So, when the client unloads the library
-// the library won't be freed, as std::thread is alive, and the std::thread itself waits for de-initialization request.
-// Thus, use DllMain on Windows and __attribute__((destructor)) on Linux for signaling to the PyState about de-initialization.
-void finalizePythonInterpreter()
-{
-    pyState = nullptr;
-}
-}
-
-namespace
-{
-
-#ifdef _WIN32
-#    include <windows.h>
-
-BOOL APIENTRY DllMain(HMODULE hModule,
-    DWORD ul_reason_for_call,
-    LPVOID lpReserved)
-{
-    switch (ul_reason_for_call) {
-        case DLL_PROCESS_ATTACH:
-            break;
-        case DLL_THREAD_ATTACH:
-        case DLL_THREAD_DETACH:
-            break;
-        case DLL_PROCESS_DETACH:
-            finalizePythonInterpreter();
-            break;
-    }
-    return TRUE;
-}
-#elif defined(__linux__)
-__attribute__((destructor)) void onLibraryUnload()
-{
-    finalizePythonInterpreter();
-}
-#else
-#    error port the code
-#endif
-} // namespace

@@ -2,7 +2,6 @@
 #ifndef PYTHONFMU_SLAVEINSTANCE_HPP
 #define PYTHONFMU_SLAVEINSTANCE_HPP
 
-#include "IPyState.hpp"
 #include "Logger.hpp"
 
 #include <memory>
@@ -17,7 +16,6 @@ struct fmu_data
     bool visible{false};
     std::string instanceName;
     std::string resourceLocation;
-    std::shared_ptr<IPyState> pyState;
 };
 
 class SlaveInstance

@@ -1,14 +1,14 @@
 
 #include "Logger.hpp"
 #include "SlaveInstance.hpp"
-#include "fmi/fmi2Functions.h"
+#include "fmi2Functions.h"
 #include "fmu_except.hpp"
+#include "Resources.hpp"
 
 #include <exception>
 #include <limits>
 #include <memory>
 #include <optional>
-#include <regex>
 
 namespace
 {
@@ -25,8 +25,22 @@ public:
 protected:
     void debugLog(fmi2Status s, const std::string& category, const std::string& message) override
     {
+        // tmpjump change: the message is an argument, not the format (a '%' in a Python
+        // exception's text made 0.7.0's logger call read arguments that were never passed).
         f_->logger(f_->componentEnvironment, instanceName_.c_str(),
-            s, category.empty() ? nullptr : category.c_str(), message.c_str());
+            s, category.empty() ? statusCategory(s) : category.c_str(), "%s", message.c_str());
+    }
+
+    // The modelDescription's LogCategories (pythonfmu writes one per status).
+    static const char* statusCategory(fmi2Status s)
+    {
+        switch (s) {
+            case fmi2Warning: return "logStatusWarning";
+            case fmi2Discard: return "logStatusDiscard";
+            case fmi2Error: return "logStatusError";
+            case fmi2Fatal: return "logStatusFatal";
+            default: return "logAll";
+        }
     }
 
 private:
@@ -81,35 +95,43 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
     fmi2Boolean visible,
     fmi2Boolean loggingOn)
 {
-
-    // Convert URI %20 to space
-    auto resources = std::regex_replace(std::string(fmuResourceLocation), std::regex("%20"), " ");
-    const auto find = resources.find("file://");
-
-    if (find != std::string::npos) {
-#ifdef _MSC_VER
-        resources.replace(find, 8, "");
-#else
-        resources.replace(find, 7, "");
-#endif
+    // tmpjump change: the arguments are checked before Python is touched, and every refusal is
+    // a NULL with a message (0.7.0 accepted any GUID and fmuType and segfaulted on a resource
+    // location that was not the FMU's).
+    if (functions == nullptr || functions->logger == nullptr) {
+        return nullptr; // no way to say why; FMI 2 requires a logger
     }
-
-    auto logger = std::make_unique<Fmi2Logger>(instanceName, functions);
+    const std::string name = instanceName != nullptr ? instanceName : "";
+    auto logger = std::make_unique<Fmi2Logger>(name, functions);
     logger->setDebugLogging(loggingOn);
 
     try {
+        if (fmuType != fmi2CoSimulation) {
+            throw std::runtime_error("fmi2Instantiate: this FMU implements Co-Simulation only (fmuType " +
+                std::to_string(static_cast<int>(fmuType)) + " requested, fmi2CoSimulation is " +
+                std::to_string(static_cast<int>(fmi2CoSimulation)) + ")");
+        }
+        if (fmuResourceLocation == nullptr) {
+            throw std::runtime_error("fmi2Instantiate: no resource location given");
+        }
+        const std::string resources = pythonfmu_tmpjump::resourcePath(fmuResourceLocation);
+        pythonfmu_tmpjump::checkResources(resources);
+        const std::string expected = pythonfmu_tmpjump::fmuGuid(resources);
+        if (fmuGUID == nullptr || expected != fmuGUID) {
+            throw std::runtime_error(std::string("fmi2Instantiate: GUID ") + (fmuGUID ? fmuGUID : "(null)") +
+                " is not this FMU's GUID " + expected);
+        }
 
         auto instance = pythonfmu::createInstance(
             {logger.get(),
                 visible == fmi2True,
-                instanceName,
-                resources,
-                nullptr});
+                name,
+                resources});
 
         auto component = std::make_unique<Fmi2Component>(std::move(instance), std::move(logger));
         return component.release();
     } catch (const std::exception& e) {
-        logger->log(fmi2Fatal, e.what());
+        logger->log(fmi2Error, "", e.what());
         return nullptr;
     }
 }

@@ -7,7 +7,9 @@ Steps, for each model:
    the ``tmpjump`` package (no byte code), so that the FMU carries every file of ours it needs and
    runs wherever Python with numpy and scipy is installed;
 2. run ``python -m pythonfmu build`` on it in a subprocess (so that the builder's imports do not
-   leak into the calling process), with FMU state handling and serialization enabled;
+   leak into the calling process), with FMU state handling and serialization enabled, and put
+   the wrapper binary compiled from pythonfmu's sources with our fixes
+   (:mod:`tmpjump.fmi.pythonfmu_wrapper`) in place of pythonfmu's ``binaries/linux64`` one;
 3. finish ``modelDescription.xml`` from the interface table (:mod:`tmpjump.fmi.interface`, the
    table of every tmpjump FMU, as ``tmpjump_interface`` maps it for pythonfmu): descriptions,
    SI units with ``UnitDefinitions`` and display units, min/max, exact (repr) start values, and a
@@ -36,6 +38,7 @@ from types import ModuleType
 from typing import Any, Iterable
 
 from tmpjump.fmi import interface as fmu_interface
+from tmpjump.fmi import pythonfmu_wrapper
 from tmpjump.fmi.fmu_archive import write_fmu_archive
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import fmu_src_dir
@@ -72,13 +75,15 @@ def build(out_dir: Path) -> list[Path]:
     target = Path(out_dir) / "python"
     target.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
+    wrapper = pythonfmu_wrapper.build_wrapper()
     with tempfile.TemporaryDirectory(prefix="tmpjump-pythonfmu-") as tmp:
         stage = _stage_sources(fmu_src_dir(), Path(tmp) / "stage")
         interface = _load_interface(stage / "tmpjump_interface.py")
         for name in fmu_interface.MODELS:
             raw = _run_pythonfmu(stage, name, Path(tmp) / "raw")
             fmu = target / f"{name}.fmu"
-            write_fmu_archive(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS))
+            binaries = {f"binaries/{pythonfmu_wrapper.PLATFORM_DIR}/{name}.so": wrapper}
+            write_fmu_archive(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS, binaries))
             _validate(fmu)
             written.append(fmu)
     return written
@@ -264,19 +269,29 @@ def _xml_bytes(root: ET.Element) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
-def _finished_entries(raw_fmu: Path, variables: list[Any], units: dict[str, Any]) -> dict[str, bytes]:
-    """The archive members of the finished FMU: pythonfmu's files and the completed description."""
+def _finished_entries(raw_fmu: Path, variables: list[Any], units: dict[str, Any],
+                      binaries: dict[str, bytes]) -> dict[str, bytes]:
+    """The archive members of the finished FMU: pythonfmu's files with our ``binaries`` in place
+    of its own (:mod:`tmpjump.fmi.pythonfmu_wrapper`), and the completed description."""
     with zipfile.ZipFile(raw_fmu) as archive:
         entries = {i.filename: archive.read(i) for i in archive.infolist()
                    if not i.is_dir() and "__pycache__" not in i.filename and not i.filename.endswith(".pyc")}
+    unknown = sorted(set(binaries) - set(entries))
+    if unknown:
+        raise TMPJumpError(f"pythonfmu wrote no {', '.join(unknown)} to replace in {raw_fmu.name}")
+    entries.update(binaries)
     root = finish_model_description(entries.pop("modelDescription.xml"), variables, units)
     # GUID from the content: the same sources give the same GUID, any change gives another.
     root.set("guid", "{00000000-0000-0000-0000-000000000000}")
     digest = hashlib.sha256(_xml_bytes(root))
     for name in sorted(entries):
         digest.update(name.encode() + b"\0" + entries[name])
-    root.set("guid", "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}")
+    guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}"
+    root.set("guid", guid)
     entries["modelDescription.xml"] = _xml_bytes(root)
+    # The wrapper's fmi2Instantiate refuses any other GUID; it reads this file because importers
+    # need not extract modelDescription.xml. Derived from the rest, it adds nothing to the digest.
+    entries[pythonfmu_wrapper.GUID_RESOURCE] = (guid + "\n").encode()
     return entries
 
 
