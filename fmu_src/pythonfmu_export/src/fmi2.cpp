@@ -25,10 +25,16 @@ public:
 protected:
     void debugLog(fmi2Status s, const std::string& category, const std::string& message) override
     {
-        // tmpjump change: the message is an argument, not the format (a '%' in a Python
-        // exception's text made 0.7.0's logger call read arguments that were never passed).
+        // tmpjump change: '%' is escaped, since the logger treats the message as a printf format
+        // (a '%' in a Python exception's text made 0.7.0's call read arguments never passed).
+        // Not "%s" with an argument: loggers written in Python (fmpy) see only the format.
+        std::string escaped;
+        for (const char ch : message) {
+            escaped += ch;
+            if (ch == '%') escaped += '%';
+        }
         f_->logger(f_->componentEnvironment, instanceName_.c_str(),
-            s, category.empty() ? statusCategory(s) : category.c_str(), "%s", message.c_str());
+            s, category.empty() ? statusCategory(s) : category.c_str(), escaped.c_str());
     }
 
     // The modelDescription's LogCategories (pythonfmu writes one per status).
