@@ -206,3 +206,17 @@ def demo_figure(demo: Demo, path: Path) -> Path:
     ax_f.set_ylabel("F_ext [N]")
     ax_f.set_xlabel("time [s]")
     return _save(fig, path)
+
+
+def state_space_bode_figure(system: "object", path: Path, title: str = "") -> Path:
+    """Bode diagram (magnitude and phase of every input-output pair) of a ``control.StateSpace``."""
+    import control
+
+    # a decade either side of the nonzero poles (python-control's own choice misses resonances
+    # when there are poles at 0, like the jumper's rigid-body modes)
+    poles = np.abs(np.asarray(system.poles()))
+    poles = poles[poles > 1e-9]
+    low, high = (poles.min() / 10.0, poles.max() * 10.0) if poles.size else (1e-2, 1e2)
+    response = control.frequency_response(system, np.logspace(np.log10(low), np.log10(high), 500))
+    control.bode_plot(response, title=title or None)
+    return _save(plt.gcf(), Path(path))

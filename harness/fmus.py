@@ -88,23 +88,31 @@ def fmu_label(path: Path) -> str:
     return f"{path.parent.name}/{path.stem}"
 
 
-def inspect_fmu(path: Path | str) -> FMUInfo:
+def inspect_fmu(path: Path | str, models: tuple[str, ...] | None = MODELS) -> FMUInfo:
     """Read and extract one FMU.
+
+    ``models``: the model names accepted (None: any FMU, e.g. for ``tmpjump linearize --fmu``).
 
     Raises
     ------
     HarnessError
-        If the file is not a readable FMU, or its model is not one of :data:`MODELS`.
+        If the file is not a readable FMU, or its model is not one of ``models``.
     """
     path = Path(path)
+    if not path.exists():
+        raise HarnessError(f"{path}: no such file")
     try:
         description = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for unreadable archives
         raise HarnessError(f"{path} is not a readable FMU: {exc}") from exc
     ids = [i.modelIdentifier for i in (description.modelExchange, description.coSimulation) if i is not None]
-    model = description.modelName if description.modelName in MODELS else next((i for i in ids if i in MODELS), None)
+    if models is None:
+        model = description.modelName
+    else:
+        model = description.modelName if description.modelName in models else next((i for i in ids if i in models),
+                                                                                   None)
     if model is None:
-        raise HarnessError(f"{path}: model {description.modelName!r} is not one of {', '.join(MODELS)}")
+        raise HarnessError(f"{path}: model {description.modelName!r} is not one of {', '.join(models or ())}")
     unzipdir = Path(tempfile.mkdtemp(prefix=f"harness_{path.stem}_"))
     fmpy.extract(str(path), str(unzipdir))
     return FMUInfo(path=path, label=fmu_label(path), model=model, description=description, unzipdir=unzipdir,

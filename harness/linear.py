@@ -43,7 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from fmpy import simulate_fmu
@@ -151,38 +151,65 @@ def matrix_error(M: np.ndarray, reference: np.ndarray) -> float:
     return float(np.max(np.abs(M - reference) / np.maximum(np.abs(reference), scale)))
 
 
-def _put_at(inst: Instance, x: np.ndarray, F_ext: float) -> None:
-    inst.set(("F_ext",), (F_ext,))
+def _put_at(inst: Instance, x: np.ndarray, u: Sequence[float], inputs: Sequence[str]) -> None:
+    if len(inputs):
+        inst.set(inputs, u)
     inst.set_states(x)
 
 
-def directional_matrices(inst: Instance, x: np.ndarray, F_ext: float) -> Matrices:
-    """[A B; C D] column by column from the FMU's directional derivatives at (x, F_ext)."""
-    _put_at(inst, x, F_ext)
-    unknowns = inst.derivative_refs + inst.refs(OUTPUTS)
+def directional_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[float],
+                         inputs: Sequence[str] = ("F_ext",), outputs: Sequence[str] = OUTPUTS) -> Matrices:
+    """[A B; C D] column by column from the FMU's directional derivatives at (x, u).
+
+    ``u`` holds the values of the Real ``inputs`` (a float for one input); the rows of C and D
+    are the Real ``outputs``. Defaults: the TMPJumper's input F_ext and outputs y2, u.
+    """
+    u = np.atleast_1d(np.asarray(u, dtype=float))
+    _put_at(inst, x, u, inputs)
+    unknowns = inst.derivative_refs + inst.refs(outputs)
     n = inst.n_states
     AC = np.column_stack([inst.directional_derivative(unknowns, [vr], [1.0]) for vr in inst.state_refs])
-    BD = inst.directional_derivative(unknowns, inst.refs(("F_ext",)), [1.0]).reshape(-1, 1)
+    if len(inputs):
+        BD = np.column_stack([inst.directional_derivative(unknowns, [vr], [1.0]) for vr in inst.refs(inputs)])
+    else:
+        BD = np.zeros((len(unknowns), 0))
     return Matrices(AC[:n], BD[:n], AC[n:], BD[n:])
 
 
-def _evaluate(inst: Instance, x: np.ndarray, F_ext: float) -> np.ndarray:
-    _put_at(inst, x, F_ext)
-    return np.concatenate([inst.derivatives(), inst.get(OUTPUTS)])
+def _evaluate(inst: Instance, x: np.ndarray, u: np.ndarray, inputs: Sequence[str],
+              outputs: Sequence[str]) -> np.ndarray:
+    _put_at(inst, x, u, inputs)
+    return np.concatenate([inst.derivatives(), inst.get(outputs)])
 
 
-def finite_difference_matrices(inst: Instance, x: np.ndarray, F_ext: float) -> Matrices:
-    """[A B; C D] by central differences of the FMU's derivatives and outputs."""
-    n = inst.n_states
+def finite_difference_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[float],
+                               inputs: Sequence[str] = ("F_ext",), outputs: Sequence[str] = OUTPUTS,
+                               state_steps: float | Sequence[float] = FD_STEP_STATE,
+                               input_steps: float | Sequence[float] = FD_STEP_INPUT) -> Matrices:
+    """[A B; C D] by central differences of the FMU's derivatives and outputs.
+
+    ``state_steps`` and ``input_steps`` are the perturbations, one per state / input (or one
+    for all), in the variables' units.
+    """
+    u = np.atleast_1d(np.asarray(u, dtype=float))
+    n, m = inst.n_states, len(inputs)
+    hx = np.broadcast_to(np.asarray(state_steps, dtype=float), (n,))
+    hu = np.broadcast_to(np.asarray(input_steps, dtype=float), (m,))
     cols = []
     for j in range(n):
         e = np.zeros(n)
-        e[j] = FD_STEP_STATE
-        cols.append((_evaluate(inst, x + e, F_ext) - _evaluate(inst, x - e, F_ext)) / (2 * FD_STEP_STATE))
+        e[j] = hx[j]
+        cols.append((_evaluate(inst, x + e, u, inputs, outputs) - _evaluate(inst, x - e, u, inputs, outputs))
+                    / (2 * hx[j]))
     AC = np.column_stack(cols)
-    BD = ((_evaluate(inst, x, F_ext + FD_STEP_INPUT) - _evaluate(inst, x, F_ext - FD_STEP_INPUT))
-          / (2 * FD_STEP_INPUT)).reshape(-1, 1)
-    _put_at(inst, x, F_ext)
+    bd = []
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = hu[j]
+        bd.append((_evaluate(inst, x, u + e, inputs, outputs) - _evaluate(inst, x, u - e, inputs, outputs))
+                  / (2 * hu[j]))
+    BD = np.column_stack(bd) if bd else np.zeros((AC.shape[0], 0))
+    _put_at(inst, x, u, inputs)
     return Matrices(AC[:n], BD[:n], AC[n:], BD[n:])
 
 

@@ -28,11 +28,16 @@ HOLD_OFF = 1e-9
 MAX_SEGMENTS = 10_000
 
 
-def _indicator(inst: Instance, i: int, direction: float,
-               F_ext: Callable[[float], float]) -> Callable[[float, np.ndarray], float]:
+def _set_inputs(inst: Instance, names: Sequence[str], values: Any) -> None:
+    if len(names):
+        inst.set(names, np.atleast_1d(values))
+
+
+def _indicator(inst: Instance, i: int, direction: float, F_ext: Callable[[float], Any],
+               input_names: Sequence[str]) -> Callable[[float, np.ndarray], float]:
     def z(t: float, x: np.ndarray) -> float:
         inst.set_time(t)
-        inst.set(("F_ext",), (F_ext(t),))
+        _set_inputs(inst, input_names, F_ext(t))
         inst.set_states(x)
         return float(inst.event_indicators()[i])
     z.terminal = True  # type: ignore[attr-defined]
@@ -40,10 +45,13 @@ def _indicator(inst: Instance, i: int, direction: float,
     return z
 
 
-def integrate(inst: Instance, F_ext: Callable[[float], float], t_end: float, dt: float,
+def integrate(inst: Instance, F_ext: Callable[[float], Any], t_end: float, dt: float,
               outputs: Sequence[str], breakpoints: Sequence[float] = (), rtol: float = RTOL,
-              atol: float = ATOL) -> np.ndarray:
-    """Integrate an initialised ME instance from t = 0 to t_end under the input ``F_ext(t)``.
+              atol: float = ATOL, input_names: Sequence[str] = ("F_ext",), t_start: float = 0.0) -> np.ndarray:
+    """Integrate an initialised ME instance from t_start to t_end under the input ``F_ext(t)``.
+
+    ``F_ext(t)`` gives the values of the Real inputs ``input_names`` (default: the TMPJumper's
+    F_ext; a float for one input); the instance is left at t_end.
 
     Each segment watches every event indicator for a change of its domain (FMI: z > 0 or
     z <= 0); one that is exactly zero just after an event is watched again after
@@ -53,15 +61,15 @@ def integrate(inst: Instance, F_ext: Callable[[float], float], t_end: float, dt:
     Returns
     -------
     ndarray, shape (1 + len(outputs), n)
-        Time and the named outputs at t = 0, dt, 2 dt, ... t_end.
+        Time and the named outputs at t = t_start, t_start + dt, ... t_end.
     """
-    grid = np.arange(int(round(t_end / dt)) + 1) * dt
+    grid = t_start + np.arange(int(round((t_end - t_start) / dt)) + 1) * dt
     out = np.full((1 + len(outputs), grid.size), np.nan)
     out[0] = grid
 
     def put(t: float, x: np.ndarray) -> None:
         inst.set_time(t)
-        inst.set(("F_ext",), (F_ext(t),))
+        _set_inputs(inst, input_names, F_ext(t))
         inst.set_states(x)
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
@@ -77,7 +85,7 @@ def integrate(inst: Instance, F_ext: Callable[[float], float], t_end: float, dt:
     def domain(z: float) -> bool:  # FMI: an event is a change between z > 0 and z <= 0
         return z > 0.0
 
-    t, x = 0.0, inst.states()
+    t, x = t_start, inst.states()
     n_events = 0
     for _ in range(MAX_SEGMENTS):
         put(t, x)
@@ -87,7 +95,7 @@ def integrate(inst: Instance, F_ext: Callable[[float], float], t_end: float, dt:
         t_stop_max = min([t_end] + [b for b in breakpoints if b > t + 1e-15])
         if len(watched) < z0.size:
             t_stop_max = min(t_stop_max, t + HOLD_OFF)
-        events = [_indicator(inst, i, -1.0 if z0[i] > 0 else 1.0, F_ext) for i in watched]
+        events = [_indicator(inst, i, -1.0 if z0[i] > 0 else 1.0, F_ext, input_names) for i in watched]
         sol = solve_ivp(rhs, (t, t_stop_max), x, method="DOP853", rtol=rtol, atol=atol, events=events or None,
                         dense_output=True)
         if sol.status < 0:

@@ -50,6 +50,8 @@ static Linear *create(void) {
     return s;
 }
 
+#if FMI_MAJOR == 3
+
 /* d(unknown)/d(known) of the linear map from [x1, x2, u1, u2] to [der(x1), der(x2), y1, y2]. */
 static int partial(unsigned unknown, unsigned known, double *out) {
     int row, col;
@@ -64,8 +66,6 @@ static int partial(unsigned unknown, unsigned known, double *out) {
     else *out = col < 2 ? C[row - 2][col] : D[row - 2][col - 2];
     return 1;
 }
-
-#if FMI_MAJOR == 3
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
