@@ -27,9 +27,7 @@ LAYERS: dict[str, int] = {
 }
 
 
-# The batch engine's results class still lives in the module that dispatches to the C engine; the
-# batch split (issue 10, which rewrites both modules) removes this cycle and this entry.
-KNOWN_CYCLES = [["tmpjump.simulation.batch", "tmpjump.simulation.batch_native"]]
+KNOWN_CYCLES: list[list[str]] = []
 
 
 def module_files() -> dict[str, Path]:

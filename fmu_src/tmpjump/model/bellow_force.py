@@ -129,13 +129,19 @@ def stored_energy_quadrature(design: TMPDesign, u: float, *, epsrel: float = 1e-
 
 
 def breakpoint_angles(design: TMPDesign) -> list[float]:
-    """Main-fold angles (rad) where a crease enters or leaves its linear range."""
+    """Main-fold angles (rad) where a crease enters or leaves its linear range.
+
+    For a :class:`~tmpjump.model.design_batch.DesignBatch`, four arrays (one angle per design):
+    every valid design has all four inside (0, 90 deg).
+    """
     import math
 
     angles = [design.theta_1, design.theta_2]
     # theta_S = theta_x  <=>  tan(theta_M) = tan(theta_x) / cos(alpha)
     for th in (design.theta_1, design.theta_2):
-        angles.append(math.atan(math.tan(th) / math.cos(design.alpha)))
+        angles.append(ew.as_float(np.arctan(ew.tan(th) / ew.cos(design.alpha))))
+    if isinstance(design.alpha, np.ndarray):
+        return angles
     return [a for a in angles if 0.0 < a < 0.5 * math.pi]
 
 

@@ -16,14 +16,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tmpjump.model import bellow_force as tmp_force
+from tmpjump.model import elementwise as ew
 from tmpjump.model.design import TMPDesign
 from tmpjump.model.jumper import Jumper
+
+if TYPE_CHECKING:  # only for the annotations: a batch of designs is duck-typed like one design
+    from tmpjump.model.design_batch import DesignBatch
 
 FloatArray = NDArray[np.float64]
 
@@ -33,9 +37,9 @@ MODE_NAMES = {GROUND: "ground", FLIGHT: "flight"}
 
 STATE_NAMES = ("y1", "v1", "y2", "v2")
 
-# Relative margin that keeps trial states of an integrator inside the asin domain: the force is
-# evaluated at the nearest admissible compression and a fold-limit event ends the run.
-_DOMAIN_MARGIN = 1e-12
+DOMAIN_MARGIN = 1e-12
+"""Relative margin that keeps trial states of an integrator inside the asin domain: the force is
+evaluated at the nearest admissible compression and a fold-limit event ends the run."""
 
 
 class ForceLaw(Protocol):
@@ -55,53 +59,70 @@ class ForceLaw(Protocol):
         """Stored energy relative to u = 0, J."""
 
 
-@dataclass(frozen=True)
+# eq=False: a law over a DesignBatch is compared and hashed by identity, like the batch itself.
+@dataclass(frozen=True, eq=False)
 class TMPForceLaw:
-    """The TMP bellow of a design (the physics of :mod:`tmpjump.model.bellow_force`)."""
+    """The TMP bellow of a design (the physics of :mod:`tmpjump.model.bellow_force`).
 
-    design: TMPDesign
+    ``design`` is one :class:`~tmpjump.model.design.TMPDesign` (u a float, results floats) or a
+    :class:`~tmpjump.model.design_batch.DesignBatch` (u an array of one compression per design,
+    results arrays): the same law for the reference solver and the batch engine.
+    """
+
+    design: TMPDesign | DesignBatch
     name: str = "tmp"
 
     @property
-    def u_lower(self) -> float:
+    def u_lower(self) -> float | FloatArray:
         return self.design.full_stretch_compression
 
     @property
-    def u_upper(self) -> float:
+    def u_upper(self) -> float | FloatArray:
         return self.design.full_fold_compression
 
-    def admissible(self, u: float) -> float:
+    def admissible(self, u: float | FloatArray) -> float | FloatArray:
         """``u`` moved just inside the reachable range if an integrator's trial state left it."""
         span = self.u_upper - self.u_lower
-        return min(max(u, self.u_lower + _DOMAIN_MARGIN * span), self.u_upper - _DOMAIN_MARGIN * span)
+        lo, hi = self.u_lower + DOMAIN_MARGIN * span, self.u_upper - DOMAIN_MARGIN * span
+        if isinstance(u, np.ndarray) or isinstance(lo, np.ndarray):
+            return np.clip(u, lo, hi)
+        return min(max(u, lo), hi)
 
-    def force(self, u: float) -> float:
-        return float(tmp_force.force(self.design, self.admissible(u)))
+    def force(self, u: float | FloatArray) -> float | FloatArray:
+        return ew.as_float(tmp_force.force(self.design, self.admissible(u)))
 
-    def stiffness(self, u: float) -> float:
-        return float(tmp_force.tangent_stiffness(self.design, self.admissible(u)))
+    def stiffness(self, u: float | FloatArray) -> float | FloatArray:
+        return ew.as_float(tmp_force.tangent_stiffness(self.design, self.admissible(u)))
 
-    def energy(self, u: float) -> float:
-        return float(tmp_force.stored_energy(self.design, self.admissible(u)))
+    def energy(self, u: float | FloatArray) -> float | FloatArray:
+        return ew.as_float(tmp_force.stored_energy(self.design, self.admissible(u)))
+
+    def take(self, index: NDArray[np.intp]) -> "TMPForceLaw":
+        """The law of the designs at ``index`` of a batch."""
+        return TMPForceLaw(self.design.take(index), self.name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LinearForceLaw:
-    """A linear spring F = k u (the equivalent linear spring of a jumper)."""
+    """A linear spring F = k u (the equivalent linear spring of a jumper; k an array for a batch)."""
 
-    k: float
+    k: float | FloatArray
     name: str = "linear"
     u_lower: float = -math.inf
     u_upper: float = math.inf
 
-    def force(self, u: float) -> float:
+    def force(self, u: float | FloatArray) -> float | FloatArray:
         return self.k * u
 
-    def stiffness(self, u: float) -> float:
+    def stiffness(self, u: float | FloatArray) -> float | FloatArray:
         return self.k
 
-    def energy(self, u: float) -> float:
+    def energy(self, u: float | FloatArray) -> float | FloatArray:
         return 0.5 * self.k * u * u
+
+    def take(self, index: NDArray[np.intp]) -> "LinearForceLaw":
+        """The springs at ``index`` of a batch."""
+        return LinearForceLaw(np.asarray(self.k)[index], self.name)
 
 
 @dataclass(frozen=True)
@@ -122,6 +143,10 @@ class JumperSystem:
     def __post_init__(self) -> None:
         if self.law is None:
             object.__setattr__(self, "law", TMPForceLaw(self.jumper.design))
+
+    def take(self, index: NDArray[np.intp]) -> "JumperSystem":
+        """The system of the jumpers at ``index`` of a batch (a JumperBatch and a law over it)."""
+        return JumperSystem(self.jumper.take(index), self.law.take(index))
 
     @classmethod
     def linear_equivalent(cls, jumper: Jumper) -> "JumperSystem":

@@ -1,0 +1,61 @@
+"""Settings of the batch release jumps, shared by both engines (:mod:`tmpjump.simulation.batch`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from tmpjump.errors import InvalidParameterError
+
+ENGINES: tuple[str, ...] = ("numpy", "c")
+"""The batch engines: the vectorised NumPy integrator (:mod:`tmpjump.simulation.batch_numpy`) or the
+C library (:mod:`tmpjump.simulation.batch_native`)."""
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """Settings of the batch integrator.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute tolerance of each jump's local error (atol in m and m/s), DOP853's
+        error norm. With the defaults, the airtime and clearance of both engines agree with a
+        rtol 1e-12 run to better than 3e-8 relative on random designs of the study's bounds
+        (measured worst over 1,000 designs, C engine: 6e-9 airtime, 1.3e-8 clearance;
+        tests/test_batch_accuracy.py, benchmarks/bench_batch.py).
+    t_end : float
+        A jump that has not landed by this time fails, s (the reference's default).
+    max_steps : int
+        A jump that needs more accepted and rejected steps than this fails.
+    stop_at_kinks : bool
+        End a step at each crossing of a kink of the crease law (NumPy engine; the C engine always does).
+    engine : str
+        ``"numpy"``: the vectorised NumPy integrator; ``"c"``: the native C release jump (needs gcc
+        and the source checkout; several times faster, see benchmarks/bench_batch.py).
+    threads : int
+        C engine: the batch is split over this many threads (the library is reentrant and ctypes
+        releases the GIL; each thread writes only its own rows).
+    """
+
+    rtol: float = 1e-9
+    atol: float = 1e-12
+    t_end: float = 10.0
+    max_steps: int = 100_000
+    stop_at_kinks: bool = True
+    engine: str = "numpy"
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("rtol", "atol"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0 < value < 1):
+                raise InvalidParameterError(name, value, f"0 < {name} < 1")
+        if not (math.isfinite(self.t_end) and self.t_end > 0):
+            raise InvalidParameterError("t_end", self.t_end, "a finite time > 0 s")
+        if not (isinstance(self.max_steps, int) and self.max_steps > 0):
+            raise InvalidParameterError("max_steps", self.max_steps, "a positive integer")
+        if self.engine not in ENGINES:
+            raise InvalidParameterError("engine", self.engine, "one of " + ", ".join(repr(e) for e in ENGINES))
+        if not (isinstance(self.threads, int) and not isinstance(self.threads, bool) and self.threads >= 1):
+            raise InvalidParameterError("threads", self.threads, "a whole number of threads >= 1")
