@@ -256,6 +256,9 @@ class LibcosimSpec:
     t_end: float
     poll_every: int
     actuator: tuple[str, str, tuple[float, ...]] | None = None
+    ssp: str | None = None
+    """An SSP archive to load instead (``CosimExecution.from_ssp_file``): its components, connections
+    and first parameter sets replace ``slaves`` and ``connections``."""
 
 
 def _libcosim_worker(spec: LibcosimSpec) -> np.ndarray:
@@ -268,10 +271,16 @@ def _libcosim_worker(spec: LibcosimSpec) -> np.ndarray:
 
     log_output_level(CosimLogLevel.ERROR)
     ns = int(round(spec.step * 1e9))  # libcosim counts time in integer nanoseconds
-    ex = CosimExecution.from_step_size(ns)
     index: dict[str, int] = {}
     vr: dict[str, dict[str, int]] = {}
-    for name, path, initial in spec.slaves:
+    if spec.ssp is not None:
+        ex = CosimExecution.from_ssp_file(spec.ssp, ns)
+        for info in ex.slave_infos():
+            index[info.name.decode()] = info.index
+            vr[info.name.decode()] = {v.name.decode(): v.reference for v in ex.slave_variables(info.index)}
+    else:
+        ex = CosimExecution.from_step_size(ns)
+    for name, path, initial in spec.slaves if spec.ssp is None else ():
         index[name] = ex.add_local_slave(CosimLocalSlave(path, name))
         vr[name] = {v.name.decode(): v.reference for v in ex.slave_variables(index[name])}
         for var, value in initial:
@@ -279,7 +288,7 @@ def _libcosim_worker(spec: LibcosimSpec) -> np.ndarray:
                 ex.real_initial_value(index[name], vr[name][var], float(value))
             if not ok:
                 raise HarnessError(f"libcosim refused the initial value {name}.{var} = {value}")
-    for src, out, dst, inp in spec.connections:
+    for src, out, dst, inp in spec.connections if spec.ssp is None else ():
         ex.connect_real_variables(index[src], vr[src][out], index[dst], vr[dst][inp])
     observer = CosimObserver.create_last_value()
     ex.add_observer(observer)
@@ -345,6 +354,12 @@ def _worker_main(spec_file: str, result_file: str) -> None:
 
 
 LOWER_RECORDS = ("y", "t_landing", "airtime", "clearance", "liftoffs")
+SYSTEM_CONNECTIONS: tuple[tuple[str, str, str, str], ...] = (
+    ("upper", "u", "bellow", "u"), ("upper", "u_dot", "bellow", "u_dot"),
+    ("bellow", "F", "lower", "F_down"), ("bellow", "F", "upper", "F_up"),
+    ("lower", "y", "upper", "y_ref"), ("lower", "v", "upper", "v_ref"))
+"""The system of the module docstring: (from instance, output, to instance, input)."""
+SYSTEM_POLLED: tuple[tuple[str, str], ...] = tuple(("lower", v) for v in LOWER_RECORDS) + (("upper", "y"),)
 
 
 def system_spec(setup: SystemSetup, h: float, t_end: float, poll_every: int,
@@ -354,10 +369,8 @@ def system_spec(setup: SystemSetup, h: float, t_end: float, poll_every: int,
     return LibcosimSpec(
         slaves=(("lower", setup.mass_path, tuple(lo.items())), ("upper", setup.mass_path, tuple(up.items())),
                 ("bellow", setup.spring_path, ())),
-        connections=(("upper", "u", "bellow", "u"), ("upper", "u_dot", "bellow", "u_dot"),
-                     ("bellow", "F", "lower", "F_down"), ("bellow", "F", "upper", "F_up"),
-                     ("lower", "y", "upper", "y_ref"), ("lower", "v", "upper", "v_ref")),
-        polled=tuple(("lower", v) for v in LOWER_RECORDS) + (("upper", "y"),),
+        connections=SYSTEM_CONNECTIONS,
+        polled=SYSTEM_POLLED,
         step=h, t_end=t_end, poll_every=poll_every,
         actuator=("upper", "F_down", actuator) if actuator else None)
 
@@ -365,9 +378,21 @@ def system_spec(setup: SystemSetup, h: float, t_end: float, poll_every: int,
 def run_system_libcosim(setup: SystemSetup, h: float, t_end: float, poll_every: int,
                         actuator: tuple[float, ...] | None = None) -> CosimRun:
     """The three-FMU jumper in libcosim: the lower mass's flights and y1, y2 at the polled times."""
-    run = CosimRun("libcosim", h)
+    return _system_run(system_spec(setup, h, t_end, poll_every, actuator), "libcosim")
+
+
+def run_ssp_libcosim(ssp: Path, h: float, t_end: float, poll_every: int) -> CosimRun:
+    """The same system loaded by libcosim from an SSP archive (:mod:`tmpjump.harness.ssp`), with its
+    default parameter sets (the first binding of each component)."""
+    spec = LibcosimSpec(slaves=(), connections=(), polled=SYSTEM_POLLED, step=h, t_end=t_end, poll_every=poll_every,
+                        ssp=str(Path(ssp).resolve()))
+    return _system_run(spec, "libcosim (SSP)")
+
+
+def _system_run(spec: LibcosimSpec, master: str) -> CosimRun:
+    run = CosimRun(master, spec.step)
     try:
-        rows = run_libcosim(system_spec(setup, h, t_end, poll_every, actuator))
+        rows = run_libcosim(spec)
     except HarnessError as exc:
         run.error = str(exc)
         return run

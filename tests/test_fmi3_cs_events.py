@@ -368,3 +368,15 @@ def test_c_master_reacting_to_liftoff(c_host, jumper3) -> None:
     assert out["t_landing"] == landing
     final = reacting.samples[round(T_END, 9)]
     assert [out[n] for n in STATE] == [final[n] for n in STATE]
+
+
+def test_fmpy_simulate_fmu_in_event_mode(jumper3, reference) -> None:
+    """fmpy's own CS master with use_event_mode records a row before and after each event."""
+    from fmpy import simulate_fmu
+
+    result = simulate_fmu(str(jumper3[0]), fmi_type="CoSimulation", stop_time=T_END, output_interval=H,
+                          use_event_mode=True, early_return_allowed=True, output=["y1", "airborne"])
+    lift = result[(result["airborne"]) & (result["y1"] > 0)][0]
+    assert abs(lift["time"] - reference["t_liftoff"]) < EVENT_TIME_TOL
+    before = result[result["time"] == lift["time"]]
+    assert list(before["airborne"]) == [False, True]

@@ -11,6 +11,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.report",
     "tmpjump.commands.build",
     "tmpjump.commands.linearize",
+    "tmpjump.commands.ssp",
     "tmpjump.commands.validate",
     "tmpjump.commands.sweep",
     "tmpjump.commands.optimize",
