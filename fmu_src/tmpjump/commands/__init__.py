@@ -16,4 +16,6 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.sweep",
     "tmpjump.commands.optimize",
     "tmpjump.commands.calibrate",
+    "tmpjump.commands.cycle",
+    "tmpjump.commands.crease_stiffness",
 )

@@ -6,12 +6,16 @@ import argparse
 import math
 from pathlib import Path
 
-from tmpjump.studies.calibrate import SPECS, ForceTarget, calibrate, csv_targets, paper_targets, reproduce_tables
+from tmpjump.studies.calibrate import (SPECS, ForceTarget, calibrate, csv_targets, cycle_target, paper_targets,
+                                       reproduce_tables)
 from tmpjump.errors import InvalidParameterError
 from tmpjump.studies.study_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.output import format_table
 from tmpjump.commands.study_args import add_batch_arguments, batch_options
+from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
+from tmpjump.measurements.cycle import is_cycle
+from tmpjump.measurements.cycle_file import CycleFileError, read_cycle_file
 
 # Flags that set a particular design, meaningless for the two prototypes of the paper's tables.
 _GEOMETRY_FLAGS = ("N", "alpha_deg", "c_mm", "d_mm", "l_mm", "m_mm", "kM_hat", "kS_hat", "eta", "m1_g", "m2_g",
@@ -24,6 +28,8 @@ examples:
   tmpjump calibrate --target analytical --fit theta_M0,main_fold_coefficient
   tmpjump calibrate --target experimental --fit theta_M0,main_fold_coefficient --crease-law tangent
   tmpjump calibrate --csv my_curve.csv --preset nonlinear --fit kM_hat,kS_hat     (columns u_mm,F_N[,F_sd_N])
+  tmpjump calibrate --csv my_cycles.csv --fit kM_hat,kS_hat   (a load-unload test, as for tmpjump cycle: the mean
+                                                         of its averaged compression and release curves)
   tmpjump calibrate --csv my_jumps.csv --fit eta      (columns airtime_s,clearance_m[,airtime_sd_s,clearance_sd_m,
                                                         preset,compression_mm])
 """
@@ -49,8 +55,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="residual evaluations of the least-squares solver (default 60)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--out", type=Path, default=None, help="also write the JSON to this file")
+    p.add_argument("--branch", choices=("mean", "loading", "release"), default="mean",
+                   help="for a load-unload file: fit the mean of the averaged compression and release curves "
+                        "(default; the model's elastic force, its hysteresis being the damping), or one of them")
     add_design_arguments(p)
     add_batch_arguments(p)
+    add_cycle_reading_arguments(p)
     p.set_defaults(handler=run)
 
 
@@ -65,6 +75,12 @@ def _targets(args: argparse.Namespace) -> list:
         design = design_from_args(argparse.Namespace(**{**vars(args), "preset": "nonlinear"}))
         options = {f: getattr(design, f) for dest, f in _OPTION_FIELDS.items() if getattr(args, dest, None) is not None}
         return paper_targets(args.target, options)
+    try:
+        data = read_cycle_file(args.csv, u_unit=args.u_unit, F_unit=args.F_unit)
+    except CycleFileError:
+        data = None  # not a displacement-force table: jump metrics, or an error csv_targets names
+    if data is not None and is_cycle(data):
+        return [cycle_target(analyse_from_args(args.csv, args), jumper_from_args(args), args.branch)]
     return csv_targets(args.csv, jumper_from_args(args))
 
 

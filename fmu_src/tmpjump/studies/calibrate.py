@@ -141,11 +141,7 @@ def csv_targets(path: str | Path, base: Jumper) -> list[Target]:
         sd = np.array([csv_float(r, "F_sd_N", path) for r in rows]) if "F_sd_N" in header else None
         if sd is not None and np.any(sd <= 0):
             raise InvalidParameterError("F_sd_N", "a value <= 0", "spreads > 0 N")
-        lo, hi = base.design.full_stretch_compression, base.design.full_fold_compression
-        bad = (u <= lo) | (u >= hi)
-        if np.any(bad):
-            raise InvalidParameterError("u_mm", f"{u[np.flatnonzero(bad)[0]] / MM:g}",
-                                        f"{lo / MM:.6g} < u < {hi / MM:.6g} mm (the design's reachable range)")
+        _check_reach(base.design, u)
         return [ForceTarget("csv", base.design, u, F, sd)]
     out: list[Target] = []
     for r in rows:
@@ -165,6 +161,28 @@ def csv_targets(path: str | Path, base: Jumper) -> list[Target]:
             raise InvalidParameterError("airtime_s/clearance_m", "a value <= 0", "measured values > 0")
         out.append(JumpTarget(label, jumper, values[0], values[1], *sds))
     return out
+
+
+def _check_reach(design: TMPDesign, u: np.ndarray) -> None:
+    lo, hi = design.full_stretch_compression, design.full_fold_compression
+    bad = (u <= lo) | (u >= hi)
+    if np.any(bad):
+        raise InvalidParameterError("u_mm", f"{u[np.flatnonzero(bad)[0]] / MM:g}",
+                                    f"{lo / MM:.6g} < u < {hi / MM:.6g} mm (the design's reachable range)")
+
+
+def cycle_target(analysis: "CycleAnalysis", base: Jumper, branch: str = "mean") -> ForceTarget:  # noqa: F821
+    """The averaged curve of a measured load-unload test as force points of the base design.
+
+    ``branch``: ``"mean"`` (default: the mean of compression and release, the elastic force when
+    the hysteresis is a damping symmetric in loading and release, as in the model), ``"loading"``
+    or ``"release"``. The spread over the cycles weights the residuals when every point has one.
+    """
+    u, F, sd = analysis.averaged_points(branch)
+    _check_reach(base.design, u)
+    if sd is not None and not np.all(np.isfinite(sd) & (sd > 0)):
+        sd = None  # identical cycles (or a point one cycle misses): no usable spread, unweighted
+    return ForceTarget(f"{analysis.source} ({branch})", base.design, u, F, sd)
 
 
 def _options_of(design: TMPDesign) -> dict[str, Any]:

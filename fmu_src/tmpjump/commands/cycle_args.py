@@ -1,0 +1,33 @@
+"""Flags of the commands that read a measured load-unload file (cycle, jump --eta-from, calibrate --csv)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from tmpjump.measurements.cycle import PRELOAD_MODES, CycleAnalysis, analyse_cycle_file
+from tmpjump.measurements.cycle_file import FORCE_UNITS, LENGTH_UNITS
+from tmpjump.units import MM
+
+
+def add_cycle_reading_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--u-unit``, ``--F-unit``, ``--flip-sign``, ``--preload``, ``--noise-mm``."""
+    group = parser.add_argument_group("reading a measured load-unload file")
+    group.add_argument("--u-unit", default=None, metavar="UNIT",
+                       help="displacement unit when the header states none (" + ", ".join(LENGTH_UNITS) + ")")
+    group.add_argument("--F-unit", dest="F_unit", default=None, metavar="UNIT",
+                       help="force unit when the header states none (" + ", ".join(FORCE_UNITS) + ")")
+    group.add_argument("--flip-sign", action="store_true",
+                       help="the tester writes compression as negative displacement and force")
+    group.add_argument("--preload", choices=PRELOAD_MODES, default="tare",
+                       help="tare (default): the force at the start of loading is a load-cell offset, subtracted; "
+                            "keep: forces as measured")
+    group.add_argument("--noise-mm", type=float, default=None, metavar="MM",
+                       help="displacement reversals smaller than this are noise, mm (default 2%% of the range)")
+
+
+def analyse_from_args(path: Path, args: argparse.Namespace) -> CycleAnalysis:
+    """The analysis of the file ``path`` with the reading flags."""
+    return analyse_cycle_file(path, u_unit=args.u_unit, F_unit=args.F_unit, flip_sign=args.flip_sign,
+                              preload=args.preload,
+                              noise_tolerance=None if args.noise_mm is None else args.noise_mm * MM)
