@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from contextlib import contextmanager
-from typing import Callable, Iterator
+from typing import Iterator
 
 from tmpjump.simulation.batch import ENGINES, BatchOptions
 from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE
@@ -55,14 +56,38 @@ def execution(args: argparse.Namespace) -> dict:
             "chunk_size": args.chunk_size}
 
 
+class Progress:
+    """A progress bar's ``update`` (call it with designs done) and ``notice`` (a line of news).
+
+    A notice is printed on stderr as a ``warning:`` line (also without a terminal) and counted in
+    the bar's postfix, e.g. "1 worker lost".
+    """
+
+    def __init__(self, bar) -> None:
+        self._bar = bar
+        self.notices: list[str] = []
+
+    def __call__(self, n: float) -> None:
+        self._bar.update(n)
+
+    def notice(self, text: str) -> None:
+        from tqdm import tqdm
+
+        self.notices.append(text)
+        lost = sum("lost" in t for t in self.notices)
+        if lost:
+            self._bar.set_postfix_str(f"{lost} worker{'s' * (lost > 1)} lost")
+        tqdm.write(f"warning: {text}", file=sys.stderr)
+
+
 @contextmanager
-def progress_bar(total: int, enabled: bool, what: str = "design") -> Iterator[Callable[[int], None]]:
-    """A tqdm bar on stderr (shown on a terminal only); yields its ``update``."""
+def progress_bar(total: int, enabled: bool, what: str = "design") -> Iterator[Progress]:
+    """A tqdm bar on stderr (shown on a terminal only); yields its :class:`Progress`."""
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit=what, disable=None if enabled else True, leave=False, dynamic_ncols=True)
     try:
-        yield bar.update
+        yield Progress(bar)
     finally:
         bar.close()
 

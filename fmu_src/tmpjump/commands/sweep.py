@@ -10,6 +10,8 @@ from typing import Any, Sequence
 from tmpjump.simulation.batch import METRIC_KEYS
 from tmpjump.errors import InvalidParameterError
 from tmpjump.studies.study_io import csv_text, json_text, write_text_atomic
+from tmpjump.studies.checkpoint import Checkpoint
+from tmpjump.studies.distributed import RunReport
 from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, grid, parameter, parse_bounds, parse_values,
                      random_points, run_study, study_bounds)
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
@@ -59,6 +61,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="write figures (force curves, jump trends or scatter plots) into DIR")
     add_batch_arguments(p)
     add_execution_arguments(p)
+    resume = p.add_argument_group("checkpoint (long sweeps)")
+    resume.add_argument("--checkpoint", type=Path, default=None, metavar="FILE",
+                        help="keep every finished chunk in FILE as it lands (removed when the sweep completes)")
+    resume.add_argument("--resume", action="store_true",
+                        help="continue the sweep recorded in --checkpoint FILE: only its missing chunks are computed")
     p.set_defaults(handler=run)
 
 
@@ -130,8 +137,13 @@ def run(args: argparse.Namespace) -> int:
     kind, names, points = study_points(args, base)
     options = batch_options(args)
     run_kw = execution(args)
+    if args.resume and args.checkpoint is None:
+        raise InvalidParameterError("--resume", "without --checkpoint", "--resume together with --checkpoint FILE")
+    checkpoint = Checkpoint(args.checkpoint, resume=args.resume) if args.checkpoint is not None else None
+    report = RunReport()
     with progress_bar(len(points), not args.no_progress) as update:
-        rows = run_study(base, points, options, progress=update, **run_kw)
+        rows = run_study(base, points, options, progress=update, checkpoint=checkpoint, report=report,
+                         notice=update.notice, **run_kw)
     flat = [_flat_row(r, names) for r in rows]
     # Outputs only once everything is computed: nothing is half-written.
     if args.csv is not None:
@@ -141,6 +153,8 @@ def run(args: argparse.Namespace) -> int:
         from tmpjump.studies.study_plots import sweep_figures  # matplotlib only when figures are asked for
 
         figures = sweep_figures(args.plot_dir, kind, names, rows)
+    if checkpoint is not None:
+        checkpoint.remove()  # every output is written: nothing left to resume
     failed = sum(not r.ok for r in rows)
     if args.json:
         print(json_text({
@@ -148,7 +162,8 @@ def run(args: argparse.Namespace) -> int:
                       "units": {PARAMETERS[n].column: PARAMETERS[n].unit for n in names},
                       "release": dict([release_from_args(args)]), "base": base_jumper.to_dict(),
                       "preset": args.preset, "designs": len(rows), "failed": failed,
-                      "batch": {"rtol": options.rtol, "atol": options.atol, "engine": options.engine}},
+                      "batch": {"rtol": options.rtol, "atol": options.atol, "engine": options.engine},
+                      "execution": report.to_dict()},
             "rows": [r.as_dict() for r in rows],
             "files": {"csv": str(args.csv) if args.csv else None, "figures": [str(f) for f in figures]},
         }), end="")
@@ -163,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"... {len(flat) - len(shown)} more rows" + (f" in {args.csv}" if args.csv else " (use --csv FILE)"))
     print(f"\n{len(rows)} designs, {failed} failed; release: "
           + ("R_F = %g" % base.release[1] if base.release[0] == "folding_ratio" else "u_max = %g mm" % base.release[1]))
+    print(f"ran as {report.summary()}")
     for path in ([args.csv] if args.csv else []) + figures:
         print(f"wrote {path}")
     return 0

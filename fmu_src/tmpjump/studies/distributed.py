@@ -12,18 +12,29 @@ serial run exactly.
   over loopback), started for the run and closed after it;
 * neither: a local cluster with one worker per core when there is more than one chunk, else
   the chunk runs in this process (starting workers would cost more than it saves).
+
+A worker that dies during a run takes its running chunks with it; the scheduler runs them again
+on the other workers, and since a chunk is a pure function of its designs the numbers are the
+same. The run reports the lost worker (``notice``, :class:`RunReport`); its outputs are written
+by the caller only once every chunk is in. With a :class:`~tmpjump.studies.checkpoint.Checkpoint`
+each finished chunk is also kept on disk as it lands, and a rerun with ``resume`` computes only
+the chunks it lacks.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from contextlib import contextmanager
+import threading
+import time
+from contextlib import contextmanager, suppress
+from dataclasses import dataclass, field
 from typing import Callable, Iterator, Sequence, TypeVar
 
 from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers
 from tmpjump.model.jumper import Jumper
 from tmpjump.errors import InvalidParameterError, TMPJumpError
+from tmpjump.studies.checkpoint import Checkpoint, fingerprint
 
 DEFAULT_CHUNK_SIZE = 1000
 """Designs per chunk. The batch engine's cost per chunk is about a fixed 1.5 s plus 2 ms per
@@ -32,6 +43,12 @@ fixed part below half and the dask overhead (milliseconds per task) negligible."
 
 CONNECT_TIMEOUT = "10s"
 """How long to wait for a dask scheduler given by address."""
+
+POLL_SECONDS = 0.5
+"""How often a run on dask looks for lost workers while it waits for chunks, s."""
+
+WORKERLESS_TIMEOUT = 60.0
+"""A run on a cluster that has had no worker for this long stops with an error, s."""
 
 T = TypeVar("T")
 
@@ -89,18 +106,147 @@ def remote_client(address: str) -> Iterator["distributed.Client"]:  # noqa: F821
         client.close()
 
 
-def evaluate_on_client(client, chunks: list[list[Jumper]], options: BatchOptions,
-                       progress: Callable[[int], None] | None = None, linear: bool = True) -> list[BatchEvaluation]:
-    """Every chunk as one dask task on ``client``; results in chunk order."""
-    from distributed import as_completed
+@dataclass
+class RunReport:
+    """What happened during a run, for the progress bar and the final report.
 
-    futures = [client.submit(evaluate_chunk, chunk, options, linear, pure=False) for chunk in chunks]
-    order = {f.key: i for i, f in enumerate(futures)}
+    Attributes
+    ----------
+    where : str
+        ``"this process"``, ``"local cluster of k workers"`` or ``"scheduler ADDRESS"``.
+    chunks : int
+        Chunks of the run.
+    from_checkpoint : int
+        Chunks taken from a checkpoint instead of computed.
+    computed : int
+        Chunks computed in this run.
+    workers_lost : list of str
+        Addresses of dask workers that left the cluster unexpectedly during the run.
+    rescheduled : list of int
+        Chunks that were running on a lost worker and were computed again elsewhere.
+    """
+
+    where: str = ""
+    chunks: int = 0
+    from_checkpoint: int = 0
+    computed: int = 0
+    workers_lost: list[str] = field(default_factory=list)
+    rescheduled: list[int] = field(default_factory=list)
+
+    def summary(self) -> str:
+        """One line for the final report."""
+        text = f"{self.chunks} chunks {self.where}"
+        if self.from_checkpoint:
+            text += f", {self.from_checkpoint} of them from the checkpoint"
+        if self.workers_lost:
+            n = len(self.workers_lost)
+            text += (f"; {n} dask worker{'s' * (n > 1)} lost during the run ({', '.join(self.workers_lost)}), "
+                     f"{len(self.rescheduled)} chunk{'s' * (len(self.rescheduled) != 1)} recomputed elsewhere")
+        return text
+
+    def to_dict(self) -> dict:
+        return {"where": self.where, "chunks": self.chunks, "from_checkpoint": self.from_checkpoint,
+                "computed": self.computed, "workers_lost": list(self.workers_lost),
+                "rescheduled_chunks": sorted(self.rescheduled)}
+
+
+class _LostWorkers:
+    """Collects the scheduler's unexpected worker removals (its "all" event topic) during a run.
+
+    The handler runs on the client's event-loop thread; :meth:`take` hands the events to the
+    caller's thread.
+    """
+
+    def __init__(self, client, keys: dict[str, int]) -> None:
+        self._client = client
+        self._keys = keys
+        self._lock = threading.Lock()
+        self._events: list[tuple[str, list[int]]] = []
+        client.subscribe_topic("all", self._handle)
+
+    def _handle(self, event) -> None:
+        _, message = event if isinstance(event, tuple) else (None, event)
+        if not isinstance(message, dict) or message.get("action") != "remove-worker" or message.get("expected"):
+            return
+        chunks = sorted(self._keys[k] for k in message.get("processing-tasks", ()) if k in self._keys)
+        with self._lock:
+            self._events.append((str(message.get("worker", "?")), chunks))
+
+    def take(self) -> list[tuple[str, list[int]]]:
+        with self._lock:
+            events, self._events = self._events, []
+        return events
+
+    def close(self) -> None:
+        with suppress(Exception):  # the client may already be closing
+            self._client.unsubscribe_topic("all")
+
+
+def evaluate_on_client(client, chunks: list[list[Jumper]], options: BatchOptions,
+                       progress: Callable[[int], None] | None = None, linear: bool = True, *,
+                       indices: Sequence[int] | None = None,
+                       on_result: Callable[[int, BatchEvaluation], None] | None = None,
+                       report: RunReport | None = None,
+                       notice: Callable[[str], None] | None = None) -> list[BatchEvaluation]:
+    """Every chunk as one dask task on ``client``; results in chunk order.
+
+    A worker that dies takes its running tasks with it; the scheduler gives them to the other
+    workers (a chunk is a pure function of its designs, so a rerun returns the same numbers).
+    Each result is fetched once and its future released at once, so a worker lost later never
+    forces a finished chunk to be recomputed. Lost workers are reported through ``notice`` and
+    ``report``; a chunk whose workers keep dying fails the run with a clear error.
+
+    Parameters
+    ----------
+    indices : sequence of int, optional
+        The chunks' numbers in the whole run (for ``on_result`` and the report); default 0, 1, ...
+    on_result : callable, optional
+        Called as ``on_result(index, evaluation)`` as each chunk lands (the checkpoint).
+    """
+    from distributed import KilledWorker, wait
+    from distributed import TimeoutError as WaitTimeout
+
+    indices = list(range(len(chunks))) if indices is None else list(indices)
+    futures = {client.submit(evaluate_chunk, chunk, options, linear, pure=False): k for k, chunk in enumerate(chunks)}
+    lost = _LostWorkers(client, {f.key: indices[k] for f, k in futures.items()})
     results: list[BatchEvaluation | None] = [None] * len(chunks)
-    for future in as_completed(futures):
-        results[order[future.key]] = future.result()
-        if progress is not None:
-            progress(len(chunks[order[future.key]]))
+    workerless_since: float | None = None
+    try:
+        pending = set(futures)
+        while pending:
+            try:
+                done, pending = wait(pending, timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+            except WaitTimeout:
+                done = set()
+            for future in done:
+                k = futures[future]
+                try:
+                    results[k] = future.result()
+                except KilledWorker as exc:
+                    raise TMPJumpError(f"chunk {indices[k]} was running on {exc.allowed_failures + 1} dask workers "
+                                       "that all died: the run stops (a design may crash or exhaust a worker's "
+                                       "memory)") from None
+                future.release()
+                if on_result is not None:
+                    on_result(indices[k], results[k])  # type: ignore[arg-type]
+                if progress is not None:
+                    progress(len(chunks[k]))
+            for worker, chunk_ids in lost.take():
+                if report is not None:
+                    report.workers_lost.append(worker)
+                    report.rescheduled.extend(chunk_ids)
+                if notice is not None:
+                    which = ", ".join(map(str, chunk_ids)) or "none"
+                    notice(f"dask worker {worker} lost; its running chunks ({which}) go to the other workers")
+            if pending and not client.scheduler_info(n_workers=-1).get("workers"):
+                workerless_since = workerless_since or time.monotonic()
+                if time.monotonic() - workerless_since > WORKERLESS_TIMEOUT:
+                    raise TMPJumpError(f"the dask cluster has had no workers for {WORKERLESS_TIMEOUT:g} s: "
+                                       f"{len(pending)} chunks cannot run")
+            else:
+                workerless_since = None
+    finally:
+        lost.close()
     return results  # type: ignore[return-value]
 
 
@@ -114,6 +260,9 @@ def evaluate(
     serial: bool = False,
     progress: Callable[[int], None] | None = None,
     linear: bool = True,
+    checkpoint: Checkpoint | None = None,
+    report: RunReport | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> BatchEvaluation:
     """TMP and equivalent-linear release jumps of ``jumpers``, chunked, serial or on dask.
 
@@ -135,6 +284,12 @@ def evaluate(
         Called with the number of designs done: per chunk on dask, as their jumps end in this process.
     linear : bool
         Also jump with the equivalent linear springs (else their columns stay NaN).
+    checkpoint : Checkpoint, optional
+        Record each finished chunk there, and take the chunks it already holds (``resume``).
+    report : RunReport, optional
+        Filled with where the run went, chunks resumed, workers lost.
+    notice : callable, optional
+        Called with a line of text when something happens that the user should know (a lost worker).
 
     Returns
     -------
@@ -145,19 +300,40 @@ def evaluate(
         raise InvalidParameterError("designs", "none", "at least one design")
     if scheduler is not None and workers is not None:
         raise InvalidParameterError("workers", workers, "either a scheduler address or a worker count, not both")
+    report = report if report is not None else RunReport()
     chunks = chunked(list(jumpers), chunk_size)
-    use_dask = scheduler is not None or workers is not None or (not serial and len(chunks) > 1)
+    report.chunks = len(chunks)
+    done: dict[int, BatchEvaluation] = {}
+    if checkpoint is not None:
+        done = checkpoint.start(fingerprint(jumpers, options, chunk_size, linear), len(chunks))
+    report.from_checkpoint = len(done)
+    if progress is not None and done:
+        progress(sum(len(chunks[i]) for i in done))
+    todo = [i for i in range(len(chunks)) if i not in done]
+    report.computed = len(todo)
+
+    def landed(i: int, ev: BatchEvaluation) -> None:
+        done[i] = ev
+        if checkpoint is not None:
+            checkpoint.add(i, ev)
+
+    use_dask = scheduler is not None or workers is not None or (not serial and len(todo) > 1)
     if serial or not use_dask:
-        parts = []
-        for chunk in chunks:  # in this process the bar moves as designs land
-            parts.append(evaluate_chunk(chunk, options, linear, progress))
-        return BatchEvaluation.concatenate(parts)
-    if scheduler is not None:
-        with remote_client(scheduler) as client:
-            return BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options, progress, linear))
-    count = workers if workers is not None else min(default_workers(), len(chunks))
-    with local_client(count) as client:
-        return BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options, progress, linear))
+        report.where = "in this process"
+        for i in todo:  # in this process the bar moves as designs land
+            landed(i, evaluate_chunk(chunks[i], options, linear, progress))
+    elif todo:
+        kw = dict(indices=todo, on_result=landed, report=report, notice=notice)
+        if scheduler is not None:
+            report.where = f"on the dask scheduler {scheduler}"
+            with remote_client(scheduler) as client:
+                evaluate_on_client(client, [chunks[i] for i in todo], options, progress, linear, **kw)
+        else:
+            count = workers if workers is not None else min(default_workers(), len(todo))
+            report.where = f"on a local dask cluster of {count} worker{'s' * (count > 1)}"
+            with local_client(count) as client:
+                evaluate_on_client(client, [chunks[i] for i in todo], options, progress, linear, **kw)
+    return BatchEvaluation.concatenate([done[i] for i in range(len(chunks))])
 
 
 def chunk_count(n: int, chunk_size: int = DEFAULT_CHUNK_SIZE) -> int:

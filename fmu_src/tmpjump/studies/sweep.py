@@ -23,7 +23,8 @@ import numpy as np
 from tmpjump.simulation.batch import METRIC_KEYS, BatchOptions
 from tmpjump.model.design import TMPDesign
 from tmpjump.model.jumper import Jumper, compression_from
-from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE, evaluate
+from tmpjump.studies.checkpoint import Checkpoint
+from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE, RunReport, evaluate
 from tmpjump.errors import InvalidParameterError
 from tmpjump.paper.published import PARAMETRIC_RANGES
 from tmpjump.model.presets import preset_design, preset_jumper
@@ -274,8 +275,14 @@ def run_study(
     workers: int | None = None,
     serial: bool = False,
     progress: Callable[[int], None] | None = None,
+    checkpoint: Checkpoint | None = None,
+    report: RunReport | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> list[PointResult]:
-    """Every point on the batch engine; invalid points and failed jumps are rows with their reason."""
+    """Every point on the batch engine; invalid points and failed jumps are rows with their reason.
+
+    ``checkpoint``, ``report`` and ``notice`` are those of :func:`tmpjump.studies.distributed.evaluate`.
+    """
     if not points:
         raise InvalidParameterError("study", "no points", "at least one design")
     rows = []
@@ -292,7 +299,7 @@ def run_study(
         where.append(i)
     if valid:
         ev = evaluate(valid, options, chunk_size=chunk_size, scheduler=scheduler, workers=workers,
-                      serial=serial, progress=progress)
+                      serial=serial, progress=progress, checkpoint=checkpoint, report=report, notice=notice)
         for k, i in enumerate(where):
             rows[i].metrics = ev.metrics(k)
             rows[i].error = ev.error[k]
