@@ -20,7 +20,7 @@ LAYERS: dict[str, int] = {
     "model": 1,
     "fmi": 2, "paper": 2,
     "simulation": 3,
-    "studies": 4,
+    "studies": 4, "measurements": 4,
     "report": 5,
     "harness": 6,
     "commands": 7, "cli": 7,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from tmpjump.measurements.cycle_plot import cycle_figure
 
-        curve = None if model is None else (f"model ({args.preset or 'nonlinear'} with flags)",
+        curve = None if model is None else (f"model (preset {args.preset or 'nonlinear'} and design flags)",
                                             model["u_m"], model["F_N"])
         figure = cycle_figure(analysis, args.plot, model=curve)
     if args.json:
@@ -91,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for m in METRICS:
         name, unit, scale = _LABELS[m]
-        bound = s[m].get("integration_bound", math.nan)
-        rows.append((name + (f" [{unit}]" if unit else ""), s[m]["mean"] * scale, s[m]["sd"] * scale, bound * scale))
+        bound = s[m]["integration_bound"] * scale if "integration_bound" in s[m] else "-"  # measured, not integrated
+        rows.append((name + (f" [{unit}]" if unit else ""), s[m]["mean"] * scale, s[m]["sd"] * scale, bound))
     print(f"{analysis.source}: {len(analysis.cycles)} cycles (units from the {analysis.units['from']}: "
           f"u in {analysis.units['u']}, F in {analysis.units['F']})")
     print(format_table(["metric", "mean", "sd over cycles", "integration bound"], rows))

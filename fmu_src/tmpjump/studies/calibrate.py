@@ -176,13 +176,15 @@ def cycle_target(analysis: "CycleAnalysis", base: Jumper, branch: str = "mean") 
 
     ``branch``: ``"mean"`` (default: the mean of compression and release, the elastic force when
     the hysteresis is a damping symmetric in loading and release, as in the model), ``"loading"``
-    or ``"release"``. The spread over the cycles weights the residuals when every point has one.
+    or ``"release"``. The residuals are weighted by the standard error of the averaged curve (the
+    spread over the cycles divided by the square root of their number) when every point has one.
     """
     u, F, sd = analysis.averaged_points(branch)
     _check_reach(base.design, u)
     if sd is not None and not np.all(np.isfinite(sd) & (sd > 0)):
         sd = None  # identical cycles (or a point one cycle misses): no usable spread, unweighted
-    return ForceTarget(f"{analysis.source} ({branch})", base.design, u, F, sd)
+    error = None if sd is None else sd / np.sqrt(len(analysis.cycles))
+    return ForceTarget(f"{analysis.source} ({branch})", base.design, u, F, error)
 
 
 def _options_of(design: TMPDesign) -> dict[str, Any]:
