@@ -151,10 +151,12 @@ class RunReport:
 
 
 class _LostWorkers:
-    """Collects the scheduler's unexpected worker removals (its "all" event topic) during a run.
+    """The scheduler's unexpected worker removals (its "all" event topic) during a run.
 
-    The handler runs on the client's event-loop thread; :meth:`take` hands the events to the
-    caller's thread.
+    Removals arrive live through a topic subscription (the handler runs on the client's event-loop
+    thread; :meth:`take` hands them to the caller's thread). An event can arrive after the last
+    chunk, so :meth:`take` with ``final=True`` also reads the scheduler's event log since the run
+    started; each worker is reported once.
     """
 
     def __init__(self, client, keys: dict[str, int]) -> None:
@@ -162,24 +164,54 @@ class _LostWorkers:
         self._keys = keys
         self._lock = threading.Lock()
         self._events: list[tuple[str, list[int]]] = []
+        self._seen: set[str] = set()
+        try:  # the scheduler's clock, against which its event log is stamped
+            self._start = float(client.run_on_scheduler(time.time))
+        except Exception:  # a scheduler that refuses to run functions: this machine's clock
+            self._start = time.time()
         client.subscribe_topic("all", self._handle)
 
-    def _handle(self, event) -> None:
-        _, message = event if isinstance(event, tuple) else (None, event)
+    def _event(self, message) -> tuple[str, list[int]] | None:
         if not isinstance(message, dict) or message.get("action") != "remove-worker" or message.get("expected"):
-            return
+            return None
         chunks = sorted(self._keys[k] for k in message.get("processing-tasks", ()) if k in self._keys)
-        with self._lock:
-            self._events.append((str(message.get("worker", "?")), chunks))
+        return str(message.get("worker", "?")), chunks
 
-    def take(self) -> list[tuple[str, list[int]]]:
+    def _handle(self, event) -> None:
+        found = self._event(event[1] if isinstance(event, tuple) else event)
+        if found is not None:
+            with self._lock:
+                self._events.append(found)
+
+    def take(self, final: bool = False) -> list[tuple[str, list[int]]]:
+        """The removals not reported yet (``final``: also those only in the scheduler's log)."""
+        if final:
+            with suppress(Exception):
+                for stamp, message in self._client.get_events("all"):
+                    found = self._event(message)
+                    if found is not None and stamp >= self._start:
+                        with self._lock:
+                            self._events.append(found)
         with self._lock:
             events, self._events = self._events, []
-        return events
+        out = [e for e in events if e[0] not in self._seen]
+        self._seen.update(w for w, _ in out)
+        return out
 
     def close(self) -> None:
         with suppress(Exception):  # the client may already be closing
             self._client.unsubscribe_topic("all")
+
+
+def _report_lost(events: list[tuple[str, list[int]]], report: RunReport | None,
+                 notice: Callable[[str], None] | None) -> None:
+    for worker, chunk_ids in events:
+        if report is not None:
+            report.workers_lost.append(worker)
+            report.rescheduled.extend(chunk_ids)
+        if notice is not None:
+            which = ", ".join(map(str, chunk_ids)) or "none"
+            notice(f"dask worker {worker} lost; its running chunks ({which}) went to the other workers")
 
 
 def evaluate_on_client(client, chunks: list[list[Jumper]], options: BatchOptions,
@@ -231,13 +263,7 @@ def evaluate_on_client(client, chunks: list[list[Jumper]], options: BatchOptions
                     on_result(indices[k], results[k])  # type: ignore[arg-type]
                 if progress is not None:
                     progress(len(chunks[k]))
-            for worker, chunk_ids in lost.take():
-                if report is not None:
-                    report.workers_lost.append(worker)
-                    report.rescheduled.extend(chunk_ids)
-                if notice is not None:
-                    which = ", ".join(map(str, chunk_ids)) or "none"
-                    notice(f"dask worker {worker} lost; its running chunks ({which}) go to the other workers")
+            _report_lost(lost.take(final=not pending), report, notice)
             if pending and not client.scheduler_info(n_workers=-1).get("workers"):
                 workerless_since = workerless_since or time.monotonic()
                 if time.monotonic() - workerless_since > WORKERLESS_TIMEOUT:
