@@ -21,8 +21,9 @@ import numpy as np
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.model.jumper import Jumper
-from tmpjump.simulation import batch as batch_module
-from tmpjump.simulation.batch import BatchEvaluation, BatchOptions
+from tmpjump.simulation import batch_results
+from tmpjump.simulation.batch_options import BatchOptions
+from tmpjump.simulation.batch_results import BatchEvaluation
 from tmpjump.studies.study_io import write_text_atomic
 
 FORMAT = "tmpjump-checkpoint-1"
@@ -57,7 +58,7 @@ def _decode(value: Any) -> Any:
     if isinstance(value, dict) and "__array__" in value:
         return np.array(value["values"], dtype=np.dtype(value["__array__"]))
     if isinstance(value, dict) and "__class__" in value:
-        cls = getattr(batch_module, value["__class__"])  # only the batch engine's result classes
+        cls = getattr(batch_results, value["__class__"])  # only the batch engine's result classes
         return cls(**{k: _decode(v) for k, v in value.items() if k != "__class__"})
     if isinstance(value, list):
         return [_decode(v) for v in value]

@@ -108,18 +108,18 @@ class LoopbackCluster:
                                    f"(logs in {self.workdir})") from exc
 
     def stop(self) -> None:
-        """Stop every process this cluster started (workers first), by its own pid."""
-        for p in [*self.workers, self.scheduler]:
-            if p is not None and p.poll() is None:
+        """Stop every process this cluster started, by its own pid: the workers, then the scheduler
+        (a worker whose scheduler is gone would spend its time trying to reconnect)."""
+        for group in (self.workers, [self.scheduler]):
+            alive = [p for p in group if p is not None and p.poll() is None]
+            for p in alive:
                 p.send_signal(signal.SIGTERM)
-        for p in [*self.workers, self.scheduler]:
-            if p is None:
-                continue
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+            for p in alive:
+                try:
+                    p.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
 
     def __enter__(self) -> "LoopbackCluster":
         return self.start()
