@@ -13,7 +13,11 @@ the main implementation is unlikely:
 * the ``tangent`` crease moment by numerical quadrature of ``k(s)``;
 * the stored energy ``U(u)`` by numerical quadrature of ``F`` over ``[0, u]``;
 * the jump by ``scipy.integrate.solve_ivp`` (DOP853) with hand-written event
-  functions for lift-off, apexes of the lower mass and landing.
+  functions for lift-off, apexes of the lower mass and landing;
+* any number of flights (``free_run``) in other coordinates than the package's
+  ``[y1, v1, y2, v2]``: the compression ``u`` and its rate ``w = du/dt`` only, with the
+  centre of mass in free fall written in closed form while airborne, and the landing and
+  lift-off jumps of ``w`` derived from momentum (MODEL.md "After a landing").
 
 Everything is SI (m, kg, s, N, rad).  Only ``math``, ``numpy`` (for arrays of
 inputs and nothing in the physics) and ``scipy`` are used; nothing is imported
@@ -23,7 +27,7 @@ Public API
 ----------
 ``PRESETS``, ``theta_M``, ``theta_G``, ``theta_S``, ``force``, ``force_parts``,
 ``energy``, ``k_eq``, ``nonlinearity_ratio``, ``damping``,
-``u_max_from_folding_ratio``, ``fold_lengths``, ``jump``.
+``u_max_from_folding_ratio``, ``fold_lengths``, ``jump``, ``free_run``, ``ground_reaction``.
 (``crease_energy`` and ``crease_stiffness``/``crease_moment`` are extra helpers.)
 
 Conventions (MODEL.md "Units and conventions"): ``u`` is the compression of
@@ -56,6 +60,9 @@ __all__ = [
     "u_max_from_folding_ratio",
     "fold_lengths",
     "jump",
+    "free_run",
+    "ground_reaction",
+    "grazing_margin",
 ]
 
 _DEG = math.pi / 180.0
@@ -563,6 +570,259 @@ def jump(p: dict, linear: bool = False, t_max: float = 20.0, return_solution: bo
     if return_solution:
         out["solution"] = (sol_g, sol_f)
     return out
+
+
+# --------------------------------------------------------------------------------------
+# Any number of flights (MODEL.md "Jump dynamics" and "After a landing")
+# --------------------------------------------------------------------------------------
+# The package integrates [y1, v1, y2, v2] in both modes.  Here the state is z = [u, w] with
+# w = du/dt, in both modes:
+#   ground (y1 = v1 = 0, y2 = H0 - u, v2 = -w):  m2 w' = m2 g - F(u) - C w
+#   flight: the centre of mass falls freely, y_c(t) = y_c0 + v_c0 tau - g tau^2 / 2 (closed
+#   form), and the relative motion is  mu w' = -(F(u) + C w),  mu = m1 m2 / (m1 + m2);
+#   y1 = y_c - (m2/M)(H0 - u),  v1 = v_c + (m2/M) w,  v2 = v_c - (m1/M) w.
+# Lift-off (v1 = 0): y_c0 = (m2/M)(H0 - u), v_c0 = -(m2/M) w.  Landing (v1 := 0, v2 kept):
+# w := -v2 = -v_c + (m1/M) w.
+
+FREE_RUN_HOLD_OFF = 1e-6
+"""s: for this long after a lift-off the landing indicator is y1 + (hold - tau) * 1 m/s, so that
+rounding noise of y1 ~ 1e-17 m right at the lift-off cannot look like a landing (a real flight
+is then ~1e-15 m high and climbing); continuous at the end of the hold.  The apex indicator v1
+is held positive the same way (v1 = 0 at the lift-off, up to rounding)."""
+
+
+def _spring_law(q: dict, linear: bool):
+    """F(u) of the run, N: the bellow (trial states clamped into the asin domain; the limit events
+    stop a real excursion) or the equivalent linear spring k_eq u."""
+    u_max = q["u_max"]
+    keq = force(q, u_max) / u_max
+    if linear:
+        return keq, (lambda u: keq * u)
+    s_lo, s_hi = 1e-12, 1.0 - 1e-12
+
+    def spring(u):
+        s = min(s_hi, max(s_lo, _sin_theta_M(q, u)))
+        main, sub = _force_parts_of_M(q, math.asin(s))
+        return main + sub
+    return keq, spring
+
+
+def ground_reaction(p: dict, u: float, w: float, linear: bool = False) -> float:
+    """Ground reaction on m1 resting on the ground, R = m1 g + F(u) + C w, N (MODEL.md "Jump
+    dynamics": R = m1 g + f with f = F(u) - C (v2 - v1) and v2 - v1 = -w), at compression u (m)
+    and compression rate w = du/dt (m/s).  A positive R presses m1 on the ground."""
+    q = _with_defaults(p)
+    _check_design(q)
+    _check_jump(q)
+    _keq, spring = _spring_law(q, linear)
+    return q["m1"] * q["g"] + spring(u) + damping(q) * w
+
+
+def free_run(p: dict, u0: float | None = None, t_end: float = 3.0, linear: bool = False,
+             rtol: float = 1e-12, atol: float = 1e-14, max_flights: int = 1000) -> dict:
+    """Simulate the jumper for any number of flights, from rest on the ground at compression u0.
+
+    MODEL.md "Jump dynamics" and "After a landing": the ground phase runs until the lift-off
+    indicator (the ground reaction R, or m1 g + F(u) with liftoff 'spring-only') falls to 0; the
+    flight runs until y1 returns to 0 with v1 < 0, where m1 lands perfectly inelastically; if the
+    indicator is <= 0 at the landing instant the next flight starts at once.  F_ext = 0.
+
+    Parameters
+    ----------
+    p : dict
+        Design and jumper (the keys of PRESETS).
+    u0 : float, optional
+        Initial compression, m (default u_max).  The jumper starts at rest with m1 on the ground.
+    t_end : float
+        End of the run, s.
+    linear : bool
+        Use the equivalent linear spring k_eq u (same masses, same C).
+    rtol, atol : float
+        Tolerances of DOP853 (atol in m and m/s).
+    max_flights : int
+        More flights than this raise RuntimeError (a chattering contact).
+
+    Returns
+    -------
+    dict
+        ``flights``: a list of dicts ``t_liftoff``, ``t_landing`` (None if still airborne at
+        t_end), ``airtime``, ``clearance`` (largest local maximum of y1, m), ``immediate`` (True
+        if it lifted off at the landing instant of the previous flight), ``R_landing`` (the
+        ground reaction just after its landing, N), ``indicator_landing``;
+        ``ground_phases``: a list of dicts ``t_start``, ``t_end``, ``lifted_off`` and
+        ``R_min`` (the smallest interior local minimum of R on the phase, N; NaN if none);
+        ``final_mode`` ('ground' or 'flight'); ``sample``: a function of times (s) giving
+        the state [y1, v1, y2, v2] (4, n) after any event at that time; ``H0``, ``k_eq``, ``C``.
+    """
+    q = _with_defaults(p)
+    _check_design(q)
+    _check_jump(q)
+    m1, m2, g = q["m1"], q["m2"], q["g"]
+    M = m1 + m2
+    mu = m1 * m2 / M
+    H0 = q["N"] * q["d"] * math.sin(q["theta_M0"])
+    u0 = q["u_max"] if u0 is None else float(u0)
+    lo, hi = _reachable_range(q)
+    if not (lo < u0 < hi):
+        raise ValueError(f"u0 = {u0} m must be in the reachable range ({lo}, {hi}) m")
+    keq, spring = _spring_law(q, linear)
+    C = damping(q)
+    contact = q["liftoff"] == "contact-force"
+
+    def reaction(u, w):
+        return m1 * g + spring(u) + C * w
+
+    def indicator(u, w):
+        return reaction(u, w) if contact else m1 * g + spring(u)
+
+    def rhs_ground(t, z):
+        return [z[1], (m2 * g - spring(z[0]) - C * z[1]) / m2]
+
+    def rhs_flight(t, z):
+        return [z[1], -(spring(z[0]) + C * z[1]) / mu]
+
+    limits = [] if linear else [
+        _event(lambda t, z: 1.0 - _sin_theta_M(q, z[0]) - 1e-12, True, -1),  # theta_M -> 90 deg
+        _event(lambda t, z: _sin_theta_M(q, z[0]) - 1e-12, True, -1),        # theta_M -> 0 deg
+    ]
+
+    def check_limits(sol, first):
+        for i, name in ((first, "theta_M reached 90 deg (full stretch)"),
+                        (first + 1, "theta_M reached 0 deg (fully folded)")):
+            if i < len(sol.t_events) and len(sol.t_events[i]):
+                raise RuntimeError(f"{name} at t = {sol.t_events[i][0]:.9g} s: the model ends there")
+
+    opts = dict(method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+    flights: list[dict] = []
+    ground_phases: list[dict] = []
+    segments: list[tuple] = []  # (mode, t0, t1, dense, y_c0, v_c0)
+    t, z = 0.0, [u0, 0.0]
+    mode = "flight" if indicator(u0, 0.0) <= 0.0 else "ground"
+    if mode == "flight":
+        flights.append(dict(t_liftoff=0.0, t_landing=None, airtime=None, clearance=0.0, immediate=False,
+                            R_landing=None, indicator_landing=None))
+    while t < t_end:
+        if len(flights) > max_flights:
+            raise RuntimeError(f"more than {max_flights} flights by t = {t} s (a chattering contact)")
+        if mode == "ground":
+            ev_lift = _event(lambda tt, zz: indicator(zz[0], zz[1]), True, -1)
+            sol = integrate.solve_ivp(rhs_ground, (t, t_end), z, events=[ev_lift] + limits, **opts)
+            if sol.status < 0:
+                raise RuntimeError(f"integrator failed at t = {sol.t[-1]}: {sol.message}")
+            check_limits(sol, 1)
+            lifted = bool(len(sol.t_events[0]))
+            t1 = float(sol.t_events[0][0]) if lifted else float(sol.t[-1])
+            segments.append(("ground", t, t1, sol.sol, 0.0, 0.0))
+            ground_phases.append(dict(t_start=t, t_end=t1, lifted_off=lifted,
+                                      R_min=_interior_minimum(lambda tt: reaction(*sol.sol(tt)), t, t1)))
+            if not lifted:
+                t = t1
+                z = list(sol.y[:, -1])
+                break
+            t, z = t1, [float(v) for v in sol.y_events[0][0]]
+            flights.append(dict(t_liftoff=t, t_landing=None, airtime=None, clearance=0.0, immediate=False,
+                                R_landing=None, indicator_landing=None))
+            mode = "flight"
+            continue
+
+        # ---- flight ----
+        t0 = t
+        yc0 = (m2 / M) * (H0 - z[0])
+        vc0 = -(m2 / M) * z[1]
+
+        def y1_of(tt, zz, t0=t0, yc0=yc0, vc0=vc0):
+            tau = tt - t0
+            return yc0 + vc0 * tau - 0.5 * g * tau * tau - (m2 / M) * (H0 - zz[0])
+
+        def v1_of(tt, zz, t0=t0, vc0=vc0):
+            return vc0 - g * (tt - t0) + (m2 / M) * zz[1]
+
+        def landing(tt, zz, t0=t0):
+            return y1_of(tt, zz) + max(0.0, FREE_RUN_HOLD_OFF - (tt - t0)) * 1.0
+
+        def apex(tt, zz, t0=t0):  # v1 starts at 0 (up to rounding): held positive like y1
+            return v1_of(tt, zz) + max(0.0, FREE_RUN_HOLD_OFF - (tt - t0)) * 1.0
+
+        ev_land = _event(landing, True, -1)
+        ev_apex = _event(apex, False, -1)
+        sol = integrate.solve_ivp(rhs_flight, (t0, t_end), z, events=[ev_land, ev_apex] + limits, **opts)
+        if sol.status < 0:
+            raise RuntimeError(f"integrator failed at t = {sol.t[-1]}: {sol.message}")
+        check_limits(sol, 2)
+        landed = bool(len(sol.t_events[0]))
+        t1 = float(sol.t_events[0][0]) if landed else float(sol.t[-1])
+        segments.append(("flight", t0, t1, sol.sol, yc0, vc0))
+        flight = flights[-1]
+        apexes = [y1_of(te, ye) for te, ye in zip(sol.t_events[1], sol.y_events[1]) if te > t0]
+        if not landed:
+            flight["clearance"] = max(apexes + [max(y1_of(tt, yy) for tt, yy in zip(sol.t, sol.y.T))])
+            t, z = t1, list(sol.y[:, -1])
+            break
+        u_l, w_l = (float(v) for v in sol.y_events[0][0])
+        v1_land = v1_of(t1, (u_l, w_l))
+        if not v1_land < 0.0:
+            raise RuntimeError(f"landing at t = {t1} s with v1 = {v1_land} >= 0")
+        if not apexes:
+            raise RuntimeError(f"flight from {t0} s to {t1} s without a local maximum of y1")
+        v_c = vc0 - g * (t1 - t0)
+        w_new = -v_c + (m1 / M) * w_l  # v1 := 0, v2 = v_c - (m1/M) w kept
+        flight.update(t_landing=t1, airtime=t1 - flight["t_liftoff"], clearance=max(apexes),
+                      R_landing=reaction(u_l, w_new), indicator_landing=indicator(u_l, w_new))
+        t, z = t1, [u_l, w_new]
+        if flight["indicator_landing"] <= 0.0:  # a zero-length ground phase: the next flight at once
+            flights.append(dict(t_liftoff=t, t_landing=None, airtime=None, clearance=0.0, immediate=True,
+                                R_landing=None, indicator_landing=None))
+            mode = "flight"
+        else:
+            mode = "ground"
+
+    def sample(times):
+        ts = np.atleast_1d(np.asarray(times, dtype=float))
+        x = np.full((4, ts.size), np.nan)
+        for seg_mode, a, b, dense, yc0, vc0 in segments:
+            inside = (ts >= a) & (ts <= b)
+            for i in np.flatnonzero(inside):
+                u, w = (float(v) for v in dense(ts[i]))
+                if seg_mode == "ground":
+                    x[:, i] = (0.0, 0.0, H0 - u, -w)
+                else:
+                    tau = ts[i] - a
+                    yc, vc = yc0 + vc0 * tau - 0.5 * g * tau * tau, vc0 - g * tau
+                    x[:, i] = (yc - (m2 / M) * (H0 - u), vc + (m2 / M) * w,
+                               yc + (m1 / M) * (H0 - u), vc - (m1 / M) * w)
+        return x
+
+    return dict(flights=flights, ground_phases=ground_phases, final_mode=mode, sample=sample,
+                H0=H0, k_eq=keq, C=C)
+
+
+def _interior_minimum(fun, a: float, b: float, points_per_second: float = 2000.0) -> float:
+    """The smallest interior local minimum of fun on [a, b] (NaN if none), sampled and refined
+    by a bounded scalar search around the sampled minimum."""
+    from scipy.optimize import minimize_scalar
+
+    n = max(50, int((b - a) * points_per_second))
+    ts = np.linspace(a, b, n)
+    vals = np.array([float(fun(x)) for x in ts])
+    inner = [i for i in range(1, n - 1) if vals[i] <= vals[i - 1] and vals[i] <= vals[i + 1]]
+    if not inner:
+        return math.nan
+    best = math.inf
+    for i in inner:
+        res = minimize_scalar(lambda x: float(fun(x)), bounds=(ts[i - 1], ts[i + 1]), method="bounded",
+                              options={"xatol": 1e-12})
+        best = min(best, float(res.fun), float(vals[i]))
+    return best
+
+
+def grazing_margin(run: dict) -> float:
+    """How far, in N, the run stays from a grazing contact: the smallest |R| at a local minimum
+    of a ground phase and at a landing instant.  Only a run with a margin well above the
+    solvers' error decides its number of flights robustly."""
+    values = [abs(g["R_min"]) for g in run["ground_phases"] if not math.isnan(g["R_min"])]
+    values += [abs(f["indicator_landing"]) for f in run["flights"] if f["indicator_landing"] is not None]
+    return min(values, default=math.inf)
+
 
 
 if __name__ == "__main__":  # pragma: no cover - quick look at the preset numbers

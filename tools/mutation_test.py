@@ -1,0 +1,468 @@
+#!/usr/bin/env python3
+"""Mutation testing of the physics, the event logic and the integrators (C and Python).
+
+Each mutation is a small deliberate bug written as a regular-expression edit of one source file
+(found by its file name anywhere under ``fmu_src/`` or ``harness/``, so that the list survives
+files moving between packages). For each mutation the script applies the edit to a scratch copy
+of the repository, runs the tests that should notice it, and records whether they did:
+
+* ``killed``      -- at least one test failed (or the C code no longer compiles);
+* ``survived``    -- every selected test passed: the suite misses this bug;
+* ``timeout``     -- the tests ran longer than ``--timeout`` (counted as killed: a hang is noticed);
+* ``not applied`` -- the pattern no longer matches the source (the code was rewritten; see the
+  note of the mutation for what it meant, and write a new pattern);
+* ``equivalent``  -- listed with ``equivalent=...`` below: a mutation known not to change any
+  result beyond the integrator tolerance; it is run and reported but not scored.
+
+Usage (not part of the default test suite; one mutation at a time, since each one builds the
+native FMUs and runs its tests)::
+
+    python tools/mutation_test.py --rev main --out build/mutation/main.json
+    python tools/mutation_test.py --source . --only c-liftoff-acceptance    # the working tree
+    python tools/mutation_test.py --list
+
+The scratch copy (``git archive`` of ``--rev``, or a copy of ``--source``) gets its own virtual
+environment with an editable install, so the tests import the mutated package. Results are
+appended to the JSON-lines file as they come; ``--report`` writes a Markdown table with the
+mutation score (killed / scored) per module.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+# -- test groups (file-name globs under tests/, run in this order; -x stops at the first failure) --
+C_PHYSICS = ["test_native_physics.py", "test_free_run_oracle.py", "test_native_fmu_behaviour.py"]
+C_EVENTS = ["test_free_run_oracle.py", "test_native_physics.py", "test_native_fmu_behaviour.py"]
+C_ODE = ["test_native_physics.py", "test_free_run_oracle.py", "test_native_fmu_behaviour.py"]
+C_FMU = ["test_native_fmu_behaviour.py", "test_free_run_oracle.py", "test_native_fmus.py"]
+PY_PHYSICS = ["test_force.py", "test_bellow_force.py", "test_kinematics.py", "test_design.py",
+              "test_native_physics.py", "test_free_run_oracle.py"]
+PY_DYNAMICS = ["test_free_run_oracle.py", "test_native_physics.py", "test_solver.py", "test_linearize.py"]
+PY_SOLVER = ["test_free_run_oracle.py", "test_solver.py"]
+PY_BATCH = ["test_free_run_oracle.py", "test_batch.py"]
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """One deliberate bug: in the file named one of ``files``, ``pattern`` -> ``replacement``."""
+
+    name: str
+    module: str
+    files: tuple[str, ...]
+    pattern: str
+    replacement: str
+    tests: tuple[str, ...]
+    note: str
+    count: int = 1  # how many matches the pattern must have (all are replaced)
+    equivalent: str = ""  # why this mutation changes no result beyond the tolerance (not scored)
+    flags: int = field(default=re.MULTILINE)
+
+
+def m(name, module, files, pattern, replacement, tests, note, **kw) -> Mutation:
+    files = (files,) if isinstance(files, str) else tuple(files)
+    return Mutation(name, module, files, pattern, replacement, tuple(tests), note, **kw)
+
+
+PHYS_C = "tmp_physics.c"
+MUTATIONS: list[Mutation] = [
+    # ---------------- C physics: bellow, crease law, damping ----------------
+    m("c-main-fold-N-over-N", "C physics", PHYS_C,
+      r"(^\s*main = lever \* d->main_fold_coefficient \* )\(double\)\(d->N - 1\)", r"\1(double)d->N",
+      C_PHYSICS, "(N-1)/N -> N/N in the force of the simulation (tmp_bellow_force)"),
+    m("c-main-fold-N-over-N-curve", "C physics", PHYS_C,
+      r"(out->F_main = lever \* d->main_fold_coefficient \* )\(double\)\(d->N - 1\)", r"\1(double)d->N",
+      C_PHYSICS, "(N-1)/N -> N/N in the force curve (tmp_bellow_evaluate)"),
+    m("c-crease-low-exponent", "C physics", PHYS_C,
+      r"M_PI / \(3\.5 \* theta_1\)", "M_PI / (3.0 * theta_1)", C_PHYSICS, "sec^2 low-branch rate 3.5 -> 3"),
+    m("c-crease-high-exponent", "C physics", PHYS_C,
+      r"2\.0 \* M_PI - 3\.5 \* theta_2", "2.0 * M_PI - 3.0 * theta_2", C_PHYSICS,
+      "sec^2 high-branch rate 3.5 -> 3"),
+    m("c-crease-low-bound", "C physics", PHYS_C,
+      r"\*low = th < c->theta_1;", "*low = th < c->theta_2;", C_PHYSICS,
+      "low stiffening branch below theta_2 instead of theta_1"),
+    m("c-crease-high-branch-dropped", "C physics", PHYS_C,
+      r"c->k0 \* \(1\.0 \+ tl \* tl \+ th_ \* th_\)", "c->k0 * (1.0 + tl * tl)", C_PHYSICS,
+      "k(theta) without the high stiffening branch"),
+    m("c-secant-moment-linear", "C physics", PHYS_C,
+      r"return tmp_crease_stiffness\(c, th\) \* \(th - c->theta0\);", "return c->k0 * (th - c->theta0);",
+      C_PHYSICS, "secant moment with the base stiffness only"),
+    m("c-tangent-moment-offset", "C physics", PHYS_C,
+      r"return crease_stiffness_integral\(c, th\) - c->K_theta0;",
+      "return crease_stiffness_integral(c, th) - 0.5 * c->K_theta0;", C_PHYSICS,
+      "tangent moment not zero at rest"),
+    m("c-lever-sin", "C physics", PHYS_C,
+      r"(lever = -1\.0 / \(d->d \* )cos\(thM\)\);", r"\1sin(thM));", C_PHYSICS,
+      "lever arm 1/(d cos theta_M) -> 1/(d sin theta_M) in tmp_bellow_force"),
+    m("c-theta-S-sin-alpha", "C physics", PHYS_C,
+      r"atan2\(b->cos_alpha \* sin\(thM\), cos\(thM\)\)", "atan2(b->sin_alpha * sin(thM), cos(thM))",
+      C_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
+    m("c-sub-fold-factor-sign", "C physics", PHYS_C,
+      r"return b->cos_alpha / \(1\.0 - s \* s\);", "return b->cos_alpha / (1.0 + s * s);", C_PHYSICS,
+      "d theta_S / d theta_M denominator sign"),
+    m("c-sub-fold-coefficient", "C physics", "tmp_physics.h",
+      r"#define TMP_SUB_FOLD_COEFFICIENT 32\.0", "#define TMP_SUB_FOLD_COEFFICIENT 31.0", C_PHYSICS,
+      "A_S = 32 -> 31 (3 %)"),
+    m("c-energy-sub-N", "C physics", PHYS_C,
+      r"(\*U = [^;]*TMP_SUB_FOLD_COEFFICIENT \* )\(double\)d->N", r"\1(double)(d->N - 1)", C_PHYSICS,
+      "stored energy: A_S N -> A_S (N-1) (tmp_bellow_energy)"),
+    m("c-energy-secant-log-term", "C physics", PHYS_C,
+      r"return k0 \* \(d \* tl / a1 \+ lc / \(a1 \* a1\)", "return k0 * (d * tl / a1 + lc / a1", C_PHYSICS,
+      "secant crease energy, low branch: ln cos / a^2 -> ln cos / a"),
+    m("c-stiffness-dlever-sign", "C physics", PHYS_C,
+      r"const double dlever = -sin_m /", "const double dlever = sin_m /", C_PHYSICS,
+      "tangent stiffness: sign of d(lever)/d theta_M"),
+    m("c-H0-cos", "C physics", PHYS_C,
+      r"b->H0 = \(double\)d->N \* d->d \* sin\(d->theta_M0\);", "b->H0 = (double)d->N * d->d * cos(d->theta_M0);",
+      C_PHYSICS, "H0 = N d cos(theta_M0)"),
+    m("c-damping-ratio", "C physics", PHYS_C,
+      r"const double zeta = 0\.25 \* \(1\.0 - eta\) / M_PI;", "const double zeta = 0.3 * (1.0 - eta) / M_PI;",
+      C_PHYSICS, "zeta = 0.25 (1-eta)/pi -> 0.3 (1-eta)/pi"),
+    m("c-damping-omega", "C physics", PHYS_C,
+      r"sqrt\(k_eq \* \(m1 \+ m2\) / \(m1 \* m2\)\)", "sqrt(k_eq * (m1 + m2) / (m1 * m1))", C_PHYSICS,
+      "omega_n with m1 m1 instead of m1 m2 (m1 ~ m2 in the presets: 0.3 %)"),
+    m("c-R_n-half", "C physics", "tmp_simulate.c",
+      r"r->R_n = r->stored_energy / \(0\.5 \* r->F_max \* u\);", "r->R_n = r->stored_energy / (r->F_max * u);",
+      C_PHYSICS, "R_n of the release jump without the 1/2"),
+    # ---------------- C jumper dynamics and events ----------------
+    m("c-damper-sign", "C dynamics", PHYS_C,
+      r"return -j->C \* \(x\[3\] - x\[1\]\);", "return j->C * (x[3] - x[1]);", C_EVENTS, "damper force sign"),
+    m("c-flight-m1-mass", "C dynamics", PHYS_C,
+      r"dx\[1\] = -f / j->p\.m1 - j->p\.g;", "dx[1] = -f / j->p.m2 - j->p.g;", C_EVENTS,
+      "lower mass accelerated with m2 (m1 = 17.7 g, m2 = 17.6 g)"),
+    m("c-external-force-sign", "C dynamics", PHYS_C,
+      r"const double a2 = \(f - F_ext\) / j->p\.m2 - j->p\.g;", "const double a2 = (f + F_ext) / j->p.m2 - j->p.g;",
+      C_EVENTS, "F_ext pushes m2 up instead of down"),
+    m("c-ground-reaction-no-damper", "C dynamics", PHYS_C,
+      r"return j->p\.m1 \* j->p\.g \+ tmp_jumper_bellow_force\(j, x\);",
+      "return j->p.m1 * j->p.g + tmp_jumper_spring_force(j, tmp_jumper_compression(j, x));", C_EVENTS,
+      "ground reaction without the damper (the paper's criterion silently; ~0.1 % in airtime)"),
+    m("c-spring-only-m2", "C dynamics", PHYS_C,
+      r"return j->p\.m1 \* j->p\.g \+ tmp_jumper_spring_force", "return j->p.m2 * j->p.g + tmp_jumper_spring_force",
+      C_EVENTS, "spring-only lift-off threshold with m2 g"),
+    m("c-liftoff-acceptance", "C events", PHYS_C,
+      r"const double liftoff_tolerance = 1e-12 \* j->p\.m1 \* j->p\.g;",
+      "const double liftoff_tolerance = 5e-2 * j->p.m1 * j->p.g;", C_EVENTS,
+      "the issue's planted bug: lift-off accepted while R < 5e-2 m1 g"),
+    m("c-landing-tolerance", "C events", PHYS_C,
+      r"const double landing_tolerance = 0\.5 \* TMP_LIFTOFF_NUDGE;", "const double landing_tolerance = 1e-4;",
+      C_EVENTS, "a flight event below 0.1 mm with v1 < 0 counts as a landing"),
+    m("c-no-liftoff-at-landing", "C events", PHYS_C,
+      r"\n(\s*)if \(d->mode == TMP_GROUND && tmp_jumper_liftoff_indicator",
+      r" else if (d->mode == TMP_GROUND && tmp_jumper_liftoff_indicator", C_EVENTS,
+      "landing and lift-off order: no lift-off in the update of a landing (no immediate re-lift-off)"),
+    m("c-landing-keeps-v1", "C events", PHYS_C,
+      r"(/\* perfectly inelastic landing of m1 \*/\s*x\[0\] = 0\.0;)\s*x\[1\] = 0\.0;", r"\1", C_EVENTS,
+      "landing does not stop m1 (v1 kept)"),
+    m("c-first-apex-clearance", "C events", PHYS_C,
+      r"if \(x\[0\] > d->clearance\) d->clearance = x\[0\];",
+      "if (d->clearance <= TMP_LIFTOFF_NUDGE && x[0] > d->clearance) d->clearance = x[0];", C_EVENTS,
+      "clearance = first apex instead of the highest"),
+    m("c-liftoff-nudge-zero", "C events", PHYS_C,
+      r"x\[0\] = TMP_LIFTOFF_NUDGE;", "x[0] = 0.0;", C_EVENTS,
+      "no nudge past the landing surface at lift-off",
+      equivalent="the landing indicator then starts at 0, which the z0 > 0 test of the event location "
+                 "does not count as a crossing; the nudge changes the airtime by ~4e-13 s"),
+    m("c-no-event-at-start", "C events", "tmp_simulate.c",
+      r"if \(z0\[i\] <= 0\.0 && !\(i == TMP_Z_APEX\)\)", "if (0 && z0[i] <= 0.0 && !(i == TMP_Z_APEX))",
+      C_EVENTS, "no lift-off at the start of a run whose release already pulls m1 up"),
+    m("c-release-clearance-of-next-flight", "C events", "tmp_simulate.c",
+      r"r->clearance = sim\.disc\.landings > 0 \? sim\.disc\.landed_clearance : sim\.disc\.clearance;",
+      "r->clearance = sim.disc.clearance;", C_EVENTS,
+      "release jump reports the clearance of the flight that started at the landing"),
+    m("c-event-order-by-index", "C integrator", "tmp_ode.c",
+      r"if \(first < 0 \|\| tr < t_first\)", "if (first < 0)", C_ODE,
+      "the event of the lowest index wins, not the earliest"),
+    m("c-root-bracket-loose", "C integrator", "tmp_ode.c",
+      r"if \(b - a <= 4\.0 \* DBL_EPSILON \*", "if (b - a <= 1e-7 *", C_ODE,
+      "event times located to 1e-7 relative only"),
+    m("c-dp5-a32", "C integrator", "tmp_ode.c",
+      r"#define A32 \(9\.0 / 40\.0\)", "#define A32 (9.0 / 41.0)", C_ODE, "a wrong Dormand-Prince coefficient"),
+    m("c-dp5-error-estimate", "C integrator", "tmp_ode.c",
+      r"#define E5 \(-17253\.0 / 339200\.0\)", "#define E5 (-17253.0 / 33920.0)", C_ODE,
+      "a wrong error-estimate weight"),
+    m("c-dense-output-third-order", "C integrator", "tmp_ode.c",
+      r"s->rcont\[4\]\[i\] = h \* \(D1", "s->rcont[4][i] = 0.0 * (D1", C_ODE,
+      "dense output without its 4th-order term (events located on a cubic)"),
+    m("c-error-norm-loose", "C integrator", "tmp_ode.c",
+      r"const double sk = o->atol \+ o->rtol \* fmax", "const double sk = o->atol + 1e4 * o->rtol * fmax", C_ODE,
+      "the step control tolerates 1e4 times the requested error"),
+    m("c-step-exponent", "C integrator", "tmp_ode.c",
+      r"SAFETY \* pow\(e, -0\.2\)", "SAFETY * pow(e, -0.25)", C_ODE, "step-size exponent 1/5 -> 1/4",
+      equivalent="only the step sizes change; every result stays within the integrator tolerance"),
+    # ---------------- C FMU glue ----------------
+    m("c-fmu-t_landing-output", "C FMU", "model_jumper.c",
+      r"v->t_landing = disc->t_landing;", "v->t_landing = disc->t_liftoff;", C_FMU, "t_landing output wrong"),
+    m("c-fmu-R_ground-in-flight", "C FMU", "model_jumper.c",
+      r"v->R_ground = disc->mode == TMP_GROUND \? tmp_jumper_ground_reaction\(j, x\) : 0\.0;",
+      "v->R_ground = tmp_jumper_ground_reaction(j, x);", C_FMU, "R_ground output not 0 in flight"),
+    # ---------------- Python physics ----------------
+    m("py-main-fold-N-over-N", "Python physics", ("force.py", "bellow_force.py"),
+      r"(main = lever \* design\.main_fold_coefficient \* )\(design\.N - 1\)", r"\1design.N", PY_PHYSICS,
+      "(N-1)/N -> N/N"),
+    m("py-lever-sin", "Python physics", ("force.py", "bellow_force.py"),
+      r"lever = -1\.0 / \(design\.d \* np\.cos\(st\.theta_M\)\)", "lever = -1.0 / (design.d * np.sin(st.theta_M))",
+      PY_PHYSICS, "lever arm cos -> sin in force_parts"),
+    m("py-sub-fold-coefficient", "Python physics", ("force.py", "bellow_force.py"),
+      r"^SUB_FOLD_COEFFICIENT = 32\.0", "SUB_FOLD_COEFFICIENT = 31.0", PY_PHYSICS, "A_S = 32 -> 31"),
+    m("py-energy-sub-N", "Python physics", ("force.py", "bellow_force.py"),
+      r"SUB_FOLD_COEFFICIENT \* design\.N \* sub_crease", "SUB_FOLD_COEFFICIENT * (design.N - 1) * sub_crease",
+      PY_PHYSICS, "stored energy A_S N -> A_S (N-1)"),
+    m("py-stiffness-dlever-sign", "Python physics", ("force.py", "bellow_force.py"),
+      r"dlever = -sin_m /", "dlever = sin_m /", PY_PHYSICS, "tangent stiffness: sign of d(lever)/d theta_M"),
+    m("py-kinematics-sin-theta-M-sign", "Python physics", "kinematics.py",
+      r"ew\.sin\(design\.theta_M0\) - np\.asarray\(u, dtype=float\) / \(design\.N \* design\.d\)",
+      "ew.sin(design.theta_M0) - np.asarray(u, dtype=float) / ((design.N + 1) * design.d)", PY_PHYSICS,
+      "eq. 2 with (N+1) d"),
+    m("py-theta-S-sin-alpha", "Python physics", "kinematics.py",
+      r"np\.arctan2\(ew\.cos\(design\.alpha\) \* np\.sin\(th\), np\.cos\(th\)\)",
+      "np.arctan2(ew.sin(design.alpha) * np.sin(th), np.cos(th))", PY_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
+    m("py-sub-fold-factor-sign", "Python physics", "kinematics.py",
+      r"/ \(1\.0 - \(ew\.sin\(design\.alpha\) \* np\.sin\(th\)\) \*\* 2\)",
+      "/ (1.0 + (ew.sin(design.alpha) * np.sin(th)) ** 2)", PY_PHYSICS, "d theta_S / d theta_M denominator sign"),
+    m("py-second-derivative", "Python physics", "kinematics.py",
+      r"np\.sin\(2\.0 \* th\) / denom\*\*2", "np.sin(th) / denom**2", PY_PHYSICS,
+      "d2 theta_S / d theta_M2 wrong (only the stiffness and Jacobians use it)"),
+    m("py-crease-low-exponent", "Python physics", "crease.py",
+      r"math\.pi / \(3\.5 \* self\.theta_1\)", "math.pi / (3.0 * self.theta_1)", PY_PHYSICS, "sec^2 low-branch rate"),
+    m("py-crease-high-exponent", "Python physics", "crease.py",
+      r"2\.0 \* math\.pi - 3\.5 \* self\.theta_2", "2.0 * math.pi - 3.0 * self.theta_2", PY_PHYSICS,
+      "sec^2 high-branch rate"),
+    m("py-crease-low-bound", "Python physics", "crease.py",
+      r"(def _branches[\s\S]*?)low = th < self\.theta_1", r"\1low = th < self.theta_2", PY_PHYSICS,
+      "low stiffening branch below theta_2"),
+    m("py-secant-moment-linear", "Python physics", "crease.py",
+      r"return self\.stiffness\(th\) \* \(th - self\.theta0\)", "return self.k0 * (th - self.theta0)", PY_PHYSICS,
+      "secant moment with the base stiffness only"),
+    m("py-tangent-moment-offset", "Python physics", "crease.py",
+      r"return self\._stiffness_integral\(th\) - self\._stiffness_integral\(self\.theta0\)",
+      "return self._stiffness_integral(th) - 0.5 * self._stiffness_integral(self.theta0)", PY_PHYSICS,
+      "tangent moment not zero at rest"),
+    m("py-energy-secant-log-term", "Python physics", "crease.py",
+      r"lc_low / a1\*\*2 \+ 0\.5", "lc_low / a1 + 0.5", PY_PHYSICS, "secant crease energy: ln cos / a^2 -> / a"),
+    m("py-damping-ratio", "Python physics", "damping.py",
+      r"return 0\.25 \* \(1\.0 - eta\) / math\.pi", "return 0.3 * (1.0 - eta) / math.pi", PY_PHYSICS,
+      "zeta 0.25 -> 0.3"),
+    m("py-damping-omega", "Python physics", "damping.py",
+      r"ew\.sqrt\(k_eq \* \(m1 \+ m2\) / \(m1 \* m2\)\)", "ew.sqrt(k_eq * (m1 + m2) / (m1 * m1))", PY_PHYSICS,
+      "omega_n with m1 m1 (0.3 % in the presets)"),
+    # ---------------- Python dynamics, solver, batch engine ----------------
+    m("py-damper-sign", "Python dynamics", "dynamics.py",
+      r"return -self\.jumper\.C \* \(x\[3\] - x\[1\]\)", "return self.jumper.C * (x[3] - x[1])", PY_DYNAMICS,
+      "damper force sign"),
+    m("py-flight-m1-mass", "Python dynamics", "dynamics.py",
+      r"return np\.array\(\[x\[1\], -f / j\.m1 - j\.g, x\[3\], a2\]\)",
+      "return np.array([x[1], -f / j.m2 - j.g, x[3], a2])", PY_DYNAMICS, "lower mass accelerated with m2"),
+    m("py-external-force-sign", "Python dynamics", "dynamics.py",
+      r"a2 = \(f - F_ext\) / j\.m2 - j\.g", "a2 = (f + F_ext) / j.m2 - j.g", PY_DYNAMICS, "F_ext sign"),
+    m("py-ground-reaction-no-damper", "Python dynamics", "dynamics.py",
+      r"return self\.jumper\.m1 \* self\.jumper\.g \+ self\.bellow_force\(x\)",
+      "return self.jumper.m1 * self.jumper.g + self.spring_force(x)", PY_DYNAMICS,
+      "ground reaction without the damper"),
+    m("py-spring-only-m2", "Python dynamics", "dynamics.py",
+      r"return self\.jumper\.m1 \* self\.jumper\.g \+ self\.spring_force\(x\)",
+      "return self.jumper.m2 * self.jumper.g + self.spring_force(x)", PY_DYNAMICS, "spring-only threshold m2 g"),
+    m("py-landing-keeps-v1", "Python solver", "solver.py",
+      r"x\[0\], x\[1\] = 0\.0, 0\.0  # perfectly inelastic landing of m1", "x[0] = 0.0", PY_SOLVER,
+      "landing does not stop m1"),
+    m("py-liftoff-acceptance-at-landing", "Python solver", "solver.py",
+      r"(break\n\s*if system\.liftoff_indicator\(x\) )<= 0\.0:",
+      r"\1<= 0.05 * system.jumper.m1 * system.jumper.g:", PY_SOLVER,
+      "after a landing, a lift-off is accepted while R < 5e-2 m1 g"),
+    m("py-no-liftoff-at-landing", "Python solver", "solver.py",
+      r"(break\n\s*)if system\.liftoff_indicator\(x\) <= 0\.0:", r"\1if False:", PY_SOLVER,
+      "no immediate re-lift-off after a landing"),
+    m("py-landing-direction", "Python solver", "solver.py",
+      r"landing = _event\(lambda _t, y: y\[0\], -1\.0, True\)", "landing = _event(lambda _t, y: y[0], 1.0, True)",
+      PY_SOLVER, "landing event on y1 rising"),
+    m("py-first-apex-clearance", "Python solver", "solver.py",
+      r"\*\(apexes or \[", "*(apexes[:1] or [", PY_SOLVER, "clearance = first apex of a segment"),
+    m("py-batch-landing-level", "Python batch", "batch.py",
+      r"landing = flight & \(y_new <= 0\.0\) & \(y_old >= 0\.0\)", "landing = flight & (y_new <= 1e-4) & (y_old >= 0.0)",
+      PY_BATCH, "batch engine: a step ending below 0.1 mm in flight is a landing step"),
+    m("py-batch-root-tolerance", "Python batch", "batch.py",
+      r"tol: float = 1e-13", "tol: float = 1e-3", PY_BATCH, "batch engine: events located to 1e-3 of a step"),
+    m("py-batch-airtime", "Python batch", "batch.py",
+      r"res\.airtime\[lanes\] = res\.t_landing\[lanes\] - res\.t_liftoff\[lanes\]",
+      "res.airtime[lanes] = res.t_landing[lanes] - 0.0", PY_BATCH, "batch airtime counts the ground phase"),
+]
+
+
+# ------------------------------------------------------------------------------------------------
+def run(cmd: list[str], cwd: Path, timeout: float | None = None, env: dict | None = None) -> tuple[int, str]:
+    try:
+        done = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired as exc:
+        out = (exc.stdout or b"")
+        return -999, out.decode(errors="replace") if isinstance(out, bytes) else out
+    return done.returncode, done.stdout + done.stderr
+
+
+def prepare(work: Path, rev: str | None, source: Path | None) -> tuple[Path, Path]:
+    """A scratch copy of the repository with its own venv (editable install): (src, python)."""
+    src = work / "src"
+    if src.exists():
+        shutil.rmtree(src)
+    src.mkdir(parents=True)
+    if source is not None:
+        shutil.copytree(source, src, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns(".git", "build", "*.egg-info", "__pycache__", ".pytest_cache"))
+    else:
+        archive = subprocess.run(["git", "-C", str(REPO), "archive", rev], capture_output=True, check=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(src)], input=archive, check=True)
+    venv = work / "venv"
+    if not venv.exists():
+        subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    rc, out = run([str(python), "-m", "pip", "install", "-q", "--no-deps", "-e", str(src)], cwd=work)
+    if rc != 0:
+        raise SystemExit(f"editable install of the scratch copy failed:\n{out}")
+    return src, python
+
+
+def find_file(src: Path, names: tuple[str, ...]) -> Path | None:
+    for name in names:
+        hits = sorted(p for root in ("fmu_src", "harness") for p in (src / root).rglob(name)
+                      if "__pycache__" not in p.parts)
+        if hits:
+            return hits[0]
+    return None
+
+
+def test_paths(src: Path, names: tuple[str, ...]) -> list[str]:
+    out = []
+    for name in names:
+        out += [str(p.relative_to(src)) for p in sorted((src / "tests").rglob(name))]
+    return list(dict.fromkeys(out))
+
+
+def pytest_cmd(python: Path, tests: list[str]) -> list[str]:
+    return [str(python), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", *tests]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--rev", default="HEAD", help="git revision to mutate (default HEAD)")
+    ap.add_argument("--source", type=Path, help="mutate a copy of this directory instead of a revision")
+    ap.add_argument("--work", type=Path, help="scratch directory (default: a new temporary one)")
+    ap.add_argument("--only", nargs="*", help="names of the mutations to run")
+    ap.add_argument("--list", action="store_true", help="list the mutations and exit")
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds per mutation (default 900)")
+    ap.add_argument("--out", type=Path, default=REPO / "build" / "mutation" / "results.jsonl",
+                    help="JSON lines, one per mutation (appended)")
+    ap.add_argument("--report", type=Path, help="write a Markdown report here")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run of each test group")
+    args = ap.parse_args(argv)
+
+    todo = [mu for mu in MUTATIONS if not args.only or mu.name in args.only]
+    if args.list:
+        for mu in todo:
+            print(f"{mu.name:40s} {mu.module:16s} {'[equivalent] ' if mu.equivalent else ''}{mu.note}")
+        return 0
+    unknown = set(args.only or ()) - {mu.name for mu in MUTATIONS}
+    if unknown:
+        ap.error("unknown mutation(s): " + ", ".join(sorted(unknown)))
+    work = args.work or Path(tempfile.mkdtemp(prefix="tmpjump-mutation-"))
+    work.mkdir(parents=True, exist_ok=True)
+    src, python = prepare(work, args.rev, args.source.resolve() if args.source else None)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    env.pop("VIRTUAL_ENV", None)
+    label = str(args.source) if args.source else subprocess.run(
+        ["git", "-C", str(REPO), "rev-parse", "--short", args.rev], capture_output=True, text=True).stdout.strip()
+    print(f"mutating {label} in {src}", flush=True)
+
+    baseline_ok: dict[tuple[str, ...], bool] = {}
+    results = []
+    for mu in todo:
+        tests = test_paths(src, mu.tests)
+        record = dict(name=mu.name, module=mu.module, note=mu.note, revision=label, tests=tests,
+                      equivalent=mu.equivalent)
+        target = find_file(src, mu.files)
+        if target is None:
+            record.update(status="not applied", detail=f"no file named {' or '.join(mu.files)}")
+        else:
+            text = target.read_text()
+            matches = len(re.findall(mu.pattern, text, mu.flags))
+            record["file"] = str(target.relative_to(src))
+            if matches != mu.count:
+                record.update(status="not applied", detail=f"pattern matches {matches} times, expected {mu.count}")
+            elif not tests:
+                record.update(status="not applied", detail="none of the test files exists")
+            else:
+                key = tuple(tests)
+                if not args.no_baseline and key not in baseline_ok:
+                    t0 = time.time()
+                    rc, out = run(pytest_cmd(python, tests), src, args.timeout, env)
+                    baseline_ok[key] = rc == 0
+                    print(f"  baseline {' '.join(tests)}: {'ok' if rc == 0 else 'FAILS'} ({time.time() - t0:.0f} s)",
+                          flush=True)
+                    if rc != 0:
+                        print(out[-3000:], flush=True)
+                if not args.no_baseline and not baseline_ok[key]:
+                    record.update(status="not applied", detail="the unmutated tests fail")
+                else:
+                    mutated = re.sub(mu.pattern, mu.replacement, text, flags=mu.flags)
+                    target.write_text(mutated)
+                    t0 = time.time()
+                    try:
+                        rc, out = run(pytest_cmd(python, tests), src, args.timeout, env)
+                    finally:
+                        target.write_text(text)
+                    elapsed = time.time() - t0
+                    failed = [line for line in out.splitlines() if line.startswith(("FAILED", "ERROR"))]
+                    status = {0: "survived", 1: "killed", -999: "timeout"}.get(rc, "killed")
+                    record.update(status=status, seconds=round(elapsed, 1), returncode=rc,
+                                  caught_by=failed[:5], tail=out.strip().splitlines()[-1:] if out.strip() else [])
+        results.append(record)
+        with args.out.open("a") as fh:
+            fh.write(json.dumps(record) + "\n")
+        print(f"{mu.name:40s} {record['status']:12s} {record.get('seconds', '')} "
+              f"{(record.get('caught_by') or [''])[0][:100]}", flush=True)
+
+    text = report(results)
+    print(text)
+    if args.report:
+        args.report.parent.mkdir(parents=True, exist_ok=True)
+        args.report.write_text(text)
+    return sum(r["status"] == "survived" and not r["equivalent"] for r in results)
+
+
+def report(results: list[dict]) -> str:
+    """Markdown: the mutation score per module and every mutation's outcome."""
+    modules: dict[str, dict[str, int]] = {}
+    for r in results:
+        s = modules.setdefault(r["module"], {"killed": 0, "survived": 0, "not applied": 0, "equivalent": 0})
+        if r["equivalent"]:
+            s["equivalent"] += 1
+        elif r["status"] in ("killed", "timeout"):
+            s["killed"] += 1
+        else:
+            s[r["status"]] += 1
+    lines = ["| module | killed | survived | score | not applied | equivalent (not scored) |", "|---|---|---|---|---|---|"]
+    for name, s in modules.items():
+        scored = s["killed"] + s["survived"]
+        score = f"{s['killed']}/{scored}" if scored else "-"
+        lines.append(f"| {name} | {s['killed']} | {s['survived']} | {score} | {s['not applied']} | {s['equivalent']} |")
+    lines += ["", "| mutation | module | result | caught by / detail |", "|---|---|---|---|"]
+    for r in results:
+        detail = (r.get("caught_by") or [r.get("detail", "")])[0]
+        status = r["status"] + (" (equivalent)" if r["equivalent"] else "")
+        lines.append(f"| {r['name']} | {r['module']} | {status} | {detail[:120]} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
