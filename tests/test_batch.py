@@ -118,13 +118,14 @@ def test_batch_jumps_agree_with_the_reference_solver(study):
     assert compared >= 10
 
 
-def test_batch_jump_of_the_nonlinear_prototype_matches_the_published_reference_numbers(study):
+def test_batch_jumps_of_the_two_prototypes_match_the_independent_oracle(study):
     _, batch, _ = study
-    # Reference numbers of the printed model (7 digits, from the project's reference solver).
-    assert batch.tmp.airtime[0] == pytest.approx(0.5767855, rel=2e-7)
-    assert batch.tmp.clearance[0] == pytest.approx(0.4162736, rel=2e-7)
-    assert batch.tmp.t_liftoff[0] == pytest.approx(0.0317046, rel=2e-6)
-    assert batch.linear.airtime[1] == pytest.approx(0.9511566, rel=1e-6)  # linear preset's equivalent spring
+    # Expected values from tests/oracle_model.py (its own formulas and integrator, DOP853 at 1e-12).
+    for i, preset in enumerate(("nonlinear", "linear")):
+        for got, linear in ((batch.tmp, False), (batch.linear, True)):
+            expected = om.jump(om.PRESETS[preset], linear=linear)
+            for key in ("airtime", "clearance", "t_liftoff", "t_landing"):
+                assert getattr(got, key)[i] == pytest.approx(expected[key], rel=2e-7), (preset, linear, key)
 
 
 def test_batch_jump_matches_the_independent_oracle():

@@ -23,6 +23,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
+import oracle_model as oracle
 from tmpjump.model import bellow_force as py_force
 from tmpjump.errors import FoldLimitError
 from tmpjump.model.kinematics import folding_ratio, theta_M
@@ -476,8 +477,14 @@ def test_logging_through_the_callback_with_categories(unzipped, key) -> None:
     loud.initialize()
     loud.run(0.65, 0.01)
     events = loud.texts("logEvents")
-    assert any(m.startswith("lift-off at t = 0.0317") for m in events)
-    assert any(m.startswith("landing at t = 0.608") and "airtime 0.5767" in m for m in events)
+    # the logged event times (12 digits) are the oracle's (tests/oracle_model.py) of the release jump
+    expected = oracle.jump(oracle.PRESETS["nonlinear"])
+    liftoffs = [float(m.split()[3]) for m in events if m.startswith("lift-off at t = ")]
+    landings = [(float(m.split()[3]), float(m.split("airtime ")[1].split()[0]))
+                for m in events if m.startswith("landing at t = ")]
+    assert liftoffs[0] == pytest.approx(expected["t_liftoff"], rel=1e-8)
+    assert landings[0][0] == pytest.approx(expected["t_landing"], rel=1e-8)
+    assert landings[0][1] == pytest.approx(expected["airtime"], rel=1e-8)
     assert loud.texts("logCalls") == []
     loud.fmu.setDebugLogging(True, ["logCalls"])
     loud.step(0.65, 0.01)

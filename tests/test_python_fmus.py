@@ -292,7 +292,8 @@ def test_fmu_runs_from_its_own_copy_of_tmpjump(python_fmus: dict[str, Path], tmp
     location, result = done.stdout.strip().splitlines()[-2:]
     assert "fmu_src" not in location and Path(location).parent.parent.name == "resources"
     jumps, t_liftoff = result.split()
-    assert int(jumps) == 1 and float(t_liftoff) == pytest.approx(0.0317046, rel=1e-6)
+    expected = oracle.jump(oracle.PRESETS["nonlinear"])["t_liftoff"]  # the independent oracle
+    assert int(jumps) == 1 and float(t_liftoff) == pytest.approx(expected, rel=1e-6)
 
 
 # -- TMPSpringDamper ------------------------------------------------------------------------------
