@@ -1,7 +1,7 @@
 """Calibration (tmpjump.studies.calibrate, tmpjump calibrate).
 
-Expected values: synthetic data from independent computations (tests/oracle_model.py for
-force-displacement points, the reference solver for jump metrics), which a fit must recover.
+Expected values: synthetic data from the independent oracle (tests/oracle_model.py: force points,
+jump metrics), which a fit must recover, and the oracle's least-squares optimum of the paper fit.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ import pytest
 
 import oracle_model as om
 from helpers import oracle_params
-from tmpjump.studies.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
 from tmpjump.cli import main
 from tmpjump.errors import InvalidParameterError
 from tmpjump.model.presets import preset_design, preset_jumper
-from tmpjump.simulation.solver import release_jump
+from tmpjump.simulation.batch import BatchOptions
+from tmpjump.studies.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
 
 
 @pytest.fixture()
@@ -43,10 +43,9 @@ def test_crease_stiffnesses_are_recovered_from_force_points(force_csv):
     assert result.dof == 13 and all(0 <= f["standard_error"] < 1e-6 for f in fitted.values())
 
 
-def test_eta_is_recovered_from_jump_metrics_of_the_reference_solver():
-    truth = preset_jumper("nonlinear").replace(eta=0.8)
-    ref = release_jump(truth)
-    target = JumpTarget("nonlinear", preset_jumper("nonlinear"), ref.airtime, ref.clearance)
+def test_eta_is_recovered_from_jump_metrics_of_the_oracle():
+    ref = om.jump({**om.PRESETS["nonlinear"], "eta": 0.8})
+    target = JumpTarget("nonlinear", preset_jumper("nonlinear"), ref["airtime"], ref["clearance"])
     result = calibrate([target], ["eta"], max_evaluations=20)
     assert result.fitted()["eta"]["value"] == pytest.approx(0.8, abs=2e-5)
     assert np.max(np.abs(result.residuals)) < 1e-6  # relative
@@ -60,12 +59,44 @@ def test_design_parameters_are_fitted_per_design_and_options_once():
         fit_parameters(["gamma"], targets)
 
 
+# The paper's jumping table, analytical row (MODEL.md "What the paper reports"): airtime s, clearance m.
+PAPER_ANALYTICAL = {"nonlinear": (0.495, 0.3148), "linear": (0.484, 0.2937)}
+
+
+def _oracle_cost(main_fold_coefficient: float) -> tuple[float, list[float]]:
+    """Half the sum of squared relative residuals of both prototypes' jumps, by the oracle."""
+    model, residuals = [], []
+    for preset, data in PAPER_ANALYTICAL.items():
+        r = om.jump({**om.PRESETS[preset], "main_fold_coefficient": main_fold_coefficient})
+        model += [r["airtime"], r["clearance"]]
+        residuals += [r["airtime"] / data[0] - 1.0, r["clearance"] / data[1] - 1.0]
+    return 0.5 * float(np.dot(residuals, residuals)), model
+
+
+def test_paper_table_fit_converges_to_the_oracles_least_squares_optimum():
+    """Fit A_M to both prototypes' analytical jumps until the solver's own convergence test stops
+    it (the C batch engine: 16 evaluations in ~2 s), then check with the oracle that the model
+    values at the fit are the oracle's jumps and that the fit is a minimum of the oracle's cost."""
+    result = calibrate(paper_targets("analytical"), ["main_fold_coefficient"],
+                       options=BatchOptions(engine="c", rtol=1e-10), max_evaluations=60)
+    assert "termination condition is satisfied" in result.message, result.message
+    (value,) = result.values
+    cost, model = _oracle_cost(value)
+    np.testing.assert_allclose(result.model, model, rtol=1e-7)
+    assert result.cost == pytest.approx(cost, rel=1e-6)
+    # a minimum: 1 % either side the oracle's cost is higher (the cost is flat, but not that flat)
+    for factor in (0.99, 1.01):
+        assert _oracle_cost(factor * value)[0] > cost
+    assert 5.0 < value < 12.0  # MODEL.md: the appendix is consistent with A_M = 8, not the printed 32
+
+
 def test_paper_table_fit_command_reports_both_rows(capsys):
+    """The command's output (both paper rows, the weighting); the fit itself is checked above."""
     assert main(["calibrate", "--target", "analytical", "--fit", "main_fold_coefficient", "--max-evaluations", "2",
                  "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     f = payload["fitted"]["main_fold_coefficient"]
-    assert f["start"] == 32.0 and f["value"] < 32.0  # the printed A_M = 32 jumps far too high
+    assert f["start"] == 32.0 and math.isfinite(f["value"])
     assert [r["prototype"] for r in payload["paper_tables"]] == ["nonlinear", "linear"]
     for row in payload["paper_tables"]:
         assert row["analytical"]["airtime_s"] in (0.495, 0.484) and math.isfinite(row["experimental"]["airtime_z"])

@@ -33,7 +33,6 @@ landing of a 40 nm high hop, where y1 falls at 3e-5 m/s (bound 2e-5 s; CVode is 
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 
 import numpy as np

@@ -80,7 +80,9 @@ def interior_points(p: dict, count: int, rng) -> np.ndarray:
     lo, hi = -Nd * (1 - s0), Nd * s0
     u = rng.uniform(lo + 0.05 * (hi - lo), lo + 0.85 * (hi - lo), 4 * count)
     kinks = np.array(om._u_breakpoints({**om.DEFAULTS, **p}))
-    far = np.all(np.abs(u[:, None] - kinks[None, :]) > 1e-3 * (hi - lo), axis=1) if kinks.size else np.ones(u.size, bool)
+    if kinks.size == 0:
+        return u[:count]
+    far = np.all(np.abs(u[:, None] - kinks[None, :]) > 1e-3 * (hi - lo), axis=1)
     return u[far][:count]
 
 
@@ -130,7 +132,8 @@ def release(lib, p: dict, linear: bool = False, rtol: float = 1e-12) -> np.ndarr
 
 
 @pytest.mark.parametrize("name, changes", [
-    ("nonlinear", {}), ("linear", {}), ("nonlinear", {"main_fold_coefficient": 8.0}), ("linear", {"liftoff": "spring-only", "eta": 0.7}),
+    ("nonlinear", {}), ("linear", {}), ("nonlinear", {"main_fold_coefficient": 8.0}),
+    ("linear", {"liftoff": "spring-only", "eta": 0.7}),
     ("parametric-base", {"u_max": 0.07}),
 ])
 def test_release_jump_and_its_metrics_against_the_oracle(native_physics_library, name, changes):

@@ -290,8 +290,8 @@ MUTATIONS: list[Mutation] = [
     m("py-first-apex-clearance", "Python solver", "solver.py",
       r"\*\(apexes or \[", "*(apexes[:1] or [", PY_SOLVER, "clearance = first apex of a segment"),
     m("py-batch-landing-level", "Python batch", "batch.py",
-      r"landing = flight & \(y_new <= 0\.0\) & \(y_old >= 0\.0\)", "landing = flight & (y_new <= 1e-4) & (y_old >= 0.0)",
-      PY_BATCH, "batch engine: a step ending below 0.1 mm in flight is a landing step"),
+      r"landing = flight & \(y_new <= 0\.0\) & \(y_old >= 0\.0\)",
+      "landing = flight & (y_new <= 1e-4) & (y_old >= 0.0)", PY_BATCH, "batch engine: a step ending below 0.1 mm in flight is a landing step"),
     m("py-batch-root-tolerance", "Python batch", "batch.py",
       r"tol: float = 1e-13", "tol: float = 1e-3", PY_BATCH, "batch engine: events located to 1e-3 of a step"),
     m("py-batch-airtime", "Python batch", "batch.py",
@@ -451,7 +451,8 @@ def report(results: list[dict]) -> str:
             s["killed"] += 1
         else:
             s[r["status"]] += 1
-    lines = ["| module | killed | survived | score | not applied | equivalent (not scored) |", "|---|---|---|---|---|---|"]
+    lines = ["| module | killed | survived | score | not applied | equivalent (not scored) |",
+             "|---|---|---|---|---|---|"]
     for name, s in modules.items():
         scored = s["killed"] + s["survived"]
         score = f"{s['killed']}/{scored}" if scored else "-"
