@@ -42,16 +42,23 @@ def _same(a, b) -> None:
     assert a.error == b.error
 
 
+def _executed_per_worker(address: str) -> dict[str, int]:
+    """How many tasks each worker of the cluster has run so far."""
+    with distributed.Client(address) as client:
+        return client.run(lambda dask_worker: dask_worker.state.executed_count)
+
+
 def test_a_cluster_run_equals_the_serial_run_exactly(cluster, jumpers):
     serial = evaluate(jumpers, chunk_size=2, serial=True)
     seen = []
+    before = _executed_per_worker(cluster.scheduler_address)
     remote = evaluate(jumpers, chunk_size=2, scheduler=cluster.scheduler_address, progress=seen.append)
+    after = _executed_per_worker(cluster.scheduler_address)
     _same(serial, remote)
     assert sorted(seen) == [2, 2, 2]  # three tasks
     assert np.all(np.isfinite(serial.tmp.airtime))
-    # and both workers took part
-    with distributed.Client(cluster.scheduler_address) as client:
-        assert len(client.scheduler_info()["workers"]) == 2
+    # and both workers took part (three chunks of seconds each, one thread per worker)
+    assert len(after) == 2 and all(after[w] > before.get(w, 0) for w in after), (before, after)
 
 
 def test_sweep_command_on_the_cluster_equals_the_serial_command(cluster, capsys):
