@@ -86,7 +86,12 @@ def test_metrics_against_oracle(name: str) -> None:
     assert j.k_eq == pytest.approx(oracle.k_eq(p), rel=1e-12)
     assert j.R_n == pytest.approx(oracle.nonlinearity_ratio(p), rel=1e-10)
     assert j.C == pytest.approx(oracle.damping(p), rel=1e-12)
-    assert j.C == pytest.approx(damping_coefficient(j.eta, j.k_eq, j.m1, j.m2))
+    # damping_coefficient itself against the oracle, away from the preset's eta and masses
+    rng = np.random.default_rng(5)
+    for eta, m1, m2 in zip(rng.uniform(0.5, 1.0, 4), rng.uniform(0.01, 0.05, 4), rng.uniform(0.01, 0.05, 4)):
+        q = {**p, "eta": eta, "m1": m1, "m2": m2}
+        assert damping_coefficient(eta, oracle.k_eq(q), m1, m2) == pytest.approx(oracle.damping(q), rel=1e-12)
+    assert damping_coefficient(1.0, j.k_eq, j.m1, j.m2) == 0.0  # eta = 1: no loss, no damper
 
 
 @pytest.mark.parametrize("law", ["secant", "tangent"])

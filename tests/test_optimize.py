@@ -75,11 +75,31 @@ def test_powell_and_nelder_mead_agree_on_the_error_and_on_c_plus_l_plus_m(proble
     assert a.c_mm + a.l_mm + a.m_mm == pytest.approx(b.c_mm + b.l_mm + b.m_mm, rel=1e-3)
 
 
+def _oracle_error(problem: Problem, values: dict) -> tuple[float, float]:
+    """The appendix error sum |F - F_ideal| at 2000 points and F(u_max), both by the oracle, N."""
+    p = oracle_params(problem.design(values))
+    F_target = om.force(oracle_params(nonlinear_design()), 0.110)
+    u = np.linspace(0.0, 0.110, 2000)
+    return sum(abs(om.force(p, x) - F_target * x / 0.110) for x in u), om.force(p, 0.110)
+
+
 def test_enumerating_N_keeps_the_best_feasible_search():
     res = optimise_reading(MAIN_FOLD_8, N_values=(7, 8), methods=("Powell",), max_evaluations=300)
     assert {r.N for r in res.runs} == {7, 8}
-    assert res.best["Powell"].error_N == min(r.error_N for r in res.runs if r.feasible)
-    assert [row.error_N for row, _, _ in res.paper] == [205.1, 206.5]
+    # every run's error and final force recomputed by the oracle; the best is the oracle's smallest
+    errors = {}
+    for r in res.runs:
+        error, F_end = _oracle_error(Problem(res.target, r.N, MAIN_FOLD_8), r.values)
+        assert r.error_N == pytest.approx(error, rel=1e-9) and r.F_u_max_N == pytest.approx(F_end, rel=1e-10)
+        assert r.feasible == (abs(F_end / res.target.F_target - 1) < 1e-6)
+        errors[r.N] = error
+    assert res.best["Powell"].N == min((r.N for r in res.runs if r.feasible), key=errors.get)
+    # the paper's two designs evaluated in this model (the oracle's numbers), beside its printed errors
+    for row, ours, _ in res.paper:
+        values = dict(alpha_deg=row.alpha_deg, c_mm=row.c_mm, d_mm=row.d_mm, l_mm=row.l_mm, m_mm=row.m_mm)
+        assert ours.error_N == pytest.approx(_oracle_error(Problem(res.target, row.N, MAIN_FOLD_8), values)[0],
+                                             rel=1e-9)
+    assert [row.error_N for row, _, _ in res.paper] == [205.1, 206.5]  # printed in the paper (MODEL.md)
 
 
 def test_linear_equivalent_command(capsys):
@@ -89,7 +109,14 @@ def test_linear_equivalent_command(capsys):
     (r,) = payload["readings"]
     assert r["reading"] == "main-fold-8" and {o["method"] for o in r["optima"]} == {"Powell", "Nelder-Mead"}
     assert r["paper"][0]["printed_error_N"] == 205.1 and r["paper"][0]["design"]["alpha"] == pytest.approx(70 * np.pi / 180)
-    assert r["optima"][0]["design"]["N"] == 8
+    # the reported optimum's error, recomputed by the oracle from the reported design (SI)
+    optimum = r["optima"][0]
+    design = {k: optimum["design"][k] for k in ("N", "alpha", "c", "d", "l", "m")}
+    assert design["N"] == 8
+    p = {**om.PRESETS["nonlinear"], **design, **MAIN_FOLD_8.overrides, "kM_hat": 0.0946, "kS_hat": 0.0186}
+    F_target = om.force(oracle_params(nonlinear_design()), 0.110)
+    error = sum(abs(om.force(p, x) - F_target * x / 0.110) for x in np.linspace(0.0, 0.110, 2000))
+    assert optimum["error_N"] == pytest.approx(error, rel=1e-9)
 
 
 @pytest.mark.parametrize("argv, words", [
