@@ -41,6 +41,11 @@ from fmpy import read_model_description, simulate_fmu
 from scipy.optimize import brentq
 
 import oracle_model as om
+from tmpjump.model.design import TMPDesign
+from tmpjump.model.dynamics import JumperSystem
+from tmpjump.model.jumper import Jumper
+from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
+from tmpjump.simulation.solver import simulate
 
 T_END = 2.0  # s: every case's last flight has landed by 1.3 s; the rest is a ground phase
 G = 9.81
@@ -232,8 +237,6 @@ def test_native_model_exchange_free_run_matches_the_oracle(native_fmus, fmi, nam
 
 # ---- the reference solver and the pythonfmu FMU -----------------------------------------------------
 def jumper_of(p: dict):
-    from tmpjump.design import Jumper, TMPDesign
-
     design = TMPDesign(**{k: p[k] for k in ("N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0",
                                             "theta_1", "theta_2", "main_fold_coefficient", "crease_law")})
     return Jumper(design, eta=p["eta"], m1=p["m1"], m2=p["m2"], u_max=p["u_max"], g=p["g"],
@@ -242,9 +245,6 @@ def jumper_of(p: dict):
 
 @pytest.mark.parametrize("name", ["nonlinear-50mm", "linear-stretched-20mm"])
 def test_reference_solver_free_run_matches_the_oracle(name):
-    from tmpjump.dynamics import JumperSystem
-    from tmpjump.solver import simulate
-
     p, u0 = case_params(name)
     run = oracle_run(name)
     jumper = jumper_of(p)
@@ -291,8 +291,6 @@ def batch_oracle():
 
 @pytest.mark.parametrize("engine", ["numpy", "c"])
 def test_batch_engines_first_flight_matches_the_oracle(batch_oracle, engine):
-    from tmpjump.batch import BatchOptions, evaluate_jumpers
-
     # each engine at its own default tolerance: the NumPy DOP853 1e-9, the C Dormand-Prince 5(4) 1e-10
     options = BatchOptions(engine=engine, rtol=1e-9 if engine == "numpy" else 1e-10)
     got = evaluate_jumpers([jumper_of(p) for p, _, _ in batch_oracle], options)
