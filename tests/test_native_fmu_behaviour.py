@@ -479,8 +479,8 @@ def test_logging_through_the_callback_with_categories(unzipped, key) -> None:
     events = loud.texts("logEvents")
     # the logged event times (12 digits) are the oracle's (tests/oracle_model.py) of the release jump
     expected = oracle.jump(oracle.PRESETS["nonlinear"])
-    liftoffs = [float(m.split()[3]) for m in events if m.startswith("lift-off at t = ")]
-    landings = [(float(m.split()[3]), float(m.split("airtime ")[1].split()[0]))
+    liftoffs = [float(m.split()[4]) for m in events if m.startswith("lift-off at t = ")]
+    landings = [(float(m.split()[4]), float(m.split("airtime ")[1].split()[0]))
                 for m in events if m.startswith("landing at t = ")]
     assert liftoffs[0] == pytest.approx(expected["t_liftoff"], rel=1e-8)
     assert landings[0][0] == pytest.approx(expected["t_landing"], rel=1e-8)
