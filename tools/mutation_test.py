@@ -43,16 +43,21 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 
-# -- test groups (file-name globs under tests/, run in this order; -x stops at the first failure) --
-C_PHYSICS = ["test_native_physics.py", "test_free_run_oracle.py", "test_native_fmu_behaviour.py"]
-C_EVENTS = ["test_free_run_oracle.py", "test_native_physics.py", "test_native_fmu_behaviour.py"]
-C_ODE = ["test_native_physics.py", "test_free_run_oracle.py", "test_native_fmu_behaviour.py"]
-C_FMU = ["test_native_fmu_behaviour.py", "test_free_run_oracle.py", "test_native_fmus.py"]
-PY_PHYSICS = ["test_force.py", "test_bellow_force.py", "test_kinematics.py", "test_design.py",
-              "test_native_physics.py", "test_free_run_oracle.py"]
-PY_DYNAMICS = ["test_free_run_oracle.py", "test_native_physics.py", "test_solver.py", "test_linearize.py"]
+# -- test groups (file names under tests/, run in this order; -x stops at the first failure; a file that
+# does not exist is left out, so the groups survive renames). Each group is the few files that test
+# the part directly (the oracle comparisons first); a surviving mutation costs the whole group's
+# time, about 1-3 minutes on 2 loaded cores. ---------------------------------------------------------
+C_PHYSICS = ["test_native_oracle.py", "test_native_physics.py", "test_free_run_oracle.py"]
+C_EVENTS = ["test_free_run_oracle.py", "test_native_oracle.py", "test_fmi3_cs_events.py"]
+C_ODE = ["test_native_oracle.py", "test_free_run_oracle.py", "test_native_physics.py"]
+C_FMU = ["test_free_run_oracle.py", "test_native_fmu_behaviour.py"]
+PY_PHYSICS = ["test_force.py", "test_bellow_force.py", "test_kinematics.py", "test_native_physics.py",
+              "test_free_run_oracle.py"]
+PY_DYNAMICS = ["test_free_run_oracle.py", "test_native_physics.py", "test_linearize.py"]
 PY_SOLVER = ["test_free_run_oracle.py", "test_solver.py"]
 PY_BATCH = ["test_free_run_oracle.py", "test_batch.py"]
+NOT_PYTHONFMU = "not pythonfmu"
+"""pytest -k of the C mutations: the pythonfmu FMUs carry no C code of ours (and take long to build)."""
 
 
 @dataclass(frozen=True)
@@ -67,12 +72,15 @@ class Mutation:
     tests: tuple[str, ...]
     note: str
     count: int = 1  # how many matches the pattern must have (all are replaced)
+    select: str = ""  # pytest -k expression (empty: every test of the files)
     equivalent: str = ""  # why this mutation changes no result beyond the tolerance (not scored)
     flags: int = field(default=re.MULTILINE)
 
 
 def m(name, module, files, pattern, replacement, tests, note, **kw) -> Mutation:
     files = (files,) if isinstance(files, str) else tuple(files)
+    if module.startswith("C "):
+        kw.setdefault("select", NOT_PYTHONFMU)
     return Mutation(name, module, files, pattern, replacement, tuple(tests), note, **kw)
 
 
@@ -208,6 +216,62 @@ MUTATIONS: list[Mutation] = [
     m("c-fmu-R_ground-in-flight", "C FMU", "model_jumper.c",
       r"v->R_ground = disc->mode == TMP_GROUND \? tmp_jumper_ground_reaction\(j, x\) : 0\.0;",
       "v->R_ground = tmp_jumper_ground_reaction(j, x);", C_FMU, "R_ground output not 0 in flight"),
+    # ---------------- C, the code after the speed work (DOP853 integrator, fold_angles) ----------------
+    m("c2-lever-cos", "C physics", PHYS_C,
+      r"lever = -1\.0 / \(d->d \* f\.c\);(\s*main = )", r"lever = -1.0 / (d->d * f.s);\1", C_PHYSICS,
+      "lever arm 1/(d cos theta_M) -> 1/(d sin theta_M) in tmp_bellow_force"),
+    m("c2-cos-theta-M", "C physics", PHYS_C,
+      r"f->c = sqrt\(\(1\.0 - s\) \* \(1\.0 \+ s\)\);", "f->c = sqrt((1.0 - s) * (1.0 + 0.99 * s));", C_PHYSICS,
+      "cos theta_M slightly wrong (1 - 0.99 s^2 under the root)"),
+    m("c2-theta-S-sin-alpha", "C physics", PHYS_C,
+      r"return atan\(b->cos_alpha \* s / c\);", "return atan(b->sin_alpha * s / c);", C_PHYSICS,
+      "tan theta_S = sin(alpha) tan theta_M"),
+    m("c2-sub-fold-factor-sign", "C physics", PHYS_C,
+      r"return b->cos_alpha / \(1\.0 - q \* q\);", "return b->cos_alpha / (1.0 + q * q);", C_PHYSICS,
+      "d theta_S / d theta_M denominator sign"),
+    m("c2-stiffness-dlever-sign", "C physics", PHYS_C,
+      r"const double dlever = -f\.s /", "const double dlever = f.s /", C_PHYSICS,
+      "tangent stiffness: sign of d(lever)/d theta_M"),
+    m("c2-curvature", "C physics", PHYS_C,
+      r"\(2\.0 \* s \* c\) / \(denom \* denom\)", "(s * c) / (denom * denom)", C_PHYSICS,
+      "d2 theta_S / d theta_M2 halved (stiffness, Jacobian)"),
+    m("c2-no-event-at-start", "C events", "tmp_simulate.c",
+      r"if \(z\[i\] <= 0\.0 && i != TMP_Z_APEX\) due = 1;", "if (0 && z[i] <= 0.0 && i != TMP_Z_APEX) due = 1;",
+      C_EVENTS, "no lift-off at the start of a run whose release already pulls m1 up"),
+    m("c2-no-kink-cuts", "C integrator", "tmp_simulate.c",
+      r"if \(th > 1e-6 && th < 1\.0 - 1e-6 && th < first\) first = th;",
+      "if (0 && th > 1e-6 && th < 1.0 - 1e-6 && th < first) first = th;", C_ODE,
+      "steps are not cut at the crease-law kinks (the 8th order is lost there)"),
+    m("c2-dop853-stage-2", "C integrator", "tmp_ode.c",
+      r"\{5\.26001519587677318785587544488e-2\},", "{5.26001519587677318785587544488e-3},", C_ODE,
+      "a wrong DOP853 stage coefficient (a21)"),
+    m("c2-dop853-error-estimate", "C integrator", "tmp_ode.c",
+      r"static const double ERR5\[13\] = \{0\.1312004499419488073250102996e-1,",
+      "static const double ERR5[13] = {0.1312004499419488073250102996e-0,", C_ODE,
+      "a wrong weight of the 5th-order error estimate"),
+    m("c2-dense-output", "C integrator", "tmp_ode.c",
+      r"s->dense\[2\]\[i\] = 2\.0 \* delta - h \* \(f_new \+ f_old\);",
+      "s->dense[2][i] = 2.0 * delta - h * (f_new + 0.5 * f_old);", C_ODE,
+      "a wrong dense-output coefficient (events located on a wrong interpolant)"),
+    m("c2-error-norm-loose", "C integrator", "tmp_ode.c",
+      r"const double scale = o->atol \+ o->rtol \* fmax", "const double scale = o->atol + 1e4 * o->rtol * fmax",
+      C_ODE, "the step control tolerates 1e4 times the requested error"),
+    m("c2-step-safety", "C integrator", "tmp_ode.c",
+      r"#define SAFETY 0\.9", "#define SAFETY 0.5", C_ODE, "step-size safety factor 0.9 -> 0.5",
+      equivalent="only the step sizes change; every result stays within the integrator tolerance"),
+    # ---------------- Python, the code after the speed work ----------------
+    m("py2-lever", "Python physics", ("bellow_force.py", "force.py"),
+      r"lever = -1\.0 / \(design\.d \* st\.cos_theta_M\)", "lever = -1.01 / (design.d * st.cos_theta_M)",
+      PY_PHYSICS, "the force 1 % too strong"),
+    m("py2-theta-S-sin-alpha", "Python physics", "kinematics.py",
+      r"np\.arctan\(ew\.cos\(design\.alpha\) \* np\.asarray\(sin_m",
+      "np.arctan(ew.sin(design.alpha) * np.asarray(sin_m", PY_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
+    m("py2-sub-fold-slope-sign", "Python physics", "kinematics.py",
+      r"ew\.cos\(design\.alpha\) / \(1\.0 - \(ew\.sin\(design\.alpha\)",
+      "ew.cos(design.alpha) / (1.0 + (ew.sin(design.alpha)", PY_PHYSICS, "d theta_S / d theta_M denominator sign"),
+    m("py2-curvature", "Python physics", "kinematics.py",
+      r"\(2\.0 \* s \* c\) / \(denom \* denom\)", "(s * c) / (denom * denom)", PY_PHYSICS,
+      "d2 theta_S / d theta_M2 halved (stiffness, Jacobian)"),
     # ---------------- Python physics ----------------
     m("py-main-fold-N-over-N", "Python physics", ("force.py", "bellow_force.py"),
       r"(main = lever \* design\.main_fold_coefficient \* )\(design\.N - 1\)", r"\1design.N", PY_PHYSICS,
@@ -289,13 +353,13 @@ MUTATIONS: list[Mutation] = [
       PY_SOLVER, "landing event on y1 rising"),
     m("py-first-apex-clearance", "Python solver", "solver.py",
       r"\*\(apexes or \[", "*(apexes[:1] or [", PY_SOLVER, "clearance = first apex of a segment"),
-    m("py-batch-landing-level", "Python batch", "batch.py",
+    m("py-batch-landing-level", "Python batch", ("batch_numpy.py", "batch.py"),
       r"landing = flight & \(y_new <= 0\.0\) & \(y_old >= 0\.0\)",
       "landing = flight & (y_new <= 1e-4) & (y_old >= 0.0)", PY_BATCH,
       "batch engine: a step ending below 0.1 mm in flight is a landing step"),
-    m("py-batch-root-tolerance", "Python batch", "batch.py",
+    m("py-batch-root-tolerance", "Python batch", ("dop853.py", "batch.py"),
       r"tol: float = 1e-13", "tol: float = 1e-3", PY_BATCH, "batch engine: events located to 1e-3 of a step"),
-    m("py-batch-airtime", "Python batch", "batch.py",
+    m("py-batch-airtime", "Python batch", ("batch_numpy.py", "batch.py"),
       r"res\.airtime\[lanes\] = res\.t_landing\[lanes\] - res\.t_liftoff\[lanes\]",
       "res.airtime[lanes] = res.t_landing[lanes] - 0.0", PY_BATCH, "batch airtime counts the ground phase"),
 ]
@@ -349,8 +413,9 @@ def test_paths(src: Path, names: tuple[str, ...]) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def pytest_cmd(python: Path, tests: list[str]) -> list[str]:
-    return [str(python), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", *tests]
+def pytest_cmd(python: Path, tests: list[str], select: str = "") -> list[str]:
+    return [str(python), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
+            *(["-k", select] if select else []), *tests]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -403,10 +468,10 @@ def main(argv: list[str] | None = None) -> int:
             elif not tests:
                 record.update(status="not applied", detail="none of the test files exists")
             else:
-                key = tuple(tests)
+                key = (*tests, mu.select)
                 if not args.no_baseline and key not in baseline_ok:
                     t0 = time.time()
-                    rc, out = run(pytest_cmd(python, tests), src, args.timeout, env)
+                    rc, out = run(pytest_cmd(python, tests, mu.select), src, args.timeout, env)
                     baseline_ok[key] = rc == 0
                     print(f"  baseline {' '.join(tests)}: {'ok' if rc == 0 else 'FAILS'} ({time.time() - t0:.0f} s)",
                           flush=True)
@@ -419,7 +484,7 @@ def main(argv: list[str] | None = None) -> int:
                     target.write_text(mutated)
                     t0 = time.time()
                     try:
-                        rc, out = run(pytest_cmd(python, tests), src, args.timeout, env)
+                        rc, out = run(pytest_cmd(python, tests, mu.select), src, args.timeout, env)
                     finally:
                         target.write_text(text)
                     elapsed = time.time() - t0
