@@ -144,9 +144,10 @@ def test_a_missing_compiler_is_a_clear_error(monkeypatch, tmp_path) -> None:
     from tmpjump.errors import TMPJumpError
     from tmpjump.fmi import native_fmus as builder
 
+    # the host's physics library is compiled by $CC (the FMU binaries by zig: test_native_platforms.py)
     monkeypatch.setenv("CC", "no-such-compiler-tmpjump")
     with pytest.raises(TMPJumpError, match="needs a C compiler: 'no-such-compiler-tmpjump' was not found"):
-        builder.build(tmp_path)
+        builder.build_physics_library(tmp_path)
     assert not any(tmp_path.iterdir())
 
 

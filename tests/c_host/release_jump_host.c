@@ -1,7 +1,8 @@
 /*
  * release_jump_host.c -- a minimal FMI 2.0 Co-Simulation master in C, with no Python anywhere:
- * it dlopens the TMPJumper binary of an extracted FMU, runs the paper's release jump at a fixed
- * communication step and prints the airtime and clearance of the first flight.
+ * it loads the TMPJumper binary of an extracted FMU (dlopen, or LoadLibrary on Windows: see
+ * fmu_loader.h), runs the paper's release jump at a fixed communication step and prints the
+ * airtime and clearance of the first flight.
  *
  * It also walks the paths a master relies on (FMU state get/set/serialize, a second instance,
  * reset, an illegal call answered with fmi2Error, a rejected NaN input) so that a valgrind run
@@ -11,7 +12,6 @@
  *   output: airtime=<s> clearance=<m> t_liftoff=<s> t_landing=<s> jumps=<n>
  *   exit status: 0 on success, 1 on any failure (with a message on stderr)
  */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmu_loader.h"
 
 typedef struct api {
     fmi2InstantiateTYPE *instantiate;
@@ -102,8 +103,8 @@ static int value_reference(const char *xml, const char *name, fmi2ValueReference
     return 1;
 }
 
-static void *symbol(void *lib, const char *name, int *missing) {
-    void *s = dlsym(lib, name);
+static void *symbol(fmu_library lib, const char *name, int *missing) {
+    void *s = fmu_library_symbol(lib, name);
     if (!s) {
         fprintf(stderr, "release_jump_host: symbol %s not found\n", name);
         *missing = 1;
@@ -137,7 +138,7 @@ static int release_jump(const api *f, fmi2Component c, double h, const fmi2Value
 
 int main(int argc, char **argv) {
     char path[4096], guid[128], *xml;
-    void *lib;
+    fmu_library lib;
     api f;
     int missing = 0, status = 0;
     fmi2ValueReference vr[5], vr_F_ext;
@@ -157,8 +158,8 @@ int main(int argc, char **argv) {
     }
     free(xml);
 
-    snprintf(path, sizeof path, "%s/binaries/linux64/TMPJumper.so", argv[1]);
-    if (!(lib = dlopen(path, RTLD_NOW | RTLD_LOCAL))) return fail(dlerror());
+    if (!fmu_binary_path(path, sizeof path, argv[1], 2, "TMPJumper")) return fail("FMI 2.0 names no such platform");
+    if (!(lib = fmu_library_open(path))) return fail(fmu_library_error());
     f.instantiate = (fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate", &missing);
     f.free_instance = (fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance", &missing);
     f.setup_experiment = (fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment", &missing);
@@ -177,14 +178,14 @@ int main(int argc, char **argv) {
     f.reset = (fmi2ResetTYPE *)symbol(lib, "fmi2Reset", &missing);
     f.terminate = (fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate", &missing);
     if (missing) {
-        dlclose(lib);
+        fmu_library_close(lib);
         return 1;
     }
 
     c = f.instantiate("host", fmi2CoSimulation, guid, "", &callbacks, fmi2False, fmi2False);
     other = f.instantiate("other", fmi2CoSimulation, guid, "", &callbacks, fmi2False, fmi2False);
     if (!c || !other) {
-        dlclose(lib);
+        fmu_library_close(lib);
         return fail("fmi2Instantiate returned NULL");
     }
     /* an illegal call sequence must be answered with fmi2Error, not a crash */
@@ -226,7 +227,7 @@ int main(int argc, char **argv) {
     if (!status) f.terminate(c);
     f.free_instance(c);
     f.free_instance(other);
-    dlclose(lib);
+    fmu_library_close(lib);
     if (status) return status;
     printf("airtime=%.17g clearance=%.17g t_liftoff=%.17g t_landing=%.17g jumps=%d\n", result[0], result[1],
            result[2], result[3], (int)result[4]);

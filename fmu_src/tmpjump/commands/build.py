@@ -8,6 +8,7 @@ from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import TARGETS
+from tmpjump.fmi.native_platforms import select as select_platforms
 from tmpjump.paths import default_fmu_dir
 
 
@@ -17,13 +18,23 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "build/fmus/fmi3/*.fmu. Re-running rebuilds them in place.")
     p.add_argument("--target", choices=("all", *TARGETS), default="all", help="which FMUs (default all)")
     p.add_argument("--out", type=Path, default=None, help="output directory (default build/fmus)")
+    p.add_argument("--platforms", default="all", metavar="all|host|LIST",
+                   help="platforms of the native FMUs' binaries: all (default), host (this machine only), "
+                        "or a comma-separated list of x86_64-linux, aarch64-linux, x86_64-windows, "
+                        "x86_64-darwin, aarch64-darwin (FMI 2 FMUs get win64/linux64/darwin64 of those)")
     p.set_defaults(handler=run)
 
 
-def build_fmus(target: str = "all", out_dir: Path | None = None) -> list[Path]:
-    """Build the FMUs of ``target`` ('all' or a key of TARGETS); returns the written paths."""
+def build_fmus(target: str = "all", out_dir: Path | None = None, platforms: str = "all") -> list[Path]:
+    """Build the FMUs of ``target`` ('all' or a key of TARGETS); returns the written paths.
+
+    ``platforms`` selects the binaries of the native FMUs ('all', 'host' or a comma-separated list,
+    see :func:`tmpjump.fmi.native_platforms.select`); the pythonfmu FMUs carry their own.
+    """
     out_dir = out_dir or default_fmu_dir()
     names = list(TARGETS) if target == "all" else [target]
+    if "native" in names:
+        select_platforms(platforms)  # an unknown platform is an error before anything is built
     written: list[Path] = []
     for name in names:
         try:
@@ -33,11 +44,11 @@ def build_fmus(target: str = "all", out_dir: Path | None = None) -> list[Path]:
                 raise TMPJumpError(f"build target '{name}' is not implemented in this checkout") from exc
             raise TMPJumpError(f"build target '{name}' needs the Python package '{exc.name}', "
                                "which is not installed (pip install -e .)") from exc
-        written += module.build(out_dir)
+        written += module.build(out_dir, platforms) if name == "native" else module.build(out_dir)
     return written
 
 
 def run(args: argparse.Namespace) -> int:
-    for path in build_fmus(args.target, args.out):
+    for path in build_fmus(args.target, args.out, args.platforms):
         print(path)
     return 0

@@ -1,12 +1,14 @@
 """Build the native C FMUs (FMI 2.0 and FMI 3.0, Model Exchange and Co-Simulation in each).
 
-``build(out_dir)`` writes ``out_dir/fmi2/{TMPSpringDamper,TMPJumper}.fmu`` (binaries/linux64)
-and ``out_dir/fmi3/...`` (binaries/x86_64-linux). The model descriptions and the C variable
-headers are generated from :mod:`tmpjump.fmi.interface` (:mod:`.native_codegen`); the binaries are
-compiled with gcc (``-Wall -Wextra -Werror``, hidden symbols except the FMI API,
-``-static-libgcc``) against the FMI headers that fmpy ships in ``fmpy/c-code``. Every FMU carries
-its ``sources/`` (listed in the FMI 2 model description; ``buildDescription.xml`` for FMI 3) so
-that ``fmpy.build.build_platform_binary`` can rebuild it on another platform.
+``build(out_dir, platforms="all")`` writes ``out_dir/fmi2/{TMPSpringDamper,TMPJumper}.fmu``
+(binaries ``win64``, ``linux64``, ``darwin64``) and ``out_dir/fmi3/...`` (binaries
+``x86_64-windows``, ``x86_64-linux``, ``aarch64-linux``, ``x86_64-darwin``, ``aarch64-darwin``).
+The model descriptions and the C variable headers are generated from :mod:`tmpjump.fmi.interface`
+(:mod:`.native_codegen`); the binaries are cross-compiled on this machine with zig cc
+(:mod:`.native_platforms`: one set of flags, ``-Wall -Wextra -Werror``, hidden symbols except the
+FMI API) against the FMI headers that fmpy ships in ``fmpy/c-code``. Every FMU carries its
+``sources/`` (listed in the FMI 2 model description; ``buildDescription.xml`` for FMI 3) so that
+``fmpy.build.build_platform_binary`` can rebuild it on yet another platform.
 
 ``build_physics_library(out_dir)`` compiles the same C physics, integrator and release jump into
 ``out_dir/lib/libtmpphysics.so`` for batch use from Python (see ``fmu_src/c/tmp_batch.h`` for the
@@ -16,22 +18,22 @@ C signatures, and :func:`load_physics_library` for the ctypes binding).
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import os
 import shutil
-import subprocess
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
+import threading
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
+from typing import Callable
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import fmu_src_dir
 from tmpjump.fmi import interface, native_codegen as codegen
+from tmpjump.fmi import native_platforms as platforms_
 from tmpjump.fmi.fmu_archive import write_fmu_archive
+from tmpjump.fmi.native_platforms import C_FLAGS, LIBRARIES, Platform
 
-PLATFORM_DIRS = {2: "linux64", 3: "x86_64-linux"}
-C_STANDARD = "-std=c99"
-WARNINGS = ("-Wall", "-Wextra", "-Werror")
-OPTIMISATION = ("-O2",)
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 OUR_HEADERS = ("fmu_model.h", "fmu_instance.h", "tmp_physics.h", "tmp_ode.h", "tmp_simulate.h")
@@ -80,43 +82,80 @@ def fmi_header_dir() -> Path:
     return path
 
 
-def _run(command: list[str], what: str) -> None:
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise TMPJumpError(f"compiling {what} failed:\n{' '.join(command)}\n{result.stdout}{result.stderr}")
-
-
 def compile_shared(sources: list[Path], output: Path, include_dirs: list[Path], what: str,
                    defines: tuple[str, ...] = ()) -> Path:
-    """Compile C sources into a shared library with the project's flags; returns ``output``.
+    """Compile C sources into a shared library for this machine with ``$CC`` (gcc); returns ``output``.
 
-    ``defines`` are preprocessor definitions ``NAME=VALUE`` (passed as ``-DNAME=VALUE``).
+    ``defines`` are preprocessor definitions ``NAME=VALUE`` (passed as ``-DNAME=VALUE``). Used for
+    host-only libraries (the physics library for batch use, the harness's test FMU); the FMU
+    binaries are built by :func:`.native_platforms.compile_shared_library` with the same
+    :data:`C_FLAGS`.
     """
     output.parent.mkdir(parents=True, exist_ok=True)
-    command = [compiler(), C_STANDARD, *OPTIMISATION, *WARNINGS, "-fPIC", "-shared", "-fvisibility=hidden",
-               "-static-libgcc", "-Wl,-z,defs",
-               *[f"-I{d}" for d in include_dirs], *[f"-D{d}" for d in defines], "-o", str(output), *[str(s) for s in sources], "-lm"]
-    _run(command, what)
+    command = [compiler(), *C_FLAGS, "-fPIC", "-shared", "-static-libgcc", "-Wl,-z,defs",
+               *[f"-I{d}" for d in include_dirs], *[f"-D{d}" for d in defines], "-o", str(output),
+               *[str(s) for s in sources], *LIBRARIES]
+    platforms_.run_compiler(command, what)
     return output
 
 
-def build_fmu(model: str, fmi: int, out_dir: Path, work: Path) -> Path:
-    """Generate, compile and package one FMU; returns its path ``out_dir/fmi<fmi>/<model>.fmu``."""
+def generated_cache_dir() -> Path:
+    """Where the generated headers are kept between builds: ``$XDG_CACHE_HOME/tmpjump/generated``."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tmpjump" / "generated"
+
+
+def generated_header_dir(model: str, work: Path) -> Path:
+    """A directory holding the generated ``<model>_variables.h``, named after a hash of its text.
+
+    The directory lives in the user's cache (``$XDG_CACHE_HOME/tmpjump`` or ``~/.cache/tmpjump``),
+    not in the temporary ``work`` directory: zig's compilation cache keys on the include paths, so
+    a stable path lets a rebuild of unchanged sources reuse the cached objects (seconds instead of
+    a minute), and a path that names the content never lets a changed header hit a stale entry.
+    Falls back to ``work`` where the cache cannot be written.
+    """
+    name = codegen.header_name(model)
+    text = codegen.variables_header(codegen.model_table(model))
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    cache = generated_cache_dir()
+    for directory in (cache / f"{model}-{digest}", work / f"{model}-{digest}"):
+        try:
+            if not (directory / name).is_file() or (directory / name).read_text() != text:
+                directory.mkdir(parents=True, exist_ok=True)
+                partial = directory / f".{name}.{os.getpid()}.{threading.get_ident()}"
+                partial.write_text(text)
+                partial.replace(directory / name)  # atomic: a parallel build never sees half a file
+            return directory
+        except OSError:
+            continue
+    raise TMPJumpError(f"cannot write the generated header {name} into {cache} or {work}")
+
+
+def _compile_binaries(model: str, fmi: int, gen: Path, work: Path, targets: tuple[Platform, ...],
+                      submit: Submit) -> dict[Platform, "Future[Path]"]:
+    """Start compiling one FMU's binary for each target (each in its own directory: see
+    :func:`.native_platforms.compile_shared_library`)."""
+    src = c_source_dir()
+    sources = [src / f for f in codegen.source_files(model, fmi)]
+    includes = [gen, src, fmi_header_dir()]
+    needed = {t for ts in binary_entries(model, fmi, targets).values() for t in ts}
+    return {t: submit(platforms_.compile_shared_library, t, sources, work / f"{model}-fmi{fmi}" / t.name / f"{model}{t.extension}",
+                      includes, f"{model} (FMI {fmi})")
+            for t in targets if t in needed}
+
+
+def _package(model: str, fmi: int, out_dir: Path, gen: Path, targets: tuple[Platform, ...],
+             binaries: dict[Platform, Path]) -> Path:
+    """Write ``out_dir/fmi<fmi>/<model>.fmu`` from the compiled binaries; returns its path."""
     mt = codegen.model_table(model)
     src = c_source_dir()
-    gen = work / f"{model}-fmi{fmi}"
-    gen.mkdir(parents=True, exist_ok=True)
-    header = codegen.header_name(model)
-    (gen / header).write_text(codegen.variables_header(mt))
-    sources = codegen.source_files(model, fmi)
-    binary = gen / f"{model}.so"
-    compile_shared([src / f for f in sources], binary, [gen, src, fmi_header_dir()], f"{model} (FMI {fmi})")
-
     files: dict[str, bytes] = {}
     description = codegen.model_description_fmi2(mt) if fmi == 2 else codegen.model_description_fmi3(mt)
     files["modelDescription.xml"] = description.encode()
-    files[f"binaries/{PLATFORM_DIRS[fmi]}/{model}.so"] = binary.read_bytes()
-    for name in sources + list(OUR_HEADERS):
+    for key, slices in binary_entries(model, fmi, targets).items():
+        data = [binaries[t].read_bytes() for t in slices]
+        files[key] = platforms_.universal_macho(data) if key.startswith("binaries/darwin64/") else data[0]
+    header = codegen.header_name(model)
+    for name in codegen.source_files(model, fmi) + list(OUR_HEADERS):
         files[f"sources/{name}"] = (src / name).read_bytes()
     files[f"sources/{header}"] = (gen / header).read_bytes()
     for name in FMI_HEADERS[fmi]:
@@ -127,6 +166,18 @@ def build_fmu(model: str, fmi: int, out_dir: Path, work: Path) -> Path:
     path = out_dir / f"fmi{fmi}" / f"{model}.fmu"
     write_fmu_archive(path, files)
     return path
+
+
+def build_fmu(model: str, fmi: int, out_dir: Path, work: Path,
+              targets: tuple[Platform, ...] = platforms_.PLATFORMS, submit: Submit = _inline) -> Path:
+    """Generate, compile (for every platform of ``targets``) and package one FMU.
+
+    Returns its path ``out_dir/fmi<fmi>/<model>.fmu``. ``submit`` runs the compilations (default:
+    one after the other; pass a pool's ``submit`` to run them in parallel).
+    """
+    gen = generated_header_dir(model, work)
+    futures = _compile_binaries(model, fmi, gen, work, targets, submit)
+    return _package(model, fmi, out_dir, gen, targets, {t: f.result() for t, f in futures.items()})
 
 
 def _documentation(mt: codegen.ModelTable, fmi: int) -> str:
@@ -141,24 +192,36 @@ def _documentation(mt: codegen.ModelTable, fmi: int) -> str:
             f"{rows}</table></body></html>\n")
 
 
-def build(out_dir: Path) -> list[Path]:
+def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[Path]:
     """Build the four native FMUs under ``out_dir`` (``fmi2/`` and ``fmi3/``); returns their paths.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Output directory; the FMUs go to ``out_dir/fmi2/`` and ``out_dir/fmi3/``.
+    platforms : str or tuple of Platform
+        ``"all"`` (default), ``"host"``, a comma-separated list of FMI 3 platform names (see
+        :func:`.native_platforms.select`), or the platforms themselves.
 
     Raises
     ------
     TMPJumpError
-        If gcc or the FMI headers are missing, or compilation fails.
+        For an unknown platform, if zig or the FMI headers are missing, or compilation fails.
     """
     out_dir = Path(out_dir)
-    compiler()
+    targets = platforms_.select(platforms) if isinstance(platforms, str) else tuple(platforms)
+    platforms_.zig_command()  # a missing toolchain: one line, before any work
     fmi_header_dir()
     codegen.check_table()
     jobs = [(model, fmi) for fmi in (2, 3) for model in interface.MODELS]
-    with tempfile.TemporaryDirectory(prefix="tmpjump-native-") as work:
-        # gcc runs in subprocesses: threads compile the four binaries in parallel
-        with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
-            futures = [pool.submit(build_fmu, model, fmi, out_dir, Path(work)) for model, fmi in jobs]
-            return [f.result() for f in futures]
+    with tempfile.TemporaryDirectory(prefix="tmpjump-native-") as work, \
+            ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
+        # zig runs in subprocesses: threads keep every core busy with one compilation each. All
+        # compilations are submitted first, then the FMUs are packaged in a fixed order.
+        gens = {job: generated_header_dir(job[0], Path(work)) for job in jobs}
+        futures = {job: _compile_binaries(*job, gens[job], Path(work), targets, pool.submit) for job in jobs}
+        return [_package(model, fmi, out_dir, gens[(model, fmi)], targets,
+                         {t: f.result() for t, f in futures[(model, fmi)].items()}) for model, fmi in jobs]
 
 
 def build_physics_library(out_dir: Path) -> Path:
