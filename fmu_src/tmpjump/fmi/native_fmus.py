@@ -91,12 +91,37 @@ def compile_shared(sources: list[Path], output: Path, include_dirs: list[Path], 
     binaries are built by :func:`.native_platforms.compile_shared_library` with the same
     :data:`C_FLAGS`.
     """
-    output.parent.mkdir(parents=True, exist_ok=True)
     command = [compiler(), *C_FLAGS, "-fPIC", "-shared", "-static-libgcc", "-Wl,-z,defs",
                *[f"-I{d}" for d in include_dirs], *[f"-D{d}" for d in defines], "-o", str(output),
                *[str(s) for s in sources], *LIBRARIES]
+    output.parent.mkdir(parents=True, exist_ok=True)  # after compiler(): nothing written without one
     platforms_.run_compiler(command, what)
     return output
+
+
+Submit = Callable[..., "Future[Path]"]
+
+
+def _inline(function: Callable[..., Path], *args: object) -> "Future[Path]":
+    """Run ``function`` now; its result as a finished Future (the sequential stand-in of a pool)."""
+    future: Future[Path] = Future()
+    future.set_result(function(*args))
+    return future
+
+
+def binary_entries(model: str, fmi: int, targets: tuple[Platform, ...]) -> dict[str, tuple[Platform, ...]]:
+    """The binaries of one FMU: ``binaries/<platform dir>/<model><ext>`` -> the platforms compiled for it.
+
+    FMI 3: one entry per platform. FMI 2: the platforms FMI 2.0 names; both macOS platforms go
+    into one universal ``darwin64`` binary.
+    """
+    entries: dict[str, tuple[Platform, ...]] = {}
+    for target in targets:
+        directory = target.name if fmi == 3 else target.fmi2_dir
+        if directory is not None:
+            key = f"binaries/{directory}/{model}{target.extension}"
+            entries[key] = entries.get(key, ()) + (target,)
+    return entries
 
 
 def generated_cache_dir() -> Path:
