@@ -10,14 +10,20 @@
  *     integrator, state events found by a sign change of an event indicator at the end of a
  *     step (lift-off lies inside the run): the final states, event count and outputs.
  *
- *   usage: jump_interfaces_host <2|3> <extracted FMU directory> <CS step s> <ME step s> <ME stop s>
- *   output: one line of key=value pairs (cs_... and me_...), doubles with 17 significant digits
+ *   usage: jump_interfaces_host <2|3> <extracted FMU directory> <CS step s> <ME step s> <ME stop s> [repeats]
+ *   output: one line of key=value pairs (cs_... and me_...), doubles with 17 significant digits;
+ *   with repeats > 0 (benchmarks/) also cs_seconds_per_step, the wall time of one doStep in the
+ *   fastest of `repeats` release jumps
  *   exit status: 0 on success, 1 on any failure (with a message on stderr)
  */
+#ifndef _WIN32
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
@@ -228,6 +234,34 @@ static int co_simulation(model *m, double h, double real[N_REAL_OUT]) {
     return fail("no landing within 10 s");
 }
 
+/* Wall-clock seconds from a monotonic clock. */
+static double seconds(void) {
+#ifdef _WIN32
+    LARGE_INTEGER count, frequency;
+    QueryPerformanceCounter(&count);
+    QueryPerformanceFrequency(&frequency);
+    return (double)count.QuadPart / (double)frequency.QuadPart;
+#else
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
+#endif
+}
+
+/* The wall time of one doStep in the fastest of `repeats` release jumps at step h. */
+static int time_co_simulation(model *m, double h, long repeats, double *per_step) {
+    double real[N_REAL_OUT];
+    *per_step = -1.0;
+    for (long r = 0; r < repeats; r++) {
+        const double start = seconds();
+        double elapsed;
+        if (co_simulation(m, h, real)) return 1;
+        elapsed = (seconds() - start) / (real[T_LANDING] / h); /* steps until the landing */
+        if (*per_step < 0.0 || elapsed < *per_step) *per_step = elapsed;
+    }
+    return 0;
+}
+
 /* ---- Model Exchange: fixed-step RK4 with state events at step ends ----------------------------- */
 
 static int set_time_and_states(const model *m, double t, const double x[NX]) {
@@ -322,6 +356,8 @@ int main(int argc, char **argv) {
     model m;
     double cs[N_REAL_OUT], me[N_REAL_OUT], x[NX];
     int events = 0, jumps = 0, airborne = 0, status;
+    long repeats = argc > 6 ? atol(argv[6]) : 0;
+    double per_step = -1.0;
 
     if (argc < 6) return fail("usage: jump_interfaces_host <2|3> <extracted FMU directory> <CS step> <ME step> <ME stop>");
     m.fmi = atoi(argv[1]);
@@ -335,6 +371,7 @@ int main(int argc, char **argv) {
     if (!status) status = model_exchange(&m, atof(argv[4]), atof(argv[5]), x, &events);
     if (!status) status = outputs(&m, me, &jumps, &airborne);
     if (m.instance) free_instance(&m);
+    if (!status && repeats > 0) status = time_co_simulation(&m, atof(argv[3]), repeats, &per_step);
     fmu_library_close(m.lib);
     if (status) return status;
     printf("cs_airtime=%.17g cs_clearance=%.17g cs_t_liftoff=%.17g cs_t_landing=%.17g ", cs[AIRTIME], cs[CLEARANCE],
@@ -342,5 +379,6 @@ int main(int argc, char **argv) {
     printf("me_y1=%.17g me_v1=%.17g me_y2=%.17g me_v2=%.17g me_u=%.17g me_clearance=%.17g me_t_liftoff=%.17g "
            "me_events=%d me_jumps=%d me_airborne=%d\n",
            x[0], x[1], x[2], x[3], me[U], me[CLEARANCE], me[T_LIFTOFF], events, jumps, airborne);
+    if (repeats > 0) printf("cs_seconds_per_step=%.6g\n", per_step);
     return 0;
 }
