@@ -16,8 +16,6 @@ or qemu skips its tests with a one-line reason (.ci/run installs both).
 
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -25,23 +23,12 @@ import pytest
 from fmpy import extract
 
 from tmpjump.fmi.native_fmus import fmi_header_dir
-from tmpjump.fmi.native_platforms import BY_NAME, Platform, run_compiler, zig_command
+from tmpjump.fmi.native_platforms import BY_NAME
+from tmpjump.harness.foreign_platforms import Qemu, Wine, compile_host_program, qemu_missing, wine_missing
 
 HOSTS = Path(__file__).parent / "c_host"
-AARCH64_SYSROOT = Path("/usr/aarch64-linux-gnu")  # Debian's libc6-arm64-cross
 CS_STEP, ME_STEP, ME_STOP = "0.01", "1e-4", "0.1"  # lift-off at 0.0317 s: the ME run has its event
 SAME = 1e-12  # relative: what the issue asks of binaries of one source for different platforms
-
-
-def compile_host(source: str, target: Platform, out: Path) -> Path:
-    """Cross-compile a C host program of tests/c_host for ``target`` with zig cc."""
-    out.mkdir(parents=True, exist_ok=True)
-    program = out / (Path(source).stem + (".exe" if target.os == "windows" else ""))
-    libraries = ["-ldl", "-lm"] if target.os == "linux" else []  # glibc 2.17: dlopen in libdl
-    run_compiler([*zig_command(), "cc", "-target", target.zig_target, "-std=c99", "-O1", "-g0", "-s", "-Wall",
-                  "-Wextra", "-Werror", f"-I{HOSTS}", f"-I{fmi_header_dir()}", "-o", str(program),
-                  str(HOSTS / source), *libraries], f"the host program {source}")
-    return program
 
 
 def parse(stdout: str) -> dict[str, float]:
@@ -62,7 +49,8 @@ def host(tmp_path_factory):
 
     def get(source: str, platform: str) -> Path:
         if (source, platform) not in programs:
-            programs[(source, platform)] = compile_host(source, BY_NAME[platform], out / platform)
+            programs[(source, platform)] = compile_host_program(HOSTS / source, BY_NAME[platform], out / platform,
+                                                                [HOSTS, fmi_header_dir()])
         return programs[(source, platform)]
 
     return get
@@ -99,41 +87,20 @@ def native_runs(host, fmu_dirs, native_jump_references) -> dict[str, dict[str, f
 
 @pytest.fixture(scope="module")
 def wine(tmp_path_factory):
-    """Run a Windows program under wine in a throwaway prefix, booted once; yields run(args, cwd)."""
-    loader = shutil.which("wine64") or shutil.which("wine") or (
-        "/usr/lib/wine/wine64" if os.access("/usr/lib/wine/wine64", os.X_OK) else None)
-    if loader is None:
-        pytest.skip("wine is not installed (.ci/run installs it: apt-get install wine64)")
-    server = shutil.which("wineserver") or str(Path(loader).with_name("wineserver64"))
-    env = {**os.environ, "WINEPREFIX": str(tmp_path_factory.mktemp("wineprefix")), "WINEDEBUG": "-all",
-           "WINEDLLOVERRIDES": "mscoree,mshtml="}  # no Mono or Gecko installer dialogs
-    env.pop("DISPLAY", None)
-    boot = subprocess.run([loader, "wineboot", "--init"], env=env, capture_output=True, text=True, timeout=600,
-                          stdin=subprocess.DEVNULL)
-    assert boot.returncode == 0, boot.stderr
-
-    def run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-        return subprocess.run([loader, *args], env=env, cwd=cwd, capture_output=True, text=True, timeout=300,
-                              stdin=subprocess.DEVNULL)
-
-    yield run
-    subprocess.run([server, "-k"], env=env, capture_output=True, timeout=60)  # no wineserver left behind
+    """A throwaway wine prefix, booted once for this module; yields run(args, cwd)."""
+    if wine_missing():
+        pytest.skip(wine_missing())
+    prefix = Wine(tmp_path_factory.mktemp("wineprefix"))
+    yield prefix.run
+    prefix.close()  # no wineserver left behind
 
 
 @pytest.fixture(scope="module")
 def qemu():
-    """Run an aarch64 Linux program under qemu-user against Debian's ARM C library."""
-    emulator = shutil.which("qemu-aarch64")
-    if emulator is None:
-        pytest.skip("qemu-user is not installed (.ci/run installs it: apt-get install qemu-user)")
-    if not (AARCH64_SYSROOT / "lib" / "ld-linux-aarch64.so.1").exists():
-        pytest.skip(f"no ARM C library in {AARCH64_SYSROOT} (.ci/run installs it: apt-get install libc6-arm64-cross)")
-
-    def run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-        return subprocess.run([emulator, "-L", str(AARCH64_SYSROOT), *args], cwd=cwd, capture_output=True,
-                              text=True, timeout=300)
-
-    return run
+    """Runs an aarch64 Linux program under qemu-user: run(args, cwd)."""
+    if qemu_missing():
+        pytest.skip(qemu_missing())
+    return Qemu().run
 
 
 @pytest.mark.parametrize("fmi", ["2", "3"])
