@@ -577,7 +577,8 @@ def _reference_demo(actuator: StepSequence, t_end: float, u_rest: float
 
 
 @lru_cache(maxsize=4)
-def _demo_setup(cycles: int) -> tuple[dict[str, Any], float, float, StepSequence, tuple]:
+def _demo_setup(cycles: int) -> tuple[dict[str, Any], float, float, StepSequence,
+                                     tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[float, float, float]]]]:
     ramp = demo_ramp(cycles=cycles)
     t_end = float(compress_release_cycles(**ramp).breakpoints[-1])
     u_rest = ground_equilibrium_compression(preset_jumper("nonlinear"))

@@ -148,7 +148,7 @@ def amplitude_figure(label: str, signals: Sequence[SmallSignal], path: Path) -> 
         pts = [r for r in s.sweep if r.error is None and r.G_fmu is not None]
         if not pts:
             continue
-        amp = np.array([abs(r.G_tf[1]) * abs(r.excitation.amplitude) for r in pts])  # type: ignore[index]
+        amp = np.array([abs(r.G_tf[1]) * abs(r.excitation.amplitude) for r in pts])
         err = np.array([r.complex_error for r in pts])
         ax.loglog(amp * 1e3, err, MARKERS[j % len(MARKERS)] + "-", label=f"{s.interface}")
     ax.axhline(0.01, color="r", lw=0.8, ls="--", label="1 %")

@@ -115,7 +115,7 @@ class JumpRun:
 
     @property
     def label(self) -> str:
-        return "ME (CVode)" if self.interface == "ME" else f"CS {self.step * 1e3:g} ms"
+        return "ME (CVode)" if self.interface == "ME" else f"CS {(self.step or 0.0) * 1e3:g} ms"
 
 
 @dataclass

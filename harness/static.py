@@ -52,8 +52,8 @@ class Expected:
 
 
 def _p(name: str, dim: Dim | tuple[Dim, ...] | None = None, kind: str = "Real") -> Expected:
-    dims = dim if dim is None or isinstance(dim[0], tuple) else (dim,)  # type: ignore[index]
-    return Expected(name, "parameter", kind, dims)  # type: ignore[arg-type]
+    dims = dim if dim is None or isinstance(dim[0], tuple) else (dim,)
+    return Expected(name, "parameter", kind, dims)
 
 
 COMMON: tuple[Expected, ...] = (

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 import math
 from pathlib import Path
 
@@ -105,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
                 data_rows.append({"target": t.label, "quantity": q, "data": float(result.data[col]),
                                   "model": float(result.model[col]), "residual": float(result.residuals[col])})
                 col += 1
-    payload = {
+    payload: dict[str, Any] = {
         "targets": {"kind": kind, "source": args.target or str(args.csv), "count": len(targets)},
         "fitted": result.fitted(),
         "residuals": {"weighting": "(model - data) / sd" if result.weighted else

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         from tmpjump.report.plotting import jump_figure
 
         jump_figure(result, args.plot, linear=linear, title=f"Release jump, preset {args.preset}")
-    out = result.metrics()
+    out: dict[str, Any] = dict(result.metrics())
     out["linear_equivalent"] = {"airtime_s": linear.airtime, "clearance_m": linear.clearance}
     if measured is not None:
         out["eta_from"] = measured

@@ -118,7 +118,7 @@ def run_linear(args: argparse.Namespace) -> int:
         return 0
     headers = ["reading", "method", "N", "alpha [deg]", "c", "d", "l", "m [mm]", "error [N]",
                "F(u_max) [N]", "R_n"]
-    table = []
+    table: list[tuple[str, str, int, float, float, float, float, float, float, float | str, float | str]] = []
     for res in results:
         for row, ours, why in res.paper:
             table.append((res.reading.key, f"paper {row.method} (printed)", row.N, row.alpha_deg, row.c_mm, row.d_mm,

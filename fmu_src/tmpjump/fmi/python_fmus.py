@@ -95,7 +95,11 @@ def _check_tools() -> None:
     if importlib.util.find_spec("pythonfmu") is None:
         raise TMPJumpError("building the Python FMUs needs pythonfmu, which is not installed "
                            "(pip install 'pythonfmu>=0.6.5,<0.7.1')")
-    from pythonfmu import FmuBuilder, __version__ as pythonfmu_version
+    from importlib.metadata import version
+
+    from pythonfmu.builder import FmuBuilder
+
+    pythonfmu_version = version("pythonfmu")
     from pythonfmu.osutil import get_platform
 
     if not FmuBuilder.has_binary():

@@ -23,6 +23,7 @@ from tmpjump.model import elementwise as ew
 from tmpjump.model import kinematics as kin
 from tmpjump.model.crease import Crease
 from tmpjump.model.design import TMPDesign
+from tmpjump.model.parameters import BellowParameters, Value
 
 FloatArray = NDArray[np.float64]
 
@@ -30,16 +31,27 @@ SUB_FOLD_COEFFICIENT = 32.0
 """A_S of eq. 1, as printed."""
 
 
-@lru_cache(maxsize=1024)
-def main_crease(design: TMPDesign) -> Crease:
+def main_crease(design: BellowParameters) -> Crease:
     """The main-fold crease: k0 = kM_hat (l + m + c), rest theta_M0."""
     return Crease(design.kM0, design.theta_M0, design.theta_1, design.theta_2, design.crease_law)
 
 
-@lru_cache(maxsize=1024)
-def sub_crease(design: TMPDesign) -> Crease:
+def sub_crease(design: BellowParameters) -> Crease:
     """The sub-fold crease: k0 = kS_hat d / sin(alpha), rest theta_S0 = theta_S(theta_M0)."""
     return Crease(design.kS0, kin.theta_S0(design), design.theta_1, design.theta_2, design.crease_law)
+
+
+# One design's creases are built once: the reference solver evaluates the force thousands of times per
+# jump, and building a Crease costs about a sixth of a force evaluation. Batches are not hashable.
+_cached_main_crease = lru_cache(maxsize=1024)(main_crease)
+_cached_sub_crease = lru_cache(maxsize=1024)(sub_crease)
+
+
+def creases(design: BellowParameters) -> tuple[Crease, Crease]:
+    """The main-fold and sub-fold creases of a design (cached for a single TMPDesign)."""
+    if isinstance(design, TMPDesign):
+        return _cached_main_crease(design), _cached_sub_crease(design)
+    return main_crease(design), sub_crease(design)
 
 
 @dataclass(frozen=True)
@@ -55,21 +67,22 @@ class FoldState:
     moment_S: FloatArray
 
 
-def fold_state(design: TMPDesign, u: ArrayLike) -> FoldState:
+def fold_state(design: BellowParameters, u: ArrayLike) -> FoldState:
     """Fold angles and crease moments at compression ``u`` (m)."""
     ang = kin.fold_angles(design, u)
+    main, sub = creases(design)
     return FoldState(
         sin_theta_M=ang.sin_theta_M,
         cos_theta_M=ang.cos_theta_M,
         theta_M=ang.theta_M,
         theta_S=ang.theta_S,
         theta_S_slope=kin.sub_fold_slope(design, ang.sin_theta_M),
-        moment_M=main_crease(design).moment(ang.theta_M),
-        moment_S=sub_crease(design).moment(ang.theta_S),
+        moment_M=main.moment(ang.theta_M),
+        moment_S=sub.moment(ang.theta_S),
     )
 
 
-def force_parts(design: TMPDesign, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
+def force_parts(design: BellowParameters, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """The main-fold and sub-fold contributions to F(u), N; they sum to :func:`force`."""
     st = fold_state(design, u)
     lever = -1.0 / (design.d * st.cos_theta_M)
@@ -78,40 +91,42 @@ def force_parts(design: TMPDesign, u: ArrayLike) -> tuple[FloatArray, FloatArray
     return main, sub
 
 
-def force(design: TMPDesign, u: ArrayLike) -> FloatArray:
+def force(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """Bellow reaction force F(u), N (eq. 1)."""
     main, sub = force_parts(design, u)
     return main + sub + 0.0  # + 0.0: the resting state prints as 0, not -0
 
 
-def tangent_stiffness(design: TMPDesign, u: ArrayLike) -> FloatArray:
+def tangent_stiffness(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """Local stiffness k_t = dF/du, N/m, analytic.
 
     With F = lever(theta_M) * Q(theta_M), lever = -1/(d cos theta_M) and
     Q = a M_M + b theta_S' M_S: dF/du = (lever' Q + lever Q') d theta_M/du.
     """
     st = fold_state(design, u)
+    main, sub = creases(design)
     a = design.main_fold_coefficient * (design.N - 1) / design.N
     b = SUB_FOLD_COEFFICIENT
     cos_m, sin_m = st.cos_theta_M, st.sin_theta_M
     q = a * st.moment_M + b * st.theta_S_slope * st.moment_S
-    dq = (a * main_crease(design).moment_slope(st.theta_M)
+    dq = (a * main.moment_slope(st.theta_M)
           + b * kin.sub_fold_curvature(design, sin_m, cos_m) * st.moment_S
-          + b * (st.theta_S_slope * st.theta_S_slope) * sub_crease(design).moment_slope(st.theta_S))
+          + b * (st.theta_S_slope * st.theta_S_slope) * sub.moment_slope(st.theta_S))
     lever = -1.0 / (design.d * cos_m)
     dlever = -sin_m / (design.d * (cos_m * cos_m))
     return (dlever * q + lever * dq) * kin.dtheta_M_du(design, cos_m)
 
 
-def stored_energy(design: TMPDesign, u: ArrayLike) -> FloatArray:
+def stored_energy(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """Stored energy U(u) = integral of F from 0 to u, J, from the crease energies (closed form).
 
     ``U = A_M (N-1) E_M(theta_M) + A_S N E_S(theta_S)``, with E the crease energy of
     :meth:`tmpjump.model.crease.Crease.energy`.
     """
     st = fold_state(design, u)
-    return (design.main_fold_coefficient * (design.N - 1) * main_crease(design).energy(st.theta_M)
-            + SUB_FOLD_COEFFICIENT * design.N * sub_crease(design).energy(st.theta_S))
+    main, sub = creases(design)
+    return (design.main_fold_coefficient * (design.N - 1) * main.energy(st.theta_M)
+            + SUB_FOLD_COEFFICIENT * design.N * sub.energy(st.theta_S))
 
 
 def stored_energy_quadrature(design: TMPDesign, u: float, *, epsrel: float = 1e-13) -> float:
@@ -145,11 +160,11 @@ def breakpoint_angles(design: TMPDesign) -> list[float]:
     return [a for a in angles if 0.0 < a < 0.5 * math.pi]
 
 
-def equivalent_stiffness(design: TMPDesign, u_max: float) -> float:
+def equivalent_stiffness(design: BellowParameters, u_max: Value) -> Value:
     """k_eq = F(u_max) / u_max of the linear spring with the same force at u_max, N/m."""
     return ew.as_float(force(design, u_max)) / u_max
 
 
-def nonlinearity_ratio(design: TMPDesign, u_max: float) -> float:
+def nonlinearity_ratio(design: BellowParameters, u_max: Value) -> Value:
     """R_n = U(u_max) / (F(u_max) u_max / 2): stored energy over that of the equivalent linear spring."""
     return ew.as_float(stored_energy(design, u_max)) / (0.5 * ew.as_float(force(design, u_max)) * u_max)

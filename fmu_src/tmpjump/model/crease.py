@@ -20,7 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tmpjump.model.parameters import Value
+
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
 
 @dataclass(frozen=True)
@@ -29,34 +32,34 @@ class Crease:
 
     Parameters
     ----------
-    k0 : float
-        Base torsional stiffness, N m/rad.
-    theta0 : float
+    k0 : float or ndarray
+        Base torsional stiffness, N m/rad (an array over designs in a batch).
+    theta0 : float or ndarray
         Resting angle, rad.
-    theta_1, theta_2 : float
+    theta_1, theta_2 : float or ndarray
         Bounds of the linear range, rad.
     law : {"secant", "tangent"}
         Moment law.
     """
 
-    k0: float
-    theta0: float
-    theta_1: float
-    theta_2: float
+    k0: Value
+    theta0: Value
+    theta_1: Value
+    theta_2: Value
     law: str = "secant"
 
     @property
-    def a_low(self) -> float:
+    def a_low(self) -> Value:
         """Rate of the lower stiffening branch, pi / (3.5 theta_1), 1/rad."""
         return math.pi / (3.5 * self.theta_1)
 
     @property
-    def a_high(self) -> float:
+    def a_high(self) -> Value:
         """Rate of the upper stiffening branch, pi / (2 pi - 3.5 theta_2), 1/rad."""
         return math.pi / (2.0 * math.pi - 3.5 * self.theta_2)
 
     # -- stiffness ---------------------------------------------------------------------------
-    def _branches(self, th: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    def _branches(self, th: FloatArray) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
         """Masks of the low and high branches and the tangents of their sec^2 arguments."""
         low = th < self.theta_1
         high = th > self.theta_2

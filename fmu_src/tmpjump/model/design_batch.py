@@ -181,12 +181,12 @@ class JumperBatch:
     @cached_property
     def R_n(self) -> FloatArray:
         """Nonlinearity ratio U(u_max) / (F(u_max) u_max / 2)."""
-        return nonlinearity_ratio(self.design, self.u_max)
+        return np.asarray(nonlinearity_ratio(self.design, self.u_max), dtype=float)
 
     @cached_property
     def C(self) -> FloatArray:
         """Damping coefficients (eqs. 12-13), N s/m."""
-        return damping_coefficient(self.eta, self.k_eq, self.m1, self.m2)
+        return np.asarray(damping_coefficient(self.eta, self.k_eq, self.m1, self.m2), dtype=float)
 
 
 def group_by_options(jumpers: Sequence[Jumper]) -> dict[tuple[str, str], IndexArray]:

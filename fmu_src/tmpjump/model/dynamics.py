@@ -45,9 +45,17 @@ evaluated at the nearest admissible compression and a fold-limit event ends the 
 class ForceLaw(Protocol):
     """A spring between the two masses: force, stiffness and energy as functions of u (m)."""
 
-    name: str
-    u_lower: float  # lowest admissible compression, m (full stretch)
-    u_upper: float  # highest admissible compression, m (fully folded)
+    @property
+    def name(self) -> str:
+        """What the spring is ("tmp", "linear")."""
+
+    @property
+    def u_lower(self) -> float:
+        """Lowest admissible compression, m (full stretch)."""
+
+    @property
+    def u_upper(self) -> float:
+        """Highest admissible compression, m (fully folded)."""
 
     def force(self, u: float) -> float:
         """Spring force, N, positive pushing the masses apart."""

@@ -129,7 +129,7 @@ class Jumper:
     @cached_property
     def C(self) -> float:
         """Equivalent viscous damping coefficient between the masses (eqs. 12-13), N s/m."""
-        return damping_coefficient(self.eta, self.k_eq, self.m1, self.m2)
+        return float(damping_coefficient(self.eta, self.k_eq, self.m1, self.m2))
 
     @property
     def folding_ratio(self) -> float:

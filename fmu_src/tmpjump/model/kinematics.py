@@ -13,19 +13,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tmpjump.model import elementwise as ew
-from tmpjump.model.design import TMPDesign
+from tmpjump.model.parameters import BellowParameters
 from tmpjump.errors import InvalidParameterError, OutOfRangeError
 from tmpjump.units import MM
 
 FloatArray = NDArray[np.float64]
 
 
-def sin_theta_M(design: TMPDesign, u: ArrayLike) -> FloatArray:
+def sin_theta_M(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """sin(theta_M) = sin(theta_M0) - u / (N d) (eq. 2 with Delta y = u), dimensionless."""
     return ew.sin(design.theta_M0) - np.asarray(u, dtype=float) / (design.N * design.d)
 
 
-def check_reachable(design: TMPDesign, u: ArrayLike) -> FloatArray:
+def check_reachable(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """Return ``u`` as an array, raising if any value lies outside the reachable range.
 
     Raises
@@ -49,18 +49,18 @@ def check_reachable(design: TMPDesign, u: ArrayLike) -> FloatArray:
     return u_arr
 
 
-def theta_M(design: TMPDesign, u: ArrayLike) -> FloatArray:
+def theta_M(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """Main-fold angle theta_M(u), rad (eq. 2). Raises outside the reachable range."""
     u_arr = check_reachable(design, u)
     return np.arcsin(sin_theta_M(design, u_arr))
 
 
-def theta_G(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+def theta_G(design: BellowParameters, thM: ArrayLike) -> FloatArray:
     """Angle between the x axis and the main fold, 2 atan(tan(alpha) cos(theta_M)), rad (eq. 3)."""
     return 2.0 * np.arctan(ew.tan(design.alpha) * np.cos(np.asarray(thM, dtype=float)))
 
 
-def sub_fold_angle(design: TMPDesign, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
+def sub_fold_angle(design: BellowParameters, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
     """Sub-fold angle theta_S, rad, from sin and cos of theta_M: tan(theta_S) = cos(alpha) tan(theta_M).
 
     The same as eq. 4, acos(sin(theta_G/2)/sin(alpha)), but without its loss of precision near
@@ -79,7 +79,7 @@ class FoldAngles:
     theta_S: FloatArray
 
 
-def fold_angles(design: TMPDesign, u: ArrayLike) -> FoldAngles:
+def fold_angles(design: BellowParameters, u: ArrayLike) -> FoldAngles:
     """The fold angles at compression ``u`` (m) by algebra from sin(theta_M) of eq. 2.
 
     ``cos(theta_M) = sqrt((1 - s)(1 + s))`` (no cancellation as s -> 1), ``theta_M = asin(s)``
@@ -92,18 +92,18 @@ def fold_angles(design: TMPDesign, u: ArrayLike) -> FoldAngles:
     return FoldAngles(s, c, np.arcsin(s), sub_fold_angle(design, s, c))
 
 
-def theta_S(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+def theta_S(design: BellowParameters, thM: ArrayLike) -> FloatArray:
     """Sub-fold angle at main-fold angle ``thM``, rad (:func:`sub_fold_angle` of its sine and cosine)."""
     th = np.asarray(thM, dtype=float)
     return sub_fold_angle(design, np.sin(th), np.cos(th))
 
 
-def dtheta_S_dtheta_M(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+def dtheta_S_dtheta_M(design: BellowParameters, thM: ArrayLike) -> FloatArray:
     """d theta_S / d theta_M at main-fold angle ``thM`` (see :func:`sub_fold_slope`)."""
     return sub_fold_slope(design, np.sin(np.asarray(thM, dtype=float)))
 
 
-def sub_fold_slope(design: TMPDesign, sin_m: ArrayLike) -> FloatArray:
+def sub_fold_slope(design: BellowParameters, sin_m: ArrayLike) -> FloatArray:
     """d theta_S / d theta_M = cos(alpha) / (cos^2 theta_M + cos^2 alpha sin^2 theta_M), from sin(theta_M).
 
     Equals the sub-fold factor cos^3(theta_G/2) sin(theta_M) / (cos(alpha) sin(theta_S)) of
@@ -112,13 +112,13 @@ def sub_fold_slope(design: TMPDesign, sin_m: ArrayLike) -> FloatArray:
     return ew.cos(design.alpha) / (1.0 - (ew.sin(design.alpha) * np.asarray(sin_m, dtype=float)) ** 2)
 
 
-def d2theta_S_dtheta_M2(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+def d2theta_S_dtheta_M2(design: BellowParameters, thM: ArrayLike) -> FloatArray:
     """Second derivative of theta_S with respect to theta_M, 1/rad (see :func:`sub_fold_curvature`)."""
     th = np.asarray(thM, dtype=float)
     return sub_fold_curvature(design, np.sin(th), np.cos(th))
 
 
-def sub_fold_curvature(design: TMPDesign, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
+def sub_fold_curvature(design: BellowParameters, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
     """d^2 theta_S / d theta_M^2 from sin and cos of theta_M, 1/rad (sin 2 theta_M = 2 s c)."""
     s, c = np.asarray(sin_m, dtype=float), np.asarray(cos_m, dtype=float)
     s2a = ew.sin(design.alpha) ** 2
@@ -126,18 +126,18 @@ def sub_fold_curvature(design: TMPDesign, sin_m: ArrayLike, cos_m: ArrayLike) ->
     return ew.cos(design.alpha) * s2a * (2.0 * s * c) / (denom * denom)
 
 
-def theta_S0(design: TMPDesign) -> float:
+def theta_S0(design: BellowParameters) -> float:
     """Resting sub-fold angle theta_S(theta_M0), rad (at the rest's sin, with the cosine by algebra as in :func:`fold_angles`)."""
     s0 = ew.sin(design.theta_M0)
     return ew.as_float(sub_fold_angle(design, s0, ew.sqrt((1.0 - s0) * (1.0 + s0))))
 
 
-def dtheta_M_du(design: TMPDesign, cos_m: ArrayLike) -> FloatArray:
+def dtheta_M_du(design: BellowParameters, cos_m: ArrayLike) -> FloatArray:
     """d theta_M / du = -1 / (N d cos theta_M), rad/m, from cos(theta_M)."""
     return -1.0 / (design.N * design.d * np.asarray(cos_m, dtype=float))
 
 
-def compression_at(design: TMPDesign, thM: ArrayLike) -> FloatArray:
+def compression_at(design: BellowParameters, thM: ArrayLike) -> FloatArray:
     """Compression u at main-fold angle theta_M: N d (sin theta_M0 - sin theta_M), m."""
     return design.N * design.d * (ew.sin(design.theta_M0) - np.sin(np.asarray(thM, dtype=float)))
 
@@ -147,7 +147,7 @@ def folding_ratio(thM: ArrayLike) -> FloatArray:
     return (0.5 * math.pi - np.asarray(thM, dtype=float)) / (0.5 * math.pi)
 
 
-def compression_for_folding_ratio(design: TMPDesign, R_F: float) -> float:
+def compression_for_folding_ratio(design: BellowParameters, R_F: float) -> float:
     """Compression u_max reaching the folding ratio R_F, N d (sin theta_M0 - sin((1 - R_F) 90 deg)), m.
 
     Raises

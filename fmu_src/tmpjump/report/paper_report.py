@@ -143,8 +143,8 @@ def paper_comparison(reading: Reading, *, trends: bool = True,
 def trend_study(reading: Reading, values: dict[str, Sequence[float]] | None = None) -> dict[str, list[StudyRow]]:
     """The one-at-a-time study of N, d and alpha (Section 4) for a reading, on the batch engine
     (which agrees with the reference solver to about 1e-8, tests/test_batch.py)."""
-    values = values or STUDY_VALUES
-    return {param: one_at_a_time_rows(param, vals, reading, serial=True) for param, vals in values.items()}
+    study: dict[str, Sequence[float]] = dict(values or STUDY_VALUES)
+    return {param: one_at_a_time_rows(param, vals, reading, serial=True) for param, vals in study.items()}
 
 
 # The paper's statements about the study, as (parameter, metric, expected classification).

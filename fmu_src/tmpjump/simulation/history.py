@@ -19,7 +19,9 @@ from tmpjump.errors import InvalidParameterError
 class ForceHistory(Protocol):
     """F_ext(t), N downward on m2, with the times where it is not smooth."""
 
-    breakpoints: tuple[float, ...]
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times where F_ext(t) or its slope jumps, s (the solver stops there)."""
 
     def __call__(self, t: float) -> float:
         """External force at time t (s), N."""
@@ -64,7 +66,7 @@ class PiecewiseLinearForce:
             raise InvalidParameterError("F_ext table times", list(t), "strictly increasing times")
 
     @property
-    def breakpoints(self) -> tuple[float, ...]:  # type: ignore[override]
+    def breakpoints(self) -> tuple[float, ...]:
         return tuple(float(x) for x in self.times)
 
     def __call__(self, t: float) -> float:
@@ -82,7 +84,7 @@ class StepSequence:
         PiecewiseLinearForce(self.times, self.values)  # the same checks on the table
 
     @property
-    def breakpoints(self) -> tuple[float, ...]:  # type: ignore[override]
+    def breakpoints(self) -> tuple[float, ...]:
         return tuple(float(x) for x in self.times)
 
     def __call__(self, t: float) -> float:
@@ -131,7 +133,7 @@ def as_history(F_ext: "ForceHistory | float | None | Sequence[float]") -> ForceH
     if callable(F_ext):
         if not hasattr(F_ext, "breakpoints"):
             return _CallableForce(F_ext)
-        return F_ext  # type: ignore[return-value]
+        return F_ext
     raise InvalidParameterError("F_ext", F_ext, "None, a number in N, or a force history callable")
 
 

@@ -113,7 +113,7 @@ class LinearModel:
         eig = np.linalg.eigvals(self.A)
         tiny = np.sqrt(np.finfo(float).eps) * max(1.0, float(np.linalg.norm(self.A)))
         eig = np.where(np.abs(eig) < tiny, 0.0, eig).astype(complex)
-        return eig[np.lexsort((eig.real, eig.imag))]
+        return np.asarray(eig[np.lexsort((eig.real, eig.imag))], dtype=np.complex128)
 
     @property
     def oscillator(self) -> tuple[float, float]:

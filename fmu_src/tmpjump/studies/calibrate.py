@@ -223,9 +223,10 @@ def _start_value(p: FitParameter, targets: Sequence[Target]) -> float:
     return getattr(design, p.spec.key) / p.spec.to_si
 
 
-def _apply(params: Sequence[FitParameter], values: Sequence[float], target: Target) -> Jumper | TMPDesign:
-    """The target's jumper (or design) with the fitted values (user units) applied; may raise."""
-    design_changes, eta = {}, None
+def _changes(params: Sequence[FitParameter], values: Sequence[float], target: Target) -> tuple[dict[str, float], float | None]:
+    """The design changes (SI) and eta that the fitted values (user units) give for one target."""
+    design_changes: dict[str, float] = {}
+    eta = None
     for p, v in zip(params, values):
         if p.design is not None and p.design != target.label:
             continue
@@ -233,8 +234,18 @@ def _apply(params: Sequence[FitParameter], values: Sequence[float], target: Targ
             eta = float(v)
         else:
             design_changes[p.spec.key] = float(v) * p.spec.to_si
-    if isinstance(target, ForceTarget):
-        return target.design.replace(**design_changes)
+    return design_changes, eta
+
+
+def _applied_design(params: Sequence[FitParameter], values: Sequence[float], target: ForceTarget) -> TMPDesign:
+    """The force target's design with the fitted values applied; may raise InvalidParameterError."""
+    design_changes, _ = _changes(params, values, target)
+    return target.design.replace(**design_changes)
+
+
+def _applied_jumper(params: Sequence[FitParameter], values: Sequence[float], target: JumpTarget) -> Jumper:
+    """The jump target's jumper with the fitted values applied; may raise InvalidParameterError."""
+    design_changes, eta = _changes(params, values, target)
     j = target.jumper
     return j.replace(design=j.design.replace(**design_changes), **({"eta": eta} if eta is not None else {}))
 
@@ -277,25 +288,23 @@ class Calibration:
     def _compute(self, vectors: np.ndarray) -> np.ndarray:
         k = vectors.shape[0]
         out = np.full((k, self.data_count), np.nan)
-        jumpers, where = [], []
+        jumpers: list[Jumper] = []
+        where: list[tuple[int, int]] = []
         for row, values in enumerate(vectors):
             col = 0
             for t in self.targets:
-                try:
-                    built = _apply(self.params, values, t)
-                except InvalidParameterError:
-                    built = None
                 if isinstance(t, ForceTarget):
-                    if built is not None:
-                        try:
-                            out[row, col:col + t.u.size] = force(built, t.u)
-                        except OutOfRangeError:
-                            pass
+                    try:
+                        out[row, col:col + t.u.size] = force(_applied_design(self.params, values, t), t.u)
+                    except (InvalidParameterError, OutOfRangeError):
+                        pass  # stays NaN: the optimiser sees an infeasible point
                     col += t.u.size
                     continue
-                if built is not None:
-                    jumpers.append(built)
+                try:
+                    jumpers.append(_applied_jumper(self.params, values, t))
                     where.append((row, col))
+                except InvalidParameterError:
+                    pass
                 col += 2
         self.evaluations += k
         if jumpers:
@@ -359,7 +368,7 @@ class CalibrationResult:
     message: str
     targets: list[Target]
 
-    def fitted(self) -> dict[str, dict[str, float]]:
+    def fitted(self) -> dict[str, dict[str, float | str]]:
         """By parameter name: value, standard error and start (user units) and value in SI."""
         return {p.name: {"value": float(v), "standard_error": float(se), "start": float(s),
                          "unit": p.spec.unit, "value_si": float(v) * p.spec.to_si}
@@ -407,12 +416,13 @@ def reproduce_tables(result: CalibrationResult, options: BatchOptions = BatchOpt
     fitted_on = {t.label: t for t in result.targets if isinstance(t, JumpTarget)}
     on_prototypes = set(fitted_on) <= set(JUMP_ANALYTICAL) and bool(fitted_on) and len(fitted_on) == len(result.targets)
     use = [(p, v) for p, v in zip(result.params, result.values) if on_prototypes or p.spec.shared]
-    jumpers, notes = [], []
+    jumpers: list[Jumper | None] = []
+    notes: list[str] = []
     for label, measured in JUMP_ANALYTICAL.items():
         base = fitted_on[label] if on_prototypes and label in fitted_on else \
             JumpTarget(label, preset_jumper(label), measured.airtime, measured.clearance)
         try:
-            jumpers.append(_apply([p for p, _ in use], [v for _, v in use], base))
+            jumpers.append(_applied_jumper([p for p, _ in use], [v for _, v in use], base))
             notes.append("")
         except InvalidParameterError as exc:
             jumpers.append(None)

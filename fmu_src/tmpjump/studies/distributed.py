@@ -29,12 +29,15 @@ import threading
 import time
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
-from typing import Callable, Iterator, Sequence, TypeVar
+from typing import TYPE_CHECKING, Callable, Iterator, Sequence, TypeVar
 
 from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers
 from tmpjump.model.jumper import Jumper
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 from tmpjump.studies.checkpoint import Checkpoint, fingerprint
+
+if TYPE_CHECKING:  # dask is imported only when a sweep runs on it
+    import distributed
 
 DEFAULT_CHUNK_SIZE = 1000
 """Designs per chunk. The batch engine's cost per chunk is about a fixed 1.5 s plus 2 ms per
@@ -61,7 +64,7 @@ def chunked(items: Sequence[T], chunk_size: int) -> list[list[T]]:
 
 
 def evaluate_chunk(jumpers: list[Jumper], options: BatchOptions, linear: bool = True,
-                   progress: Callable[[float], None] | None = None) -> BatchEvaluation:
+                   progress: Callable[[int], None] | None = None) -> BatchEvaluation:
     """One chunk on the batch engine (the task a dask worker runs)."""
     return evaluate_jumpers(jumpers, options, linear=linear, progress=progress)
 
@@ -75,7 +78,7 @@ def default_workers() -> int:
 
 
 @contextmanager
-def local_client(workers: int) -> Iterator["distributed.Client"]:  # noqa: F821
+def local_client(workers: int) -> Iterator["distributed.Client"]:
     """A dask client on a fresh LocalCluster of ``workers`` processes (one thread each, loopback)."""
     from distributed import Client, LocalCluster
 
@@ -92,7 +95,7 @@ def local_client(workers: int) -> Iterator["distributed.Client"]:  # noqa: F821
 
 
 @contextmanager
-def remote_client(address: str) -> Iterator["distributed.Client"]:  # noqa: F821
+def remote_client(address: str) -> Iterator["distributed.Client"]:
     """A dask client connected to the scheduler at ``address``."""
     from distributed import Client
 

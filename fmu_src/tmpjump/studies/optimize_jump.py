@@ -113,7 +113,7 @@ class JumpProblem:
     def names(self) -> list[str]:
         return list(self.bounds)
 
-    def jumper(self, values: Sequence[float]) -> Jumper:
+    def jumper(self, values: Sequence[float] | np.ndarray) -> Jumper:
         """The jumper of parameter values (user units), compressed by the release rule."""
         design = self.base.design_for(dict(zip(self.names, (float(v) for v in values))))
         u_max = self.limits.compression(design)

@@ -103,8 +103,9 @@ class Problem:
 
     def design(self, values: dict[str, float]) -> TMPDesign:
         """The design of variable values (user units), with the reading's model options."""
-        return TMPDesign.from_user_units(N=self.N, kM_hat=self.kM_hat, kS_hat=self.kS_hat,
-                                         **values).replace(**self.reading.overrides)
+        return TMPDesign.from_user_units(N=self.N, kM_hat=self.kM_hat, kS_hat=self.kS_hat, alpha_deg=values["alpha_deg"],
+                                         c_mm=values["c_mm"], d_mm=values["d_mm"], l_mm=values["l_mm"],
+                                         m_mm=values["m_mm"]).replace(**self.reading.overrides)
 
     def unscale(self, z: np.ndarray) -> dict[str, float]:
         return {v: lo + float(zi) * (hi - lo) for v, zi, (lo, hi) in zip(VARIABLES, z, self.bounds.values())}
@@ -189,8 +190,9 @@ def evaluate_design(problem: Problem, values: dict[str, float], method: str, eva
     design = problem.design(values)
     F_end = float(force(design, problem.target.u_max))
     ok = all(problem.bounds[v][0] - 1e-9 <= values[v] <= problem.bounds[v][1] + 1e-9 for v in VARIABLES)
-    return LinearOptimum(method, problem.N, *(values[v] for v in VARIABLES), problem.error(design), F_end,
-                         problem.target.F_target, nonlinearity_ratio(design, problem.target.u_max), evaluations,
+    return LinearOptimum(method, problem.N, values["alpha_deg"], values["c_mm"], values["d_mm"], values["l_mm"],
+                         values["m_mm"], problem.error(design), F_end,
+                         problem.target.F_target, float(nonlinearity_ratio(design, problem.target.u_max)), evaluations,
                          problem.constraint, ok and math.isclose(F_end, problem.target.F_target, rel_tol=1e-6))
 
 
@@ -216,7 +218,7 @@ def search(problem: Problem, method: str, *, max_evaluations: int = 4000) -> Lin
 
 def paper_rows(problem: Problem) -> list[tuple[LinearTMPOptimum, LinearOptimum | None, str]]:
     """The appendix's rows, and each printed design evaluated in this model (None where out of range)."""
-    out = []
+    out: list[tuple[LinearTMPOptimum, LinearOptimum | None, str]] = []
     for row in LINEAR_TMP_OPTIMA:
         values = {v: getattr(row, v) for v in VARIABLES}
         try:
@@ -246,7 +248,8 @@ def optimise_reading(reading: Reading, *, N_values: Sequence[int] = (8,), method
     if not N_values:
         raise InvalidParameterError("N", "none", "at least one N")
     target = nonlinear_target(reading, u_max=u_max, points=points)
-    runs, best = [], {}
+    runs: list[LinearOptimum] = []
+    best: dict[str, LinearOptimum] = {}
     for N in N_values:
         problem = Problem(target, int(N), reading, constraint=constraint)
         for method in methods:
