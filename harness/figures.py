@@ -5,7 +5,7 @@ and writes one PNG."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import matplotlib
 
@@ -16,6 +16,9 @@ import numpy as np  # noqa: E402
 from tmpjump.harness.cosim import Convergence, Demo, fitted_order, release_jumps  # noqa: E402
 from tmpjump.harness.linear import OUTPUTS, SmallSignal  # noqa: E402
 from tmpjump.harness.reference import FORCE_OUTPUTS, ForceGrid, JumpComparison  # noqa: E402
+
+if TYPE_CHECKING:
+    import control
 
 MARKERS = ("o", "s", "^", "v", "D", "x")
 
@@ -208,7 +211,7 @@ def demo_figure(demo: Demo, path: Path) -> Path:
     return _save(fig, path)
 
 
-def state_space_bode_figure(system: "object", path: Path, title: str = "") -> Path:
+def state_space_bode_figure(system: "control.StateSpace", path: Path, title: str = "") -> Path:
     """Bode diagram (magnitude and phase of every input-output pair) of a ``control.StateSpace``."""
     import control
 

@@ -151,7 +151,7 @@ def matrix_error(M: np.ndarray, reference: np.ndarray) -> float:
     return float(np.max(np.abs(M - reference) / np.maximum(np.abs(reference), scale)))
 
 
-def _put_at(inst: Instance, x: np.ndarray, u: Sequence[float], inputs: Sequence[str]) -> None:
+def _put_at(inst: Instance, x: np.ndarray, u: np.ndarray, inputs: Sequence[str]) -> None:
     if len(inputs):
         inst.set(inputs, u)
     inst.set_states(x)
@@ -164,8 +164,8 @@ def directional_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[floa
     ``u`` holds the values of the Real ``inputs`` (a float for one input); the rows of C and D
     are the Real ``outputs``. Defaults: the TMPJumper's input F_ext and outputs y2, u.
     """
-    u = np.atleast_1d(np.asarray(u, dtype=float))
-    _put_at(inst, x, u, inputs)
+    u_values = np.atleast_1d(np.asarray(u, dtype=float))
+    _put_at(inst, x, u_values, inputs)
     unknowns = inst.derivative_refs + inst.refs(outputs)
     n = inst.n_states
     AC = np.column_stack([inst.directional_derivative(unknowns, [vr], [1.0]) for vr in inst.state_refs])
@@ -191,7 +191,7 @@ def finite_difference_matrices(inst: Instance, x: np.ndarray, u: float | Sequenc
     ``state_steps`` and ``input_steps`` are the perturbations, one per state / input (or one
     for all), in the variables' units.
     """
-    u = np.atleast_1d(np.asarray(u, dtype=float))
+    u0 = np.atleast_1d(np.asarray(u, dtype=float))
     n, m = inst.n_states, len(inputs)
     hx = np.broadcast_to(np.asarray(state_steps, dtype=float), (n,))
     hu = np.broadcast_to(np.asarray(input_steps, dtype=float), (m,))
@@ -199,17 +199,17 @@ def finite_difference_matrices(inst: Instance, x: np.ndarray, u: float | Sequenc
     for j in range(n):
         e = np.zeros(n)
         e[j] = hx[j]
-        cols.append((_evaluate(inst, x + e, u, inputs, outputs) - _evaluate(inst, x - e, u, inputs, outputs))
+        cols.append((_evaluate(inst, x + e, u0, inputs, outputs) - _evaluate(inst, x - e, u0, inputs, outputs))
                     / (2 * hx[j]))
     AC = np.column_stack(cols)
     bd = []
     for j in range(m):
         e = np.zeros(m)
         e[j] = hu[j]
-        bd.append((_evaluate(inst, x, u + e, inputs, outputs) - _evaluate(inst, x, u - e, inputs, outputs))
+        bd.append((_evaluate(inst, x, u0 + e, inputs, outputs) - _evaluate(inst, x, u0 - e, inputs, outputs))
                   / (2 * hu[j]))
     BD = np.column_stack(bd) if bd else np.zeros((AC.shape[0], 0))
-    _put_at(inst, x, u, inputs)
+    _put_at(inst, x, u0, inputs)
     return Matrices(AC[:n], BD[:n], AC[n:], BD[n:])
 
 
