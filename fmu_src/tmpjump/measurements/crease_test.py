@@ -46,9 +46,9 @@ class CreaseTest:
             if bad.size:
                 raise InvalidParameterError(name, f"{np.degrees(v[bad[0]]):g} deg", "0 deg < angle <= 180 deg")
         if not np.all(self.theta_l < self.theta_0):
-            bad = int(np.flatnonzero(self.theta_l >= self.theta_0)[0])
-            raise InvalidParameterError("theta_l", f"{np.degrees(self.theta_l[bad]):g} deg",
-                                        f"an angle below the rest angle theta_0 = {np.degrees(self.theta_0[bad]):g} "
+            first = int(np.flatnonzero(self.theta_l >= self.theta_0)[0])
+            raise InvalidParameterError("theta_l", f"{np.degrees(self.theta_l[first]):g} deg",
+                                        f"an angle below the rest angle theta_0 = {np.degrees(self.theta_0[first]):g} "
                                         "deg (the load folds the crease)")
         if not (np.isfinite(self.length) and self.length > 0):
             raise InvalidParameterError("length", self.length, "a crease length > 0 m")

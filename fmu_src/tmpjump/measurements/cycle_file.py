@@ -109,6 +109,12 @@ def _resolve_unit(kind: str, column: str, stated: str | None, flag: str | None, 
     return _unit(table, flag)  # type: ignore[return-value]
 
 
+def _required(index: int | None) -> int:
+    """A column index that :func:`_find` with ``required=True`` returned (it raises when absent)."""
+    assert index is not None
+    return index
+
+
 def _find(header: list[str], names: tuple[str, ...], what: str, path: str, required: bool) -> int | None:
     found = [i for i, h in enumerate(header) if parse_column(h)[0] in names]
     if len(found) > 1:
@@ -165,8 +171,8 @@ def read_cycle_file(path: str | Path, *, u_unit: str | None = None, F_unit: str 
     delimiter = max((",", ";", "\t"), key=first.count)
     rows = list(csv.reader(io.StringIO("\n".join(line for _, line in lines)), delimiter=delimiter))
     header = [h.strip() for h in rows[0]]
-    iu = _find(header, DISPLACEMENT_NAMES, "displacement", name, True)
-    iF = _find(header, FORCE_NAMES, "force", name, True)
+    iu = _required(_find(header, DISPLACEMENT_NAMES, "displacement", name, True))
+    iF = _required(_find(header, FORCE_NAMES, "force", name, True))
     ic = _find(header, CYCLE_NAMES, "cycle", name, False)
     it = _find(header, TIME_NAMES, "time", name, False)
     unit_u = _resolve_unit("displacement", header[iu], parse_column(header[iu])[1], u_unit, LENGTH_UNITS)

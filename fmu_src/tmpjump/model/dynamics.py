@@ -27,7 +27,7 @@ from tmpjump.model.design import TMPDesign
 from tmpjump.model.jumper import Jumper
 
 if TYPE_CHECKING:  # only for the annotations: a batch of designs is duck-typed like one design
-    from tmpjump.model.design_batch import DesignBatch
+    from tmpjump.model.design_batch import DesignBatch, JumperBatch
 
 FloatArray = NDArray[np.float64]
 
@@ -50,21 +50,24 @@ class ForceLaw(Protocol):
         """What the spring is ("tmp", "linear")."""
 
     @property
-    def u_lower(self) -> float:
+    def u_lower(self) -> float | FloatArray:
         """Lowest admissible compression, m (full stretch)."""
 
     @property
-    def u_upper(self) -> float:
+    def u_upper(self) -> float | FloatArray:
         """Highest admissible compression, m (fully folded)."""
 
-    def force(self, u: float) -> float:
+    def force(self, u: float | FloatArray) -> float | FloatArray:
         """Spring force, N, positive pushing the masses apart."""
 
-    def stiffness(self, u: float) -> float:
+    def stiffness(self, u: float | FloatArray) -> float | FloatArray:
         """dF/du, N/m."""
 
-    def energy(self, u: float) -> float:
+    def energy(self, u: float | FloatArray) -> float | FloatArray:
         """Stored energy relative to u = 0, J."""
+
+    def take(self, index: NDArray[np.intp]) -> "ForceLaw":
+        """The law of the designs at ``index`` of a batch."""
 
 
 # eq=False: a law over a DesignBatch is compared and hashed by identity, like the batch itself.
@@ -107,6 +110,8 @@ class TMPForceLaw:
 
     def take(self, index: NDArray[np.intp]) -> "TMPForceLaw":
         """The law of the designs at ``index`` of a batch."""
+        if isinstance(self.design, TMPDesign):
+            raise TypeError("take() selects designs of a batch; this law has one design")
         return TMPForceLaw(self.design.take(index), self.name)
 
 
@@ -145,7 +150,7 @@ class JumperSystem:
         The spring; default the jumper's TMP bellow.
     """
 
-    jumper: Jumper
+    jumper: Jumper | JumperBatch
     law: ForceLaw = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
@@ -154,6 +159,8 @@ class JumperSystem:
 
     def take(self, index: NDArray[np.intp]) -> "JumperSystem":
         """The system of the jumpers at ``index`` of a batch (a JumperBatch and a law over it)."""
+        if isinstance(self.jumper, Jumper):
+            raise TypeError("take() selects jumpers of a batch; this system has one jumper")
         return JumperSystem(self.jumper.take(index), self.law.take(index))
 
     @classmethod
@@ -162,27 +169,27 @@ class JumperSystem:
         return cls(jumper, LinearForceLaw(jumper.k_eq))
 
     # -- algebraic quantities ----------------------------------------------------------------
-    def compression(self, x: FloatArray) -> float:
+    def compression(self, x: FloatArray) -> float | FloatArray:
         """u = H0 - (y2 - y1), m."""
         return self.jumper.H0 - (x[2] - x[0])
 
-    def spring_force(self, x: FloatArray) -> float:
+    def spring_force(self, x: FloatArray) -> float | FloatArray:
         """Spring part of the bellow force, F(u), N."""
         return self.law.force(self.compression(x))
 
-    def damper_force(self, x: FloatArray) -> float:
+    def damper_force(self, x: FloatArray) -> float | FloatArray:
         """Damper part of the bellow force on m2, -C (v2 - v1), N."""
         return -self.jumper.C * (x[3] - x[1])
 
-    def bellow_force(self, x: FloatArray) -> float:
+    def bellow_force(self, x: FloatArray) -> float | FloatArray:
         """Bellow force on m2 (upward positive), f = F(u) - C (v2 - v1), N."""
         return self.spring_force(x) + self.damper_force(x)
 
-    def ground_reaction(self, x: FloatArray) -> float:
+    def ground_reaction(self, x: FloatArray) -> float | FloatArray:
         """Ground reaction on m1 while it rests on the ground, R = m1 g + f, N."""
         return self.jumper.m1 * self.jumper.g + self.bellow_force(x)
 
-    def liftoff_indicator(self, x: FloatArray) -> float:
+    def liftoff_indicator(self, x: FloatArray) -> float | FloatArray:
         """Positive on the ground, crosses zero downward at lift-off, N.
 
         ``contact-force``: the ground reaction R; ``spring-only``: m1 g + F(u) (the paper's wording).
@@ -191,7 +198,7 @@ class JumperSystem:
             return self.jumper.m1 * self.jumper.g + self.spring_force(x)
         return self.ground_reaction(x)
 
-    def mechanical_energy(self, x: FloatArray) -> float:
+    def mechanical_energy(self, x: FloatArray) -> float | FloatArray:
         """Kinetic + gravitational + stored spring energy, J."""
         j = self.jumper
         return (0.5 * j.m1 * x[1] ** 2 + 0.5 * j.m2 * x[3] ** 2 + j.g * (j.m1 * x[0] + j.m2 * x[2])

@@ -55,7 +55,7 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchO
 
 
 def evaluate_jumpers(jumpers: Sequence[Jumper], options: BatchOptions = BatchOptions(),
-                     *, linear: bool = True, progress: Callable[[float], None] | None = None) -> BatchEvaluation:
+                     *, linear: bool = True, progress: Callable[[int], None] | None = None) -> BatchEvaluation:
     """TMP and equivalent-linear release jumps of validated jumpers, in one batch per option set.
 
     Parameters

@@ -76,7 +76,7 @@ class BatchEvaluation:
         """TMP clearance over the equivalent linear spring's."""
         return self.tmp.clearance / self.linear.clearance
 
-    def metrics(self, i: int) -> dict[str, float | str]:
+    def metrics(self, i: int) -> dict[str, float]:
         """The results of jumper ``i`` (keys with units, like ``JumpResult.metrics``)."""
         return {
             "F_max_N": float(self.F_max[i]),
@@ -104,9 +104,9 @@ class BatchEvaluation:
 
         def jumps(which: str) -> BatchJumps:
             runs = [getattr(p, which) for p in parts]
-            return BatchJumps(*(cat([getattr(r, k) for r in runs]) for k in
-                                ("airtime", "clearance", "t_liftoff", "t_landing")),
-                              [e for r in runs for e in r.error], cat([r.steps for r in runs]))
+            return BatchJumps(**{k: cat([getattr(r, k) for r in runs])
+                                 for k in ("airtime", "clearance", "t_liftoff", "t_landing", "steps")},
+                              error=[e for r in runs for e in r.error])
 
         arrays = {k: cat([getattr(p, k) for p in parts])
                   for k in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max")}

@@ -222,14 +222,14 @@ def simulate(
     # (event, name of the limit it watches): the model ends at either fold limit.
     fold_limits: list[tuple[Callable, str]] = []
     if math.isfinite(law.u_lower):
-        fold_limits.append((_event(lambda _t, y: system.compression(y) - law.u_lower, -1.0, True),
+        fold_limits.append((_event(lambda _t, y: float(system.compression(y) - law.u_lower), -1.0, True),
                             "full stretch (theta_M = 90 deg)"))
     if math.isfinite(law.u_upper):
-        fold_limits.append((_event(lambda _t, y: law.u_upper - system.compression(y), -1.0, True),
+        fold_limits.append((_event(lambda _t, y: float(law.u_upper - system.compression(y)), -1.0, True),
                             "fully folded (theta_M = 0 deg)"))
     fold_events = [e for e, _ in fold_limits]
     n_fold = len(fold_events)
-    liftoff = _event(lambda _t, y: system.liftoff_indicator(y), -1.0, True)
+    liftoff = _event(lambda _t, y: float(system.liftoff_indicator(y)), -1.0, True)
     landing = _event(lambda _t, y: y[0], -1.0, True)
     apex = _event(lambda _t, y: y[1], -1.0, False)
 
@@ -254,7 +254,7 @@ def simulate(
             continue
         for i, (_, limit) in enumerate(fold_limits):
             if len(sol.t_events[i]):
-                raise FoldLimitError(t, limit, system.compression(x))
+                raise FoldLimitError(t, limit, float(system.compression(x)))
         switches += 1
         if switches > MAX_MODE_SWITCHES:
             raise SolverError(f"more than {MAX_MODE_SWITCHES} lift-offs and landings by t = {t:.6g} s "
@@ -409,9 +409,9 @@ def release_jump(
         clearance=flight.clearance,
         t_liftoff=flight.t_liftoff,
         t_landing=flight.t_landing,
-        F_max=system.law.force(u_max),
-        stored_energy=system.law.energy(u_max),
-        R_n=system.law.energy(u_max) / (0.5 * system.law.force(u_max) * u_max),
+        F_max=float(system.law.force(u_max)),
+        stored_energy=float(system.law.energy(u_max)),
+        R_n=float(system.law.energy(u_max) / (0.5 * system.law.force(u_max) * u_max)),
         k_eq=jumper.k_eq,
         C=jumper.C,
         H0=jumper.H0,

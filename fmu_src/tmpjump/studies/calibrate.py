@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -39,6 +39,9 @@ from tmpjump.paper.published import JUMP_ANALYTICAL, JUMP_EXPERIMENTAL, JumpMeas
 from tmpjump.model.presets import preset_jumper
 from tmpjump.studies.study_io import csv_float, read_csv_table
 from tmpjump.units import DEG, MM
+
+if TYPE_CHECKING:  # the measured-cycle analysis is imported where a cycle file is read
+    from tmpjump.measurements.cycle import CycleAnalysis
 
 
 @dataclass(frozen=True)
@@ -171,7 +174,7 @@ def _check_reach(design: TMPDesign, u: np.ndarray) -> None:
                                     f"{lo / MM:.6g} < u < {hi / MM:.6g} mm (the design's reachable range)")
 
 
-def cycle_target(analysis: "CycleAnalysis", base: Jumper, branch: str = "mean") -> ForceTarget:  # noqa: F821
+def cycle_target(analysis: CycleAnalysis, base: Jumper, branch: str = "mean") -> ForceTarget:
     """The averaged curve of a measured load-unload test as force points of the base design.
 
     ``branch``: ``"mean"`` (default: the mean of compression and release, the elastic force when

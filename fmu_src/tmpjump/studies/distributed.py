@@ -29,7 +29,7 @@ import threading
 import time
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable, Iterator, Sequence, TypeVar
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence, TypeVar
 
 from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers
 from tmpjump.model.jumper import Jumper
@@ -352,7 +352,7 @@ def evaluate(
         for i in todo:  # in this process the bar moves as designs land
             landed(i, evaluate_chunk(chunks[i], options, linear, progress))
     elif todo:
-        kw = dict(indices=todo, on_result=landed, report=report, notice=notice)
+        kw: dict[str, Any] = dict(indices=todo, on_result=landed, report=report, notice=notice)
         if scheduler is not None:
             report.where = f"on the dask scheduler {scheduler}"
             with remote_client(scheduler) as client:
