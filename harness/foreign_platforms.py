@@ -110,7 +110,10 @@ class Qemu:
         reason = qemu_missing()
         if reason:
             raise TMPJumpError(reason)
-        self.emulator = shutil.which("qemu-aarch64")
+        emulator = shutil.which("qemu-aarch64")
+        if emulator is None:  # qemu_missing() checked it; a PATH change since is still an error
+            raise TMPJumpError("qemu-user is not installed: qemu-aarch64 not found on PATH")
+        self.emulator: str = emulator
 
     def run(self, args: list[str], cwd: Path, timeout: float = 300.0) -> subprocess.CompletedProcess:
         """Run an aarch64 Linux program (path and arguments) with working directory ``cwd``."""
