@@ -1,4 +1,4 @@
-"""TMPMass: the harness's point-mass FMU (FMI 2 CS, C), built on demand with gcc.
+"""TMPMass: the harness's point-mass FMU (FMI 2 CS, also ME with states y, v; C), built on demand with gcc.
 
 Two of them with a TMPSpringDamper between them make the jumper as a co-simulated system
 (:mod:`tmpjump.harness.cosim`). The C source is ``harness/mass_fmu/TMPMass.c``; this module writes its
@@ -52,9 +52,15 @@ VARIABLES: tuple[tuple, ...] = (
     ("clearance", 19, "Real", "output", "discrete", "calculated", None, "m",
      "Highest y of the last completed flight (set at its landing)"),
     ("contact", 1, "Boolean", "output", "discrete", "calculated", None, None, "True while resting on the ground"),
+    ("der(y)", 20, "Real", "local", "continuous", "calculated", None, "m/s", "Model Exchange: dy/dt"),
+    ("der(v)", 21, "Real", "local", "continuous", "calculated", None, "m/s2", "Model Exchange: dv/dt"),
 )
-DEPENDENCIES = {"R": ("F_up", "F_down"), "u": ("y_ref",), "u_dot": ("v_ref",)}
-"""Direct feedthrough of the outputs (ModelStructure); the others depend on the state only."""
+DERIVATIVE_OF = {"der(y)": "y", "der(v)": "v"}
+"""Model Exchange: the state of each derivative (the states y, v are also outputs)."""
+DEPENDENCIES = {"y": ("y",), "v": ("v",), "R": ("F_up", "F_down"), "u": ("y", "y_ref"), "u_dot": ("v", "v_ref"),
+                "y_max": ("y",), "der(y)": ("v",), "der(v)": ("F_up", "F_down")}
+"""What the outputs and derivatives depend on (ModelStructure: states and inputs); the flight records
+and the contact flag change only at events."""
 UNITS = {"s": 's="1"', "kg": 'kg="1"', "m": 'm="1"', "m/s": 'm="1" s="-1"', "m/s2": 'm="1" s="-2"',
          "N": 'kg="1" m="1" s="-2"'}
 
@@ -62,7 +68,7 @@ UNITS = {"s": 's="1"', "kg": 'kg="1"', "m": 'm="1"', "m/s": 'm="1" s="-1"', "m/s
 def model_description() -> str:
     """modelDescription.xml of TMPMass."""
     units = "\n".join(f'    <Unit name="{u}"><BaseUnit {b}/></Unit>' for u, b in UNITS.items())
-    rows, outputs = [], []
+    rows, outputs, derivatives, initial = [], [], [], []
     index = {v[0]: k for k, v in enumerate(VARIABLES, start=1)}
     for k, (name, vr, typ, caus, var, init, start, unit, desc) in enumerate(VARIABLES, start=1):
         attrs = [f"name={quoteattr(name)}", f'valueReference="{vr}"', f"description={quoteattr(desc)}",
@@ -72,15 +78,22 @@ def model_description() -> str:
             inner.append(f'unit="{unit}"')
         if start is not None:
             inner.append(f'start="{str(start).lower() if isinstance(start, bool) else repr(start)}"')
+        if name in DERIVATIVE_OF:
+            inner.append(f'derivative="{index[DERIVATIVE_OF[name]]}"')
         rows.append(f'    <ScalarVariable {" ".join(attrs)}>\n      <{typ} {" ".join(inner)}/>\n    </ScalarVariable>')
+        deps = " ".join(str(index[d]) for d in DEPENDENCIES.get(name, ()))
         if caus == "output":
-            deps = " ".join(str(index[d]) for d in DEPENDENCIES.get(name, ()))
             outputs.append(f'      <Unknown index="{k}" dependencies="{deps}"/>')
-    out_xml = "\n".join(outputs)
+        if name in DERIVATIVE_OF:
+            derivatives.append(f'      <Unknown index="{k}" dependencies="{deps}"/>')
+        if caus == "output" or name in DERIVATIVE_OF:
+            initial.append(f'      <Unknown index="{k}"/>')
+    out_xml, der_xml, init_xml = "\n".join(outputs), "\n".join(derivatives), "\n".join(initial)
     return f'''<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="TMPMass" guid="{GUID}" generationTool="tmpjump harness"
   description="Point mass under gravity with an optional ground contact (exact for a held input)"
-  variableNamingConvention="flat" numberOfEventIndicators="0">
+  variableNamingConvention="flat" numberOfEventIndicators="1">
+  <ModelExchange modelIdentifier="TMPMass" canNotUseMemoryManagementFunctions="true"/>
   <CoSimulation modelIdentifier="TMPMass" canHandleVariableCommunicationStepSize="true"
     canNotUseMemoryManagementFunctions="true"/>
   <UnitDefinitions>
@@ -98,8 +111,11 @@ def model_description() -> str:
     <Outputs>
 {out_xml}
     </Outputs>
+    <Derivatives>
+{der_xml}
+    </Derivatives>
     <InitialUnknowns>
-{out_xml}
+{init_xml}
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

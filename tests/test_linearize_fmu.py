@@ -5,7 +5,8 @@
   operating points must be the closed forms (x(T) = expm(A T) x0, the steady state x = 0).
 - Our TMPJumper FMUs (FMI 2, FMI 3) at the ground steady state and in flight against the analytic
   Jacobian of the Python model; the finite differences against the directional derivatives.
-- The harness's point-mass FMU is Co-Simulation only, TMPSpringDamper has no states: one-line errors.
+- The harness's point-mass FMU (FMI 2, finite differences): the exact double integrator.
+- A Co-Simulation-only FMU and TMPSpringDamper (no states): one-line errors.
 """
 
 from __future__ import annotations
@@ -190,12 +191,40 @@ def test_our_jumper_fmu_in_flight(native_fmus) -> None:
     assert max(lin.difference.values()) < 1e-6
 
 
-def test_fmus_that_cannot_be_linearised(native_fmus, tmp_path) -> None:
+def test_the_harness_point_mass_fmu(tmp_path) -> None:
+    """TMPMass (the harness's point mass, FMI 2, no directional derivatives) in flight: the exact
+    double integrator m y'' = F_up - F_down - m g, with the link outputs u = offset - (y - y_ref),
+    u_dot = v_ref - v."""
     from tmpjump.harness.massfmu import build_mass_fmu
 
     mass = build_mass_fmu(tmp_path)
-    with pytest.raises(LinearizeError, match="TMPMass.fmu has no Model Exchange interface"):
-        linearization(mass)
+    m = 0.03
+    free = {"ground": False, "m": m, "y0": 1.0, "offset": 0.2}
+    lin = linearization(mass, start_values=free, outputs=["y", "v", "u", "u_dot"])
+    assert lin.method == "finite differences" and lin.inputs == ["F_up", "F_down", "y_ref", "v_ref"]
+    expected = {"A": [[0, 1], [0, 0]], "B": [[0, 0, 0, 0], [1 / m, -1 / m, 0, 0]],
+                "C": [[1, 0], [0, 1], [-1, 0], [0, -1]], "D": [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}
+    for name, ref in expected.items():
+        # central differences of linear functions: rounding only (eps |f| / h ~ 1e-10 here)
+        np.testing.assert_allclose(getattr(lin, name), ref, rtol=1e-8, atol=1e-8)
+    with pytest.raises(LinearizeError, match="no steady state"):   # a free mass falls: dv/dt = -g
+        linearization(mass, steady_state=True, start_values=free)
+    # resting on the ground nothing moves whatever the state (zero rows of A): the start is steady
+    rest = linearization(mass, steady_state=True, outputs=["R"])
+    assert rest.residual == 0.0 and not rest.A.any()
+    np.testing.assert_allclose(rest.D, [[-1.0, 1.0, 0.0, 0.0]], atol=1e-8)   # R = m g - (F_up - F_down)
+    # the ME interface in fmpy's own CVode loop: dropped from 1 m it lands at sqrt(2 h / g)
+    from fmpy import simulate_fmu
+
+    drop = simulate_fmu(str(mass), fmi_type="ModelExchange", stop_time=0.6, start_values={"y0": 1.0},
+                        output=["t_landing", "contact"], relative_tolerance=1e-10, output_interval=0.01)
+    assert drop["contact"][-1] and drop["t_landing"][-1] == pytest.approx(np.sqrt(2 / 9.81), abs=1e-8)
+
+
+def test_fmus_that_cannot_be_linearised(native_fmus, tmp_path) -> None:
+    cs_only = _build(tmp_path, 2, me=False)
+    with pytest.raises(LinearizeError, match="LinearSystem2CS.fmu has no Model Exchange interface"):
+        linearization(cs_only)
     with pytest.raises(LinearizeError, match="TMPSpringDamper.fmu has no continuous states"):
         linearization(native_fmus["fmi3/TMPSpringDamper"])
     with pytest.raises(LinearizeError, match="'F' is not a continuous Real input"):

@@ -1,6 +1,7 @@
 /*
  * TMPMass.c -- a point mass under gravity with an optional ground contact at y = 0, as an
- * FMI 2.0 Co-Simulation FMU. It is the harness's second component for the system-level
+ * FMI 2.0 Co-Simulation FMU (also Model Exchange, with states y, v, for tools that need the
+ * equations, e.g. `tmpjump linearize --fmu`). It is the harness's second component for the system-level
  * co-simulation: two of them with TMPSpringDamper between them make the jumper.
  *
  * The net input force F = F_up - F_down (N, upward) is held constant over a communication step, and the motion under a
@@ -29,7 +30,8 @@ enum {
     VR_FUP = 5, VR_FDOWN = 6, VR_YREF = 7, VR_VREF = 8,      /* inputs */
     VR_Y = 9, VR_V = 10, VR_R = 11, VR_U = 12, VR_UDOT = 13,  /* outputs */
     VR_TLIFT = 14, VR_TLAND = 15, VR_YMAX = 16, VR_NLIFT = 17, VR_AIRTIME = 18, VR_CLEARANCE = 19,
-    N_REAL = 20
+    VR_DER_Y = 20, VR_DER_V = 21, /* Model Exchange: the derivatives of the states y, v */
+    N_REAL = 22
 };
 #define LAST_PARAMETER VR_OFFSET
 #define LAST_INPUT VR_VREF
@@ -40,6 +42,7 @@ typedef struct {
     char name[128];
     double r[N_REAL];
     int ground, contact, initialised;
+    int model_exchange; /* instantiated for Model Exchange (else Co-Simulation) */
     double time;
 } Mass;
 
@@ -68,6 +71,9 @@ static void update_outputs(Mass *s) {
     s->r[VR_R] = s->contact ? s->r[VR_M] * s->r[VR_G] - net_force(s) : 0.0;
     s->r[VR_U] = s->r[VR_OFFSET] - (s->r[VR_Y] - s->r[VR_YREF]);
     s->r[VR_UDOT] = s->r[VR_VREF] - s->r[VR_V];
+    /* Model Exchange: at rest on the ground nothing moves; in flight a free fall under the force */
+    s->r[VR_DER_Y] = (s->ground && s->contact) ? 0.0 : s->r[VR_V];
+    s->r[VR_DER_V] = (s->ground && s->contact) ? 0.0 : net_force(s) / s->r[VR_M] - s->r[VR_G];
 }
 
 static int check_parameters(Mass *s) {
@@ -142,9 +148,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     Mass *s;
     (void)res; (void)visible; (void)loggingOn;
     if (!cb || !cb->logger) return NULL;
-    if (type != fmi2CoSimulation || !guid || strcmp(guid, GUID) != 0) {
+    if (!guid || strcmp(guid, GUID) != 0) {
         cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError",
-                   "fmi2Instantiate: TMPMass is a Co-Simulation FMU with GUID %s", GUID);
+                   "fmi2Instantiate: TMPMass has the GUID %s", GUID);
         return NULL;
     }
     s = (Mass *)calloc(1, sizeof *s);
@@ -152,6 +158,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     s->cb = *cb;
     snprintf(s->name, sizeof s->name, "%s", name ? name : "TMPMass");
     s->r[VR_M] = 0.0177; s->r[VR_G] = 9.81; s->ground = 1;
+    s->model_exchange = type == fmi2ModelExchange;
     update_outputs(s);
     return s;
 }
@@ -226,6 +233,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Mass *s = (Mass *)c;
     (void)noSetPrior;
+    if (s->model_exchange) { logf_(s, fmi2Error, "fmi2DoStep: this instance is a Model Exchange instance"); return fmi2Error; }
     if (!s->initialised) { logf_(s, fmi2Error, "fmi2DoStep before fmi2ExitInitializationMode"); return fmi2Error; }
     if (!(isfinite(h) && h > 0)) { logf_(s, fmi2Error, "fmi2DoStep: step size %g s must be > 0", h); return fmi2Error; }
     advance(s, t, h);
@@ -250,3 +258,96 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
+
+/* ---- Model Exchange: states y, v; one event indicator (lift-off on the ground, landing in flight) ---- */
+
+/* The contact's event update at the current time and state: lift-off once the net upward force
+ * exceeds m g (as doStep does at a communication point), a perfectly inelastic landing once y
+ * reaches 0 moving down. *again: another update is due (a landing pulled off again at once). */
+static void contact_update(Mass *s, int *again) {
+    const double m = s->r[VR_M], g = s->r[VR_G], F = net_force(s);
+    *again = 0;
+    if (!s->ground) return;
+    if (s->contact) {
+        if (F > m * g) {
+            s->contact = 0;
+            s->r[VR_TLIFT] = s->time;
+            s->r[VR_YMAX] = s->r[VR_Y];
+            s->r[VR_NLIFT] += 1.0;
+        }
+    } else if (s->r[VR_Y] <= 0.0 && s->r[VR_V] < 0.0) {
+        s->r[VR_Y] = 0.0;
+        s->r[VR_V] = 0.0;
+        s->r[VR_TLAND] = s->time;
+        s->r[VR_AIRTIME] = s->r[VR_TLAND] - s->r[VR_TLIFT];
+        s->r[VR_CLEARANCE] = s->r[VR_YMAX];
+        s->contact = 1;
+        *again = F > m * g;
+    }
+    update_outputs(s);
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { ((Mass *)c)->time = t; return fmi2OK; }
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n) {
+    Mass *s = (Mass *)c;
+    if (n != 2 || !isfinite(x[0]) || !isfinite(x[1])) { logf_(s, fmi2Error, "fmi2SetContinuousStates: 2 finite states y, v expected"); return fmi2Error; }
+    s->r[VR_Y] = x[0];
+    s->r[VR_V] = x[1];
+    update_outputs(s);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t n) {
+    Mass *s = (Mass *)c;
+    if (n != 2) { logf_(s, fmi2Error, "fmi2GetContinuousStates: TMPMass has 2 states"); return fmi2Error; }
+    x[0] = s->r[VR_Y];
+    x[1] = s->r[VR_V];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t n) {
+    Mass *s = (Mass *)c;
+    if (n != 2) { logf_(s, fmi2Error, "fmi2GetDerivatives: TMPMass has 2 states"); return fmi2Error; }
+    update_outputs(s);
+    dx[0] = s->r[VR_DER_Y];
+    dx[1] = s->r[VR_DER_V];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t n) {
+    if (n != 2) { logf_((Mass *)c, fmi2Error, "fmi2GetNominalsOfContinuousStates: TMPMass has 2 states"); return fmi2Error; }
+    x[0] = x[1] = 1.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t n) {
+    Mass *s = (Mass *)c;
+    if (n != 1) { logf_(s, fmi2Error, "fmi2GetEventIndicators: TMPMass has 1 event indicator"); return fmi2Error; }
+    /* on the ground: the ground reaction m g - F (lift-off when it falls below 0); in flight: y */
+    z[0] = !s->ground ? 1.0 : s->contact ? s->r[VR_M] * s->r[VR_G] - net_force(s) : s->r[VR_Y];
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { (void)c; return fmi2OK; }
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
+    Mass *s = (Mass *)c;
+    int again = 0;
+    const double y = s->r[VR_Y], v = s->r[VR_V];
+    contact_update(s, &again);
+    memset(info, 0, sizeof *info);
+    info->newDiscreteStatesNeeded = again ? fmi2True : fmi2False;
+    info->valuesOfContinuousStatesChanged = (y != s->r[VR_Y] || v != s->r[VR_V]) ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetPrior, fmi2Boolean *enter, fmi2Boolean *terminate) {
+    Mass *s = (Mass *)c;
+    (void)noSetPrior;
+    if (s->ground && !s->contact) s->r[VR_YMAX] = fmax(s->r[VR_YMAX], s->r[VR_Y]);
+    *enter = fmi2False;
+    *terminate = fmi2False;
+    return fmi2OK;
+}
