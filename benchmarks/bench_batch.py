@@ -1,17 +1,24 @@
-"""Throughput of the batch engine against the reference solver, side by side (designs per second).
+"""Throughput and accuracy of the batch engines side by side, with their anchors (designs per second).
 
 Workload: random designs inside the parametric study's bounds (N, alpha, c, d, l, m), the
 parametric-base creases, masses and eta, released at R_F = 0.75, each jumped with its TMP
 bellow and with its equivalent linear spring (what ``tmpjump sweep`` does per design).
 
 * reference: ``tmpjump.simulation.solver.release_jump`` (TMP + linear) once per design, in a loop;
-* batch (NumPy): ``tmpjump.simulation.batch.evaluate_jumpers`` on the same designs, and on a large batch;
-* C (if ``libtmpphysics.so`` builds): the same large batch with ``BatchOptions(engine="c")``;
-* dask: the large batch in 4 chunks on a LocalCluster of 1 and of 2 worker processes
-  (cluster start-up excluded).
+* NumPy engine: ``evaluate_jumpers`` on the same few designs, on the large batch in one chunk and
+  in four chunks (a fixed cost per chunk would make the second slower);
+* C engine: the large batch in one thread and in two (``BatchOptions(engine="c", threads=2)``);
+* numba (if installed: ``pip install .[bench]``): benchmarks/numba_jump.py, the same DOP853 with
+  kink stops written in numba, at the same tolerances (compilation excluded);
+* dask (``--dask``): the large batch in 4 chunks on a LocalCluster of 1 and of 2 worker processes.
 
-Accuracy is the largest relative difference of airtime and clearance from the reference on the
-designs run both ways. Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20]``.
+Accuracy: the largest relative difference of airtime and of clearance, over every design and both
+springs, from a high-accuracy reference (the C engine at rtol 1e-13, which agrees with the NumPy
+engine at rtol 1e-12 to about 1e-11: tests/test_batch_accuracy.py). ``--scaling`` prints the
+README's table (designs 10 to 10,000 for each engine). Every ratio comes from one run; on a loaded
+machine the absolute numbers move, the ratios much less.
+
+Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling]``.
 """
 
 from __future__ import annotations
@@ -19,21 +26,32 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
-from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
-from tmpjump.studies.distributed import evaluate
 from tmpjump.errors import TMPJumpError
+from tmpjump.model.design_batch import JumperBatch
 from tmpjump.model.presets import preset_jumper
+from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
 from tmpjump.simulation.solver import release_jump
+from tmpjump.studies.distributed import evaluate
 from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
+
+REFERENCE_TOLERANCES = dict(rtol=1e-13, atol=1e-16, t_end=10.0)
 
 
 def study_jumpers(n: int, seed: int) -> list:
     base = StudyBase.from_jumper(preset_jumper("parametric-base"), ("folding_ratio", 0.75))
     return [base.jumper(p) for p in random_points(study_bounds(), n, seed)]
+
+
+def columns(ev) -> np.ndarray:
+    """(n, 4): airtime and clearance of the TMP and of the linear jump (NaN where one failed)."""
+    return np.column_stack([ev.tmp.airtime, ev.tmp.clearance, ev.linear.airtime, ev.linear.clearance])
 
 
 def reference_loop(jumpers) -> tuple[float, np.ndarray]:
@@ -50,30 +68,51 @@ def reference_loop(jumpers) -> tuple[float, np.ndarray]:
     return time.perf_counter() - t0, out
 
 
-def batch_run(jumpers, options: BatchOptions) -> tuple[float, np.ndarray]:
+def high_accuracy(jumpers) -> np.ndarray:
+    """(n, 4) from the C engine at rtol 1e-13 (the accuracy reference of every row)."""
+    from tmpjump.simulation.batch_native import release_jumps_native
+
+    batch = JumperBatch.from_jumpers(jumpers)
+    runs = [release_jumps_native(batch, linear=linear, **REFERENCE_TOLERANCES) for linear in (False, True)]
+    return np.column_stack([runs[0].airtime, runs[0].clearance, runs[1].airtime, runs[1].clearance])
+
+
+def timed(run) -> tuple[float, np.ndarray]:
     t0 = time.perf_counter()
-    ev = evaluate_jumpers(jumpers, options)
-    dt = time.perf_counter() - t0
-    return dt, np.column_stack([ev.tmp.airtime, ev.tmp.clearance, ev.linear.airtime, ev.linear.clearance])
+    out = run()
+    return time.perf_counter() - t0, out
 
 
-def c_engine(jumpers, options: BatchOptions) -> tuple[float, np.ndarray] | str:
-    """The C engine (BatchOptions(engine="c")) on the same designs, or why it is not available."""
-    from dataclasses import replace
+def batch_run(jumpers, options: BatchOptions, chunks: int = 1) -> tuple[float, np.ndarray]:
+    size = math.ceil(len(jumpers) / chunks)
+    parts = [jumpers[i:i + size] for i in range(0, len(jumpers), size)]
+    return timed(lambda: np.vstack([columns(evaluate_jumpers(p, options)) for p in parts]))
 
+
+def numba_run(jumpers, options: BatchOptions) -> tuple[float, np.ndarray] | str:
+    """The numba anchor at the same tolerances (compiled first), or why it is not available."""
     try:
-        from tmpjump.simulation.batch_native import physics_library
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import numba_jump
+    except ImportError as exc:
+        return f"not available ({exc}; pip install .[bench])"
+    numba_jump.release_jumps(jumpers[:1], linear=False, rtol=options.rtol, atol=options.atol)  # compile
 
-        physics_library()  # compile outside the timed run
-    except Exception as exc:  # noqa: BLE001 (report any build problem as "not available")
-        return f"not available: {exc}"
-    return batch_run(jumpers, replace(options, engine="c"))
+    def run() -> np.ndarray:
+        return np.hstack([numba_jump.release_jumps(jumpers, linear=linear, rtol=options.rtol, atol=options.atol)
+                          for linear in (False, True)])
+
+    return timed(run)
 
 
-def worst(a: np.ndarray, b: np.ndarray, columns) -> float:
-    both = np.isfinite(a[:, columns]) & np.isfinite(b[:, columns])
-    rel = np.abs(a[:, columns] - b[:, columns]) / np.abs(b[:, columns])
-    return float(np.max(rel[both])) if np.any(both) else math.nan
+def errors(got: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
+    """Largest relative difference of airtime (columns 0, 2) and clearance (1, 3)."""
+    out = []
+    for cols in ([0, 2], [1, 3]):
+        a, b = got[:, cols], ref[:, cols]
+        both = np.isfinite(a) & np.isfinite(b)
+        out.append(float(np.max(np.abs(a - b)[both] / np.abs(b[both]))) if np.any(both) else math.nan)
+    return out[0], out[1]
 
 
 def _burn(n: int) -> int:
@@ -98,7 +137,7 @@ def machine_parallelism(n: int = 10_000_000) -> float:
     return 2 * one / two
 
 
-def dask_speedup(jumpers, options: BatchOptions) -> dict:
+def dask_seconds(jumpers, options: BatchOptions) -> dict:
     from distributed import LocalCluster
 
     chunk = math.ceil(len(jumpers) / 4)
@@ -110,11 +149,27 @@ def dask_speedup(jumpers, options: BatchOptions) -> dict:
             t0 = time.perf_counter()
             evaluate(jumpers, options, chunk_size=chunk, scheduler=cluster.scheduler_address)
             out[workers] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    evaluate(jumpers, options, chunk_size=chunk, serial=True)
-    serial = time.perf_counter() - t0
-    return {"chunk_size": chunk, "seconds": out, "serial_seconds": serial, "speedup_1_to_2": out[1] / out[2],
-            "machine_parallelism": machine_parallelism()}
+    return {"chunk_size": chunk, "seconds": out, "speedup_1_to_2": out[1] / out[2]}
+
+
+def scaling(seed: int, sizes=(10, 100, 1000, 10_000), numpy_limit: int = 1000) -> list[dict]:
+    """designs/s of each engine against the batch size (the README's table)."""
+    rows = []
+    jumpers = study_jumpers(max(sizes), seed)
+    c1, c2 = BatchOptions(engine="c"), BatchOptions(engine="c", threads=2)
+    for n in sizes:
+        few = jumpers[:n]
+        row = {"designs": n}
+        if n <= numpy_limit:
+            row["numpy"] = n / batch_run(few, BatchOptions())[0]
+        row["c_1_thread"] = n / batch_run(few, c1)[0]
+        row["c_2_threads"] = n / batch_run(few, c2)[0]
+        anchor = numba_run(few, c1)
+        if not isinstance(anchor, str):
+            row["numba"] = n / anchor[0]
+        rows.append(row)
+        print(json.dumps(row), file=sys.stderr)
+    return rows
 
 
 def main() -> None:
@@ -122,51 +177,82 @@ def main() -> None:
     ap.add_argument("--designs", type=int, default=1000, help="designs of the large batch (default 1000)")
     ap.add_argument("--reference", type=int, default=20, help="designs run through the reference loop (default 20)")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--dask", action="store_true", help="also the 4 chunks on 1 and 2 dask worker processes")
+    ap.add_argument("--scaling", action="store_true", help="print the scaling table (10 to 10,000 designs)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    if args.scaling:
+        rows = scaling(args.seed)
+        print("| designs | NumPy | C, 1 thread | C, 2 threads | numba |\n|---|---|---|---|---|")
+        for r in rows:
+            cells = [f"{r[k]:.0f}" if k in r else "-" for k in ("numpy", "c_1_thread", "c_2_threads", "numba")]
+            print(f"| {r['designs']} | " + " | ".join(cells) + " |")
+        print(f"\n(designs/s, TMP + linear jump per design; two CPU-bound processes on this machine: "
+              f"{machine_parallelism():.2f}x one)")
+        return
+    from tmpjump.simulation.batch_native import physics_library
+
+    physics_library()  # compile outside the timed runs
     options = BatchOptions()
     jumpers = study_jumpers(args.designs, args.seed)
     few = jumpers[:args.reference]
+    ref_all = high_accuracy(jumpers)
+    ref_few = ref_all[:len(few)]
 
-    t_ref, ref = reference_loop(few)
-    t_few, got_few = batch_run(few, options)
-    t_big, got_big = batch_run(jumpers, options)
-    rows = [("reference release_jump loop", len(few), t_ref, len(few) / t_ref, "-", "-"),
-            ("batch engine (NumPy), same designs", len(few), t_few, len(few) / t_few,
-             worst(got_few, ref, [0, 2]), worst(got_few, ref, [1, 3])),
-            ("batch engine (NumPy), large batch", len(jumpers), t_big, len(jumpers) / t_big,
-             worst(got_big[:len(few)], ref, [0, 2]), worst(got_big[:len(few)], ref, [1, 3]))]
-    c = c_engine(jumpers, options)
-    c_note = c if isinstance(c, str) else ""
-    if not isinstance(c, str):
-        t_c, got_c = c
-        rows.append(("batch engine (C library), large batch", len(jumpers), t_c, len(jumpers) / t_c,
-                     worst(got_c[:len(few)], ref, [0, 2]), worst(got_c[:len(few)], ref, [1, 3])))
-    result = {"rows": [dict(zip(("engine", "designs", "seconds", "designs_per_s", "max_rel_airtime",
-                                 "max_rel_clearance"), r)) for r in rows],
-              "speedup_large_batch_vs_reference": (len(jumpers) / t_big) / (len(few) / t_ref),
-              "speedup_same_designs_vs_reference": (len(few) / t_few) / (len(few) / t_ref),
-              "c_engine": c_note or "measured", "options": {"rtol": options.rtol, "atol": options.atol}}
-    if not args.no_dask:
-        result["dask"] = dask_speedup(jumpers, options)
+    rows = []
+
+    def add(name, n, run):
+        seconds, got = run
+        err_a, err_c = errors(got, ref_all[:n])
+        rows.append({"engine": name, "designs": n, "seconds": seconds, "designs_per_s": n / seconds,
+                     "max_rel_airtime": err_a, "max_rel_clearance": err_c})
+
+    add("reference release_jump loop (LSODA)", len(few), reference_loop(few))
+    add("NumPy engine, same designs", len(few), batch_run(few, options))
+    add("NumPy engine, large batch, 1 chunk", len(jumpers), batch_run(jumpers, options))
+    add("NumPy engine, large batch, 4 chunks", len(jumpers), batch_run(jumpers, options, chunks=4))
+    add("C engine, 1 thread", len(jumpers), batch_run(jumpers, replace(options, engine="c")))
+    add("C engine, 2 threads", len(jumpers), batch_run(jumpers, replace(options, engine="c", threads=2)))
+    anchor = numba_run(jumpers, options)
+    if not isinstance(anchor, str):
+        add("numba anchor (same DOP853 + kink stops)", len(jumpers), anchor)
+    rate = {r["engine"]: r["designs_per_s"] for r in rows}
+    c1 = rate["C engine, 1 thread"]
+    result = {
+        "rows": rows, "options": {"rtol": options.rtol, "atol": options.atol},
+        "accuracy_reference": "C engine at rtol 1e-13, atol 1e-16",
+        "numpy_over_reference": rate["NumPy engine, large batch, 1 chunk"] / rate["reference release_jump loop (LSODA)"],
+        "numpy_4_chunks_over_1_chunk": rate["NumPy engine, large batch, 4 chunks"] / rate["NumPy engine, large batch, 1 chunk"],
+        "c_over_numpy": c1 / rate["NumPy engine, large batch, 1 chunk"],
+        "c_2_threads_over_1": rate["C engine, 2 threads"] / c1,
+        "c_over_numba": c1 / rate["numba anchor (same DOP853 + kink stops)"] if not isinstance(anchor, str) else None,
+        "numba": anchor if isinstance(anchor, str) else "measured",
+        "machine_parallelism": machine_parallelism(),
+    }
+    if args.dask:
+        result["dask"] = dask_seconds(jumpers, options)
     if args.json:
         print(json.dumps(result, indent=2))
         return
-    print("| engine | designs | seconds | designs/s | max rel. airtime | max rel. clearance |")
+    print(f"rtol {options.rtol:g}, atol {options.atol:g}; errors against {result['accuracy_reference']}\n")
+    print("| engine | designs | seconds | designs/s | max rel. airtime error | max rel. clearance error |")
     print("|---|---|---|---|---|---|")
     for r in rows:
-        cells = [f"{x:.4g}" if isinstance(x, float) else str(x) for x in r]
-        print("| " + " | ".join(cells) + " |")
-    print(f"\nbatch (large) / reference throughput: {result['speedup_large_batch_vs_reference']:.0f}x; "
-          f"same {len(few)} designs: {result['speedup_same_designs_vs_reference']:.0f}x")
-    if c_note:
-        print(f"C engine {c_note}")
+        print(f"| {r['engine']} | {r['designs']} | {r['seconds']:.3g} | {r['designs_per_s']:.4g} | "
+              f"{r['max_rel_airtime']:.2g} | {r['max_rel_clearance']:.2g} |")
+    print(f"\nNumPy engine / reference loop: {result['numpy_over_reference']:.0f}x; "
+          f"NumPy in 4 chunks / 1 chunk: {result['numpy_4_chunks_over_1_chunk']:.2f}x; "
+          f"C / NumPy: {result['c_over_numpy']:.1f}x")
+    print(f"C in 2 threads / 1 thread: {result['c_2_threads_over_1']:.2f}x (two CPU-bound processes on this "
+          f"machine: {result['machine_parallelism']:.2f}x one)")
+    if result["c_over_numba"] is not None:
+        print(f"C / numba anchor, same tolerances: {result['c_over_numba']:.2f}x")
+    else:
+        print(f"numba anchor {result['numba']}")
     if "dask" in result:
         d = result["dask"]
-        print(f"dask, {len(jumpers)} designs in chunks of {d['chunk_size']}: in this process {d['serial_seconds']:.2f} s, "
-              f"1 worker {d['seconds'][1]:.2f} s, 2 workers {d['seconds'][2]:.2f} s, speed-up {d['speedup_1_to_2']:.2f}x "
-              f"(two CPU-bound processes on this machine: {d['machine_parallelism']:.2f}x one)")
+        print(f"dask, {len(jumpers)} designs in chunks of {d['chunk_size']}: 1 worker {d['seconds'][1]:.2f} s, "
+              f"2 workers {d['seconds'][2]:.2f} s, speed-up {d['speedup_1_to_2']:.2f}x")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,10 @@ Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter
   FMI 2 and FMI 3, and a bare FMU2Slave doStep loop at 1 ms (fmpy's recording left out);
 * the whole release jump inside C (``tmp_release_jump`` of the physics library, no FMI) and the
   reference solver (``tmpjump.simulation.solver.release_jump``) for scale;
-* one force evaluation F(u) in C, and one F, dF/du and U(u) together, averaged over 10^6 points.
+* one force evaluation F(u) in C, and one F, dF/du and U(u) together, averaged over 10^6 points;
+* from a C host (benchmarks/c_host/fmu_step_timing.c, no Python in the loop): one Co-Simulation
+  doStep at 1 ms communication steps, and one Model Exchange right-hand side (SetTime,
+  SetContinuousStates, GetDerivatives) with the number of heap allocations it made (must be 0).
 
 Absolute times depend on the machine; the ratios much less.
 """
@@ -67,6 +70,25 @@ def c_release_jump(lib) -> float:
     return float(out[0])
 
 
+def c_host_timing(fmu: Path, work: Path, mode: str) -> dict[str, float]:
+    """Compile benchmarks/c_host/fmu_step_timing.c and run it on the extracted FMI 2 TMPJumper."""
+    import subprocess
+
+    import fmpy
+    from fmpy import extract
+
+    from tmpjump.fmi.native_fmus import compiler
+
+    program = work / "fmu_step_timing"
+    if not program.exists():
+        source = Path(__file__).parent / "c_host" / "fmu_step_timing.c"
+        subprocess.run([compiler(), "-O2", "-std=c99", f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-rdynamic",
+                        "-o", str(program), str(source), "-ldl", "-lm"], check=True)
+    unzipped = extract(str(fmu), str(work / f"x-{fmu.parent.name}"))
+    out = subprocess.run([str(program), unzipped, mode, "1e-3"], capture_output=True, text=True, check=True).stdout
+    return {k: float(v) for k, v in (item.split("=") for item in out.split())}
+
+
 def fmu_paths(fmu_dir: Path | None, work: Path) -> dict[str, Path]:
     """The native and pythonfmu TMPJumper FMUs: from --fmu-dir if there, else built into work."""
     from tmpjump.commands.build import build_fmus
@@ -114,15 +136,22 @@ def main(argv: list[str] | None = None) -> int:
             max(1, min(args.repeat, 2)), lambda: release_jump(preset_jumper("nonlinear")))
         rows["one force evaluation F(u) in C"] = force_cost(lib, args.repeat, full=False)
         rows["one F, dF/du and U(u) in C"] = force_cost(lib, args.repeat, full=True)
+        cs = c_host_timing(native, work, "cs")
+        me = c_host_timing(native, work, "me")
+        rows["native FMI2 CS doStep at 1 ms, C host"] = cs["ns_per_call"] * 1e-9
+        rows["native FMI2 ME SetTime+SetStates+GetDerivatives, C host"] = me["ns_per_call"] * 1e-9
+        allocations = int(me["allocations"])
     python_key = "pythonfmu CS 1 ms (fmpy.simulate_fmu)"
     ratio = rows[python_key] / rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"] if python_key in rows else None
     if args.json:
-        print(json.dumps({"seconds": rows, "pythonfmu_over_native_cs_1ms": ratio}, indent=2))
+        print(json.dumps({"seconds": rows, "pythonfmu_over_native_cs_1ms": ratio,
+                          "me_allocations": allocations}, indent=2))
         return 0
     width = max(len(k) for k in rows)
     for key, value in rows.items():
         shown = f"{value * 1e9:10.1f} ns" if value < 1e-5 else f"{value * 1e3:10.2f} ms"
         print(f"{key:<{width}}  {shown}")
+    print(f"\nheap allocations in {int(me['calls'])} Model Exchange right-hand sides: {allocations} (goal 0)")
     if ratio is not None:
         print(f"\nsame co-simulation (fmpy, CS, 1 ms): the native FMU is {ratio:.0f}x faster than the pythonfmu FMU"
               f" (goal >= 20x)")

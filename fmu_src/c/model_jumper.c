@@ -100,6 +100,7 @@ tmp_fmi_status model_prepare(tmp_instance *inst) {
     v->C = d->jumper.C;
     /* At rest on the ground at u0; CS keeps the state in its engine, ME in the variables. */
     tmp_sim_start(&d->sim, &d->jumper, inst->core.time, NULL, v->u0);
+    d->sim.step_past_end = 1; /* CS: steps may pass the communication point (tmp_simulate.h) */
     memcpy(x, d->sim.ode.x, sizeof x);
     put_state(v, x);
     d->ode = tmp_ode_default_options();

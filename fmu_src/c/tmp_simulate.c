@@ -146,12 +146,23 @@ int tmp_sim_event_update(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome
     return finish(s, j, out, handle_event(s, j, s->ode.t, x, out, observer, observer_context, NULL));
 }
 
+/* Is the step taken past the previous t_end still the one to go on with? Only if nothing changed
+ * since: the same input, the state and time presented then, the same mode, no pending event. */
+static int ahead_still_valid(const tmp_jumper_sim *s, double F_ext) {
+    return s->ahead_valid && F_ext == s->ahead_F_ext && s->ode.t == s->ahead_t_out
+           && memcmp(s->ode.x, s->ahead_x_out, sizeof s->ahead_x_out) == 0 && s->disc.mode == s->ahead_mode
+           && !s->event_pending && !s->ended;
+}
+
 int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
                     const tmp_ode_options *options, int stop, tmp_sim_outcome *out,
                     tmp_sim_event_observer observer, void *observer_context) {
     field_context ctx;
     double z0[TMP_NUMBER_OF_EVENT_INDICATORS], z1[TMP_NUMBER_OF_EVENT_INDICATORS], x[4];
-    int st, have_z0 = 0;
+    double t_from = 0.0, z_from[TMP_NUMBER_OF_EVENT_INDICATORS];
+    int st, have_z0 = 0, resumed = 0;
+    /* events beyond this time belong to a later call (only when the step may pass t_end) */
+    const double t_events = s->step_past_end ? t_end : INFINITY;
     ctx.jumper = j;
     ctx.F_ext = F_ext;
     /* the pending or due event at the start first (this also resets *out) */
@@ -159,49 +170,77 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
     if (st != TMP_OK) return st;
     if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
 
+    if (ahead_still_valid(s, F_ext)) {
+        /* Go on with the step taken past the previous t_end: its rest, from the point presented. */
+        s->ode = s->ahead;
+        t_from = s->ahead_t_from;
+        memcpy(z_from, s->ahead_z_from, sizeof z_from);
+        memcpy(z1, s->ahead_z1, sizeof z1);
+        resumed = 1;
+    }
+    s->ahead_valid = 0;
+
     ctx.mode = s->disc.mode;
-    while (s->ode.t < t_end) {
-        double t_from, t_event, z_from[TMP_NUMBER_OF_EVENT_INDICATORS];
-        int which, restarted;
-        /* z at the start of the step: the end of the previous one unless an event intervened. */
-        if (!have_z0) {
-            ctx.mode = s->disc.mode;
-            tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z0);
-        }
-        have_z0 = 0;
-        st = tmp_ode_step(&s->ode, field, kink_fraction, &ctx, options, t_end);
-        if (st != 0) return finish(s, j, out, TMP_ERR_SOLVER);
-        if (!s->ode.have_step) continue; /* a step onto t_end below the resolution of t */
-        tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z1);
-        if (!any_crossing(z0, z1)) {
-            memcpy(z0, z1, sizeof z0);
-            have_z0 = 1;
-            continue;
-        }
-        /* An indicator changed sign: only now is the dense output needed (3 evaluations). */
-        if (tmp_ode_dense_prepare(&s->ode, field, &ctx) != 0) return finish(s, j, out, TMP_ERR_SOLVER);
-        t_from = s->ode.t_old;
-        memcpy(z_from, z0, sizeof z_from);
-        restarted = 0;
-        while (!restarted) {
-            which = tmp_ode_locate_event(&s->ode, indicators, &ctx, TMP_NUMBER_OF_EVENT_INDICATORS, t_from, z_from,
-                                         z1, &t_event, x);
-            if (which < 0) break;
-            if (stop == TMP_SIM_STOP_AT_EVENT && which != TMP_Z_STRETCH && which != TMP_Z_FOLDED) {
-                /* stop on the event, its update left to tmp_sim_event_update (the caller's event mode) */
-                tmp_ode_restart(&s->ode, t_event, x);
-                s->event_pending = which + 1;
-                out->pending = which + 1;
-                return finish(s, j, out, TMP_OK);
+    for (;;) {
+        double t_event;
+        int which, restarted = 0;
+        if (!resumed) {
+            if (!(s->ode.t < t_end)) break;
+            /* z at the start of the step: the end of the previous one unless an event intervened. */
+            if (!have_z0) {
+                ctx.mode = s->disc.mode;
+                tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z0);
             }
-            st = handle_event(s, j, t_event, x, out, observer, observer_context, &restarted);
-            if (st != TMP_OK) return finish(s, j, out, st);
-            if (!restarted) {
-                /* An event that only recorded a value: look for the next one later in the step. */
-                t_from = t_event;
-                tmp_jumper_event_indicators(j, x, ctx.mode, z_from);
-                z_from[which] = fmin(z_from[which], 0.0);
+            have_z0 = 0;
+            st = tmp_ode_step(&s->ode, field, kink_fraction, &ctx, options, s->step_past_end ? INFINITY : t_end);
+            if (st != 0) return finish(s, j, out, TMP_ERR_SOLVER);
+            if (!s->ode.have_step) continue; /* a step onto t_end below the resolution of t */
+            tmp_jumper_event_indicators(j, s->ode.x, ctx.mode, z1);
+            t_from = s->ode.t_old;
+            memcpy(z_from, z0, sizeof z_from);
+        }
+        resumed = 0;
+        if (any_crossing(z_from, z1)) {
+            /* An indicator changed sign: only now is the dense output needed (3 evaluations). */
+            if (tmp_ode_dense_prepare(&s->ode, field, &ctx) != 0) return finish(s, j, out, TMP_ERR_SOLVER);
+            while (!restarted) {
+                which = tmp_ode_locate_event(&s->ode, indicators, &ctx, TMP_NUMBER_OF_EVENT_INDICATORS, t_from,
+                                             z_from, z1, &t_event, x);
+                if (which < 0 || t_event > t_events) break;
+                if (stop == TMP_SIM_STOP_AT_EVENT && which != TMP_Z_STRETCH && which != TMP_Z_FOLDED) {
+                    /* stop on the event, its update left to tmp_sim_event_update (the caller's event mode) */
+                    tmp_ode_restart(&s->ode, t_event, x);
+                    s->event_pending = which + 1;
+                    out->pending = which + 1;
+                    return finish(s, j, out, TMP_OK);
+                }
+                st = handle_event(s, j, t_event, x, out, observer, observer_context, &restarted);
+                if (st != TMP_OK) return finish(s, j, out, st);
+                if (!restarted) {
+                    /* An event that only recorded a value: look for the next one later in the step. */
+                    t_from = t_event;
+                    tmp_jumper_event_indicators(j, x, ctx.mode, z_from);
+                    z_from[which] = fmin(z_from[which], 0.0);
+                }
             }
+        }
+        if (!restarted && s->ode.t > t_end) {
+            /* The step went past t_end (step_past_end) with nothing to handle before t_end: present
+             * its dense output at t_end and keep the step for the next call. A master that steps
+             * 1 ms at a time then pays one integrator step per several communication steps. */
+            if (tmp_ode_dense_prepare(&s->ode, field, &ctx) != 0) return finish(s, j, out, TMP_ERR_SOLVER);
+            s->ahead = s->ode;
+            s->ahead_t_from = t_from;
+            memcpy(s->ahead_z_from, z_from, sizeof z_from);
+            memcpy(s->ahead_z1, z1, sizeof z1);
+            tmp_ode_dense(&s->ode, t_end, x);
+            tmp_ode_restart(&s->ode, t_end, x);
+            s->ahead_valid = 1;
+            s->ahead_F_ext = F_ext;
+            s->ahead_t_out = t_end;
+            memcpy(s->ahead_x_out, x, sizeof x);
+            s->ahead_mode = s->disc.mode;
+            return finish(s, j, out, TMP_OK);
         }
         if (!restarted) {
             memcpy(z0, z1, sizeof z0);

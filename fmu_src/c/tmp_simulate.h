@@ -37,6 +37,18 @@ typedef struct tmp_jumper_sim {
     int which_limit;             /* 1 full stretch, 2 fully folded (when ended) */
     int event_pending;           /* TMP_SIM_STOP_AT_EVENT stopped at an event (index + 1 of its
                                     indicator) whose update tmp_sim_event_update has not yet applied */
+    /* Set by the caller (Co-Simulation): the integrator may take its step past t_end; the state
+     * at t_end is then the step's dense output, and the step goes on in the next call as long as
+     * nothing changed in between (the input F_ext, the state, an event). Else every step ends at
+     * t_end, which costs a whole step per communication point. */
+    int step_past_end;
+    int ahead_valid;             /* ahead holds such a step */
+    tmp_ode ahead;               /* the integrator at the end of that step (dense output prepared) */
+    double ahead_t_from;         /* events of that step up to here are handled */
+    double ahead_z_from[TMP_NUMBER_OF_EVENT_INDICATORS], ahead_z1[TMP_NUMBER_OF_EVENT_INDICATORS];
+    double ahead_F_ext;          /* the input it was taken with */
+    double ahead_t_out, ahead_x_out[4]; /* the point presented in ode at t_end */
+    int ahead_mode;
 } tmp_jumper_sim;
 
 /* Where tmp_sim_advance stops before t_end. */
