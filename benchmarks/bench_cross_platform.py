@@ -62,15 +62,18 @@ def build_times(work: Path) -> dict[str, float]:
         times[platform.name] = timed(lambda: native_fmus.build(work / "out" / platform.name, (platform,)))
     src = native_fmus.c_source_dir()
 
-    def gcc_build() -> None:
+    def gcc_build() -> None:  # as the builder did before: the four binaries in parallel threads
+        from concurrent.futures import ThreadPoolExecutor
+
         from tmpjump.fmi import interface, native_codegen as codegen
 
-        for model in interface.MODELS:
-            gen = native_fmus.generated_header_dir(model, work)
-            for fmi in (2, 3):
-                native_fmus.compile_shared([src / f for f in codegen.source_files(model, fmi)],
-                                           work / "gcc" / f"{model}{fmi}.so", [gen, src, native_fmus.fmi_header_dir()],
-                                           f"{model} (FMI {fmi})")
+        gen = native_fmus.generated_header_dir(work)
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+            jobs = [pool.submit(native_fmus.compile_shared, [src / f for f in codegen.source_files(model, fmi)],
+                                work / "gcc" / f"{model}{fmi}.so", [gen, src, native_fmus.fmi_header_dir()],
+                                f"{model} (FMI {fmi})") for model in interface.MODELS for fmi in (2, 3)]
+            for job in jobs:
+                job.result()
 
     times["gcc, x86_64-linux only (before)"] = timed(gcc_build)
     fresh_headers()

@@ -129,30 +129,33 @@ def generated_cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tmpjump" / "generated"
 
 
-def generated_header_dir(model: str, work: Path) -> Path:
-    """A directory holding the generated ``<model>_variables.h``, named after a hash of its text.
+def generated_header_dir(work: Path) -> Path:
+    """A directory holding the generated ``<model>_variables.h`` of every model, named after a hash
+    of their text.
 
     The directory lives in the user's cache (``$XDG_CACHE_HOME/tmpjump`` or ``~/.cache/tmpjump``),
     not in the temporary ``work`` directory: zig's compilation cache keys on the include paths, so
     a stable path lets a rebuild of unchanged sources reuse the cached objects (seconds instead of
     a minute), and a path that names the content never lets a changed header hit a stale entry.
-    Falls back to ``work`` where the cache cannot be written.
+    One directory for all models: the files they share (``tmp_physics.c``, ``fmu_instance.c``, ...)
+    see the same flags and are compiled once per platform. Falls back to ``work`` where the cache
+    cannot be written.
     """
-    name = codegen.header_name(model)
-    text = codegen.variables_header(codegen.model_table(model))
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    headers = {codegen.header_name(m): codegen.variables_header(codegen.model_table(m)) for m in interface.MODELS}
+    digest = hashlib.sha256(repr(sorted(headers.items())).encode()).hexdigest()[:16]
     cache = generated_cache_dir()
-    for directory in (cache / f"{model}-{digest}", work / f"{model}-{digest}"):
+    for directory in (cache / digest, work / digest):
         try:
-            if not (directory / name).is_file() or (directory / name).read_text() != text:
-                directory.mkdir(parents=True, exist_ok=True)
-                partial = directory / f".{name}.{os.getpid()}.{threading.get_ident()}"
-                partial.write_text(text)
-                partial.replace(directory / name)  # atomic: a parallel build never sees half a file
+            for name, text in headers.items():
+                if not (directory / name).is_file() or (directory / name).read_text() != text:
+                    directory.mkdir(parents=True, exist_ok=True)
+                    partial = directory / f".{name}.{os.getpid()}.{threading.get_ident()}"
+                    partial.write_text(text)
+                    partial.replace(directory / name)  # atomic: a parallel build never sees half a file
             return directory
         except OSError:
             continue
-    raise TMPJumpError(f"cannot write the generated header {name} into {cache} or {work}")
+    raise TMPJumpError(f"cannot write the generated headers into {cache} or {work}")
 
 
 def _compile_binaries(model: str, fmi: int, gen: Path, work: Path, targets: tuple[Platform, ...],
@@ -200,7 +203,7 @@ def build_fmu(model: str, fmi: int, out_dir: Path, work: Path,
     Returns its path ``out_dir/fmi<fmi>/<model>.fmu``. ``submit`` runs the compilations (default:
     one after the other; pass a pool's ``submit`` to run them in parallel).
     """
-    gen = generated_header_dir(model, work)
+    gen = generated_header_dir(work)
     futures = _compile_binaries(model, fmi, gen, work, targets, submit)
     return _package(model, fmi, out_dir, gen, targets, {t: f.result() for t, f in futures.items()})
 
@@ -243,9 +246,9 @@ def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[
             ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
         # zig runs in subprocesses: threads keep every core busy with one compilation each. All
         # compilations are submitted first, then the FMUs are packaged in a fixed order.
-        gens = {job: generated_header_dir(job[0], Path(work)) for job in jobs}
-        futures = {job: _compile_binaries(*job, gens[job], Path(work), targets, pool.submit) for job in jobs}
-        return [_package(model, fmi, out_dir, gens[(model, fmi)], targets,
+        gen = generated_header_dir(Path(work))
+        futures = {job: _compile_binaries(*job, gen, Path(work), targets, pool.submit) for job in jobs}
+        return [_package(model, fmi, out_dir, gen, targets,
                          {t: f.result() for t, f in futures[(model, fmi)].items()}) for model, fmi in jobs]
 
 
