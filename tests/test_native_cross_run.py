@@ -8,7 +8,8 @@ and, on Windows, the FMI 2 master with FMU state, reset and error paths (release
 The results must equal those of the Linux binary on this machine to 1e-12 relative: the same C,
 the same IEEE operations (no fused multiply-add), different C libraries (glibc, the Universal C
 Runtime) that may differ in the last bit of a sine or a power. The Linux run itself is checked
-against the reference solver, so that two equally wrong runs cannot pass.
+against the reference solver, so that two equally wrong runs cannot pass. The same holds for a
+Linux binary that gcc builds from the FMU's sources/ (the result does not depend on the compiler).
 
 wine starts slowly (seconds): one throwaway prefix is booted once for this module. A missing wine
 or qemu skips its tests with a one-line reason (.ci/run installs both).
@@ -16,6 +17,7 @@ or qemu skips its tests with a one-line reason (.ci/run installs both).
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -131,3 +133,20 @@ def test_aarch64_linux_binary_under_qemu_equals_the_x86_64_binary(qemu, host, fm
     result = qemu([str(program), "3", "fmi3", CS_STEP, ME_STEP, ME_STOP], fmu_dirs)  # FMI 2 names no ARM Linux
     assert result.returncode == 0, result.stderr
     assert_same(parse(result.stdout), native_runs["3"])
+
+
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_a_gcc_build_of_the_shipped_sources_equals_the_zig_build(host, fmu_dirs, native_runs, tmp_path, fmi) -> None:
+    """The result must not depend on the compiler beyond last-bit rounding: gcc (the host's compiler)
+    builds the FMU's own sources/ into its Linux binary, and the host program's results are the same."""
+    from tmpjump.fmi.native_fmus import compile_shared
+
+    unzipped = tmp_path / f"fmi{fmi}"
+    shutil.copytree(fmu_dirs / f"fmi{fmi}", unzipped)
+    binary = unzipped / "binaries" / ("linux64" if fmi == "2" else "x86_64-linux") / "TMPJumper.so"
+    sources = sorted((unzipped / "sources").glob("*.c"))
+    compile_shared(sources, binary, [unzipped / "sources"], f"TMPJumper (FMI {fmi}) with gcc")
+    result = subprocess.run([str(host("jump_interfaces_host.c", "x86_64-linux")), fmi, f"fmi{fmi}", CS_STEP, ME_STEP,
+                             ME_STOP], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert_same(parse(result.stdout), native_runs[fmi])
