@@ -92,7 +92,15 @@ def force_parts(design: BellowParameters, u: ArrayLike) -> tuple[FloatArray, Flo
 
 
 def force(design: BellowParameters, u: ArrayLike) -> FloatArray:
-    """Bellow reaction force F(u), N (eq. 1)."""
+    """Bellow reaction force F(u), N (eq. 1).
+
+    Examples
+    --------
+    >>> from tmpjump import preset_design
+    >>> from tmpjump.model.bellow_force import force
+    >>> [round(float(f), 3) for f in force(preset_design("nonlinear"), [0.0, 0.055, 0.11])]   # N at u in m
+    [0.0, 3.122, 4.738]
+    """
     main, sub = force_parts(design, u)
     return main + sub + 0.0  # + 0.0: the resting state prints as 0, not -0
 
@@ -122,6 +130,13 @@ def stored_energy(design: BellowParameters, u: ArrayLike) -> FloatArray:
 
     ``U = A_M (N-1) E_M(theta_M) + A_S N E_S(theta_S)``, with E the crease energy of
     :meth:`tmpjump.model.crease.Crease.energy`.
+
+    Examples
+    --------
+    >>> from tmpjump import preset_design
+    >>> from tmpjump.model.bellow_force import stored_energy
+    >>> round(float(stored_energy(preset_design("nonlinear"), 0.11)), 4)   # J at u = 110 mm
+    0.3206
     """
     st = fold_state(design, u)
     main, sub = creases(design)
@@ -166,5 +181,13 @@ def equivalent_stiffness(design: BellowParameters, u_max: Value) -> Value:
 
 
 def nonlinearity_ratio(design: BellowParameters, u_max: Value) -> Value:
-    """R_n = U(u_max) / (F(u_max) u_max / 2): stored energy over that of the equivalent linear spring."""
+    """R_n = U(u_max) / (F(u_max) u_max / 2): stored energy over that of the equivalent linear spring.
+
+    Examples
+    --------
+    >>> from tmpjump import preset_design
+    >>> from tmpjump.model.bellow_force import nonlinearity_ratio
+    >>> round(float(nonlinearity_ratio(preset_design("nonlinear"), 0.11)), 3)
+    1.23
+    """
     return ew.as_float(stored_energy(design, u_max)) / (0.5 * ew.as_float(force(design, u_max)) * u_max)

@@ -113,7 +113,21 @@ class TMPDesign:
         main_fold_coefficient: float = DEFAULT_MAIN_FOLD_COEFFICIENT,
         crease_law: CreaseLaw = "secant",
     ) -> "TMPDesign":
-        """Build a design from angles in degrees and lengths in millimetres."""
+        """Build a design from angles in degrees and lengths in millimetres.
+
+        Examples
+        --------
+        >>> from tmpjump import TMPDesign
+        >>> design = TMPDesign.from_user_units(N=8, alpha_deg=50, c_mm=10, d_mm=30, l_mm=30, m_mm=20,
+        ...                                    kM_hat=0.0146, kS_hat=0.0083)
+        >>> round(design.resting_height * 1e3, 2)   # mm
+        207.85
+        >>> TMPDesign.from_user_units(N=8, alpha_deg=100, c_mm=10, d_mm=30, l_mm=30, m_mm=20,
+        ...                           kM_hat=0.0146, kS_hat=0.0083)
+        Traceback (most recent call last):
+        ...
+        tmpjump.errors.InvalidParameterError: invalid alpha = 1.74533 rad (100 deg): allowed 0 deg < alpha < 90 deg
+        """
         return cls(
             N=N,
             alpha=finite("alpha", alpha_deg) * DEG,

@@ -80,7 +80,16 @@ class Jumper:
         g: float = STANDARD_GRAVITY,
         liftoff: LiftoffCriterion = "contact-force",
     ) -> "Jumper":
-        """Build a jumper from masses in grams and a compression in mm or a folding ratio."""
+        """Build a jumper from masses in grams and a compression in mm or a folding ratio.
+
+        Examples
+        --------
+        >>> from tmpjump import Jumper, preset_design
+        >>> jumper = Jumper.from_user_units(preset_design("nonlinear"), eta=0.88, m1_g=17.7, m2_g=17.7,
+        ...                                 compression_mm=110)
+        >>> round(jumper.u_max, 3), round(jumper.folding_ratio, 3)   # m, R_F
+        (0.11, 0.693)
+        """
         u_max = compression_from(design, compression_mm=compression_mm, folding_ratio=folding_ratio)
         return cls(design=design, eta=eta, m1=finite("m1", m1_g) * GRAM, m2=finite("m2", m2_g) * GRAM,
                    u_max=u_max, g=g, liftoff=liftoff)

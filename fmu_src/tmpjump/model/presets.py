@@ -78,6 +78,13 @@ def preset_jumper(name: str, design: TMPDesign | None = None, **overrides: Any) 
     ------
     InvalidParameterError
         For ``baseline`` unless eta, m1_g, m2_g and a compression are all given.
+
+    Examples
+    --------
+    >>> from tmpjump import preset_jumper
+    >>> jumper = preset_jumper("nonlinear")
+    >>> round(jumper.F_max, 3), round(jumper.k_eq, 3), round(jumper.C, 5)   # N, N/m, N s/m
+    (4.738, 43.075, 0.04318)
     """
     _check_name(name)
     values: dict[str, Any] = preset_experiment(name)

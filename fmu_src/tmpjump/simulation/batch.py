@@ -68,6 +68,14 @@ def evaluate_jumpers(jumpers: Sequence[Jumper], options: BatchOptions = BatchOpt
         Also jump with the equivalent linear springs (else their columns stay NaN).
     progress : callable, optional
         Called with the (fractional) number of designs done as their jumps end.
+
+    Examples
+    --------
+    >>> from tmpjump import preset_jumper
+    >>> from tmpjump.simulation.batch import evaluate_jumpers
+    >>> ev = evaluate_jumpers([preset_jumper("nonlinear"), preset_jumper("linear")])
+    >>> [round(float(a), 4) for a in ev.tmp.airtime], [round(float(a), 4) for a in ev.linear.airtime]
+    ([0.5768, 0.9414], [0.5151, 0.9512])
     """
     n = len(jumpers)
     share = 0.5 if linear else 1.0  # a design is done when its TMP and its linear jump are

@@ -167,7 +167,7 @@ def _event(fun: Callable[[float, FloatArray], float], direction: float, terminal
 
 
 def simulate(
-    system: JumperSystem,
+    system: JumperSystem | Jumper,
     F_ext: ForceHistory | float | None = None,
     *,
     t_end: float,
@@ -181,8 +181,9 @@ def simulate(
 
     Parameters
     ----------
-    system : JumperSystem
-        Vector field (jumper and spring law).
+    system : JumperSystem or Jumper
+        Vector field (jumper and spring law); a Jumper stands for ``JumperSystem(jumper)``, its TMP
+        bellow (``JumperSystem.linear_equivalent(jumper)`` is the equivalent linear jumper).
     F_ext : ForceHistory, float or None
         Downward force on m2, N; None for none. The integrator restarts at its breakpoints.
     t_end, t_start : float
@@ -202,7 +203,20 @@ def simulate(
         If theta_M reaches 90 deg or 0 deg.
     SolverError
         If the integrator fails or the contact chatters.
+
+    Examples
+    --------
+    A free run of the paper's nonlinear prototype: the release jump, then smaller hops.
+
+    >>> from tmpjump import preset_jumper, simulate
+    >>> run = simulate(preset_jumper("nonlinear"), t_end=1.0)
+    >>> [(round(f.t_liftoff, 4), round(f.t_landing, 4)) for f in run.flights if f.t_landing is not None]
+    [(0.0317, 0.6085), (0.6576, 0.9426), (0.9426, 0.9553)]
     """
+    if isinstance(system, Jumper):
+        system = JumperSystem(system)
+    elif not isinstance(system, JumperSystem):
+        raise InvalidParameterError("system", type(system).__name__, "a Jumper or a JumperSystem")
     if not (math.isfinite(t_start) and math.isfinite(t_end) and t_end > t_start):
         raise InvalidParameterError("t_end", t_end, f"a finite time > t_start = {t_start} s")
     history = as_history(F_ext)
@@ -393,6 +407,15 @@ def release_jump(
         If the jumper does not lift off and land within ``t_end``.
     FoldLimitError
         If a fold limit is reached.
+
+    Examples
+    --------
+    >>> from tmpjump import preset_jumper, release_jump
+    >>> result = release_jump(preset_jumper("nonlinear"))
+    >>> round(result.airtime, 4), round(result.clearance * 1e3, 1)   # s, mm
+    (0.5768, 416.3)
+    >>> round(release_jump(preset_jumper("nonlinear"), linear=True).airtime, 4)
+    0.5151
     """
     system = JumperSystem.linear_equivalent(jumper) if linear else JumperSystem(jumper)
     sim = simulate(system, None, t_end=t_end, stop_after_landings=1, options=options)
