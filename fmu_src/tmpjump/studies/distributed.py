@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import threading
 import time
 from contextlib import contextmanager, suppress
@@ -78,16 +79,41 @@ def default_workers() -> int:
 
 
 @contextmanager
+def _interrupt_held() -> Iterator[list[bool]]:
+    """Hold a Ctrl-C that arrives while a local cluster starts until it has started.
+
+    A LocalCluster interrupted half-way cannot be closed (its workers are neither up nor down),
+    and dask's exit hook then prints a traceback; held, the interrupt is raised once the cluster
+    exists, and the cluster is closed like after any other interrupt. Yields a list that holds
+    True if a Ctrl-C came (only in the main thread, where Python handles signals).
+    """
+    held: list[bool] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield held
+        return
+    previous = signal.signal(signal.SIGINT, lambda *_: held.append(True))
+    try:
+        yield held
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if previous in (signal.SIG_IGN, None):
+            held.clear()  # a process told to ignore Ctrl-C (a background job) keeps ignoring it
+
+
+@contextmanager
 def local_client(workers: int) -> Iterator["distributed.Client"]:
     """A dask client on a fresh LocalCluster of ``workers`` processes (one thread each, loopback)."""
     from distributed import Client, LocalCluster
 
     if not (isinstance(workers, int) and workers >= 1):
         raise InvalidParameterError("workers", workers, "an integer >= 1")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=40)
-    client = Client(cluster)
+    with _interrupt_held() as interrupted:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
     try:
+        if interrupted:
+            raise KeyboardInterrupt
         yield client
     finally:
         client.close()
