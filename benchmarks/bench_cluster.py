@@ -21,8 +21,8 @@ import time
 import numpy as np
 
 from tmpjump.model.presets import preset_jumper
-from tmpjump.simulation.batch import BatchOptions
-from tmpjump.studies.distributed import default_workers, evaluate
+from tmpjump.simulation.batch import BatchEvaluation, BatchOptions
+from tmpjump.studies.distributed import chunked, default_workers, evaluate, evaluate_on_client, local_client
 from tmpjump.studies.loopback_cluster import LoopbackCluster
 from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
 
@@ -52,6 +52,24 @@ def main() -> None:
     serial_s = time.perf_counter() - t
     rows.append(("in-process engine (serial, this process)", serial_s))
 
+    cores = default_workers()
+    if args.engine == "c" and cores > 1:  # the C engine's own threads: the machine's parallelism in-process
+        threaded = BatchOptions(engine="c", threads=cores)
+        t = time.perf_counter()
+        got = evaluate(jumpers, threaded, chunk_size=args.chunk_size, serial=True)
+        elapsed = time.perf_counter() - t
+        assert same(got, reference), "the threaded C engine differs from the in-process run"
+        rows.append((f"in-process C engine, {cores} threads", elapsed))
+
+    with local_client(cores) as client:  # the default without --scheduler: a LocalCluster, one worker per core
+        chunks = chunked(jumpers, args.chunk_size)
+        evaluate_on_client(client, chunks[:cores], options)  # warm every worker
+        t = time.perf_counter()
+        got = BatchEvaluation.concatenate(evaluate_on_client(client, chunks, options))
+        elapsed = time.perf_counter() - t
+        assert same(got, reference), "a local-cluster run differs from the in-process run"
+        rows.append((f"local dask cluster (the default), {cores} workers, started beforehand", elapsed))
+
     for workers in (1, 2):
         with tempfile.TemporaryDirectory(prefix="bench-cluster-") as work, LoopbackCluster(work, workers) as cluster:
             # warm every worker: one chunk per worker
@@ -65,7 +83,7 @@ def main() -> None:
 
     load = os.getloadavg()
     out = {"designs": args.designs, "chunk_size": args.chunk_size, "engine": args.engine,
-           "usable_cores": default_workers(), "load_average_1_5_15": load,
+           "usable_cores": cores, "load_average_1_5_15": load,
            "runs": [{"how": how, "seconds": s, "designs_per_s": args.designs / s, "vs_in_process": serial_s / s}
                     for how, s in rows]}
     if args.json:

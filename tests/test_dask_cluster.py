@@ -24,9 +24,9 @@ from tmpjump.studies.loopback_cluster import LoopbackCluster
 
 distributed = pytest.importorskip("distributed")
 
-# 800 random designs in 8 chunks on the C batch engine: tasks of a few tenths of a second each
+# 400 random designs in 8 chunks on the C batch engine: tasks of about a tenth of a second each
 # (the NumPy engine's fixed cost per chunk would make this suite minutes long on a loaded machine)
-DESIGNS, CHUNKS = 800, 8
+DESIGNS, CHUNKS = 400, 8
 SWEEP = ["sweep", "--samples", str(DESIGNS), "--seed", "16", "--chunk-size", str(DESIGNS // CHUNKS), "--engine", "c",
          "--no-progress"]
 WAIT = 60.0  # s: the longest any step may take on the loaded 2-core machine before the test fails
