@@ -2,9 +2,10 @@
 
 FMU state: simulate, save, step, restore, step again must give bit-identical outputs (in the same
 instance, and in another instance through the serialized bytes). Bad input must give a logged
-Error message naming the cause and a refused step (pythonfmu 0.7.0 can return only OK, Discard
-and Fatal: the slaves log with status Error and refuse the step with Discard), and never take
-the importing process down.
+Error message naming the cause, delivered whatever ``loggingOn`` says, and a refused
+initialization or step (pythonfmu 0.7.0 can return only OK, Discard and Fatal: invalid parameters
+make exitInitializationMode Fatal, bad inputs refuse the step with Discard), and never take the
+importing process down, not even when the refused instance is used, reset and freed afterwards.
 """
 
 from __future__ import annotations
@@ -140,6 +141,7 @@ BAD_PARAMETERS = [
 def test_parameter_out_of_bounds_gives_a_logged_error_and_no_step(slave: Any, name: str, parameter: str,
                                                                   value: Any, named: str) -> None:
     s = slave(name, parameters={parameter: value})
+    assert s.init_status == 4  # fmi2Fatal: the strongest status pythonfmu 0.7.0 lets a slave return
     errors = s.errors()
     assert errors and errors[0].startswith(f"invalid parameters: invalid {named} = ")
     assert "allowed" in errors[0]
@@ -149,6 +151,38 @@ def test_parameter_out_of_bounds_gives_a_logged_error_and_no_step(slave: Any, na
     # the process is fine: a new instance next to the broken one works
     ok = slave(name, instance_name="fresh")
     assert ok.step(0.0, 0.01) == 0 and ok.errors() == []
+
+
+@pytest.mark.parametrize("logging_on", [False, True])
+def test_errors_reach_the_logger_once_whatever_logging_on_says(slave: Any, logging_on: bool) -> None:
+    s = slave("TMPJumper", parameters={"alpha": 52.0}, logging_on=logging_on)
+    assert s.init_status == 4
+    refused = [m for m in s.errors() if m.startswith("invalid parameters: invalid alpha = 52")]
+    assert len(refused) == 1, s.messages
+    assert "2979.38 deg" in refused[0] and "90 deg" in refused[0]  # in the display unit too
+
+
+def test_a_refused_instance_can_be_reset_and_used(slave: Any) -> None:
+    s = slave("TMPJumper", parameters={"alpha": 52.0})
+    assert s.init_status == 4
+    s.fmu.reset()
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    s.fmu.exitInitializationMode()
+    assert s.step(0.0, 0.01) == 0
+
+
+def test_default_simulate_fmu_raises_and_logs_for_a_bad_parameter(python_fmus: dict[str, Path],
+                                                                   capfd: pytest.CaptureFixture[str]) -> None:
+    """The issue's call, with every default of fmpy (debug_logging=False, fmpy's own logger that
+    prints): alpha given in degrees by mistake must raise, with the reason printed."""
+    from fmpy import simulate_fmu
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 4"):
+        simulate_fmu(str(python_fmus["TMPJumper"]), start_values={"alpha": 52})
+    out = capfd.readouterr().out
+    assert out.count("invalid alpha = 52 rad (2979.38 deg): allowed 0 deg < alpha < 90 deg") == 1, out
 
 
 def test_initial_compression_outside_the_reachable_range_is_an_error(slave: Any) -> None:
@@ -229,6 +263,9 @@ def test_bad_step_size_is_refused(slave: Any) -> None:
 
 
 def test_libcosim_reports_a_refused_step_without_crashing(python_fmus: dict[str, Path]) -> None:
+    """A step refused in flight (40 N pushes the bellow to its fold limit) is an error of the
+    execution, not a crash. (libcosim 0.0.6 aborts the whole process when an FMU's
+    exitInitializationMode fails, native or pythonfmu alike, so invalid parameters are not tried here.)"""
     from libcosimpy.CosimEnums import CosimErrorCode, CosimExecutionState
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -239,8 +276,8 @@ def test_libcosim_reports_a_refused_step_without_crashing(python_fmus: dict[str,
     index = execution.add_local_slave(
         local_slave=CosimLocalSlave(fmu_path=str(python_fmus["TMPJumper"]), instance_name="jumper"))
     refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    assert execution.real_initial_value(index, refs["eta"], 1.5)
-    assert not execution.simulate_until(target_time=100_000_000)
+    assert execution.real_initial_value(index, refs["F_ext"], 40.0)
+    assert not execution.simulate_until(target_time=1_000_000_000)
     status = execution.status()
-    assert status.current_time == 0  # not a single step was accepted
+    assert status.current_time < 1_000_000_000  # stopped at the refused step
     assert (status.state, status.error_code) != (CosimExecutionState.STOPPED.value, CosimErrorCode.SUCCESS.value)

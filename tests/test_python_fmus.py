@@ -69,7 +69,7 @@ class Slave:
     """
 
     def __init__(self, fmu: Path, unzipped: Path, parameters: dict[str, Any] | None = None,
-                 instance_name: str = "instance", initialize: bool = True) -> None:
+                 instance_name: str = "instance", initialize: bool = True, logging_on: bool = True) -> None:
         md = read_model_description(str(fmu))
         self.variables = {v.name: v for v in md.modelVariables}
         self.messages: list[tuple[int, str, str]] = []
@@ -80,12 +80,18 @@ class Slave:
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped),
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        self.init_status: int | None = None
+        """The status of exitInitializationMode (0 OK; 4 Fatal: the parameters were refused)."""
         if initialize:
             self.fmu.setupExperiment(startTime=0.0)
             self.fmu.enterInitializationMode()
             self.set(**(parameters or {}))
-            self.fmu.exitInitializationMode()
+            try:
+                self.fmu.exitInitializationMode()
+                self.init_status = 0
+            except FMICallException as exc:
+                self.init_status = exc.status
 
     def _log(self, env: Any, instance: bytes, status: int, category: bytes, message: bytes) -> None:
         self.messages.append((status, (category or b"").decode(), message.decode()))

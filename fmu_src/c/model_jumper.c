@@ -27,6 +27,14 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+/* The launch (the first flight) and the best flight so far, beside sim.disc, which keeps only the
+ * latest flight: after the release jump the jumper rebounds into small hops, and a user reading the
+ * outputs at the end of a simulation wants the jump, not the last hop. Times in s, heights in m. */
+typedef struct flight_records {
+    double launch_t_liftoff, launch_t_landing, launch_airtime, launch_clearance;
+    double best_airtime, best_clearance; /* over the completed flights */
+} flight_records;
+
 typedef struct model_data {
     model_values v;          /* first: the variable table's offsets are relative to it */
     tmp_jumper jumper;       /* validated parameters and derived constants */
@@ -36,6 +44,7 @@ typedef struct model_data {
     double k_t;              /* spring stiffness dF/du at the last update, N/m */
     double t_last_switch;    /* ME chatter guard */
     int quick_switches;
+    flight_records flights;  /* launch and best flight (both interfaces) */
 } model_data;
 
 #define DATA(inst) ((model_data *)(inst)->data)
@@ -65,9 +74,26 @@ static void put_state(model_values *v, const double x[4]) {
     v->v2 = x[3];
 }
 
+/* Update the launch and best-flight records after an event update that did `events`. A landing may
+ * start the next flight at once: then disc already holds the new flight, and the completed one is
+ * airtime / landed_clearance / t_landing. */
+static void record_flights(flight_records *r, int events, const tmp_jumper_discrete *disc) {
+    if (events & TMP_EVENT_LANDING) {
+        if (disc->landings == 1) {
+            r->launch_t_landing = disc->t_landing;
+            r->launch_airtime = disc->airtime;
+            r->launch_clearance = disc->landed_clearance;
+        }
+        r->best_airtime = fmax(r->best_airtime, disc->airtime);
+        r->best_clearance = fmax(r->best_clearance, disc->landed_clearance);
+    }
+    if ((events & TMP_EVENT_LIFTOFF) && disc->jumps == 1) r->launch_t_liftoff = disc->t_liftoff;
+}
+
 void model_reset(tmp_instance *inst) {
     model_data *d = DATA(inst);
     tmp_jumper_discrete_init(&d->sim.disc);
+    memset(&d->flights, 0, sizeof d->flights);
     d->t_last_switch = -INFINITY;
     d->quick_switches = 0;
 }
@@ -152,6 +178,18 @@ tmp_fmi_status model_update(tmp_instance *inst) {
     v->t_landing = disc->t_landing;
     v->jumps = disc->jumps;
     v->clearance = (disc->mode == TMP_FLIGHT && x[0] > disc->clearance) ? x[0] : disc->clearance;
+    {
+        /* During the first flight the launch's clearance is the current one; the best flight's
+         * clearance counts the current flight too. */
+        const flight_records *r = &d->flights;
+        const int in_flight = disc->mode == TMP_FLIGHT;
+        v->launch_t_liftoff = r->launch_t_liftoff;
+        v->launch_t_landing = r->launch_t_landing;
+        v->launch_airtime = r->launch_airtime;
+        v->launch_clearance = (in_flight && disc->landings == 0) ? v->clearance : r->launch_clearance;
+        v->best_airtime = r->best_airtime;
+        v->best_clearance = in_flight ? fmax(r->best_clearance, v->clearance) : r->best_clearance;
+    }
     tmp_jumper_jacobian(j, x, disc->mode, d->A, d->B);
     d->k_t = tmp_jumper_spring_stiffness(j, v->u);
     return TMP_FMI_OK;
@@ -178,7 +216,9 @@ static void log_events(tmp_instance *inst, double t, int events, const double x[
 }
 
 static void observe(void *context, double t, int events, const double x[4], const tmp_jumper_discrete *disc) {
-    log_events((tmp_instance *)context, t, events, x, disc);
+    tmp_instance *inst = (tmp_instance *)context;
+    record_flights(&DATA(inst)->flights, events, disc);
+    log_events(inst, t, events, x, disc);
 }
 
 /* Co-Simulation event mode: the update of the event doStep stopped at (or of one due now). */
@@ -222,6 +262,7 @@ tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *
     }
     if (changed) put_state(&d->v, x);
     *states_changed = changed;
+    record_flights(&d->flights, events, &d->sim.disc);
     log_events(inst, t, events, x, &d->sim.disc);
     if (d->sim.disc.mode != mode_before || (events & TMP_EVENT_LANDING)) {
         if (t - d->t_last_switch < TMP_CHATTER_WINDOW) {
@@ -346,11 +387,21 @@ tmp_fmi_status model_partial_derivative(tmp_instance *inst, unsigned unknown, un
         case VR_F_damper: *value = (k == 1 || k == 3) ? df[k] : 0.0; return TMP_FMI_OK;
         case VR_R_ground: *value = d->sim.disc.mode == TMP_GROUND ? df[k] : 0.0; return TMP_FMI_OK;
         case VR_clearance:
-            *value = (k == 0 && d->sim.disc.mode == TMP_FLIGHT && d->v.y1 > d->sim.disc.clearance) ? 1.0 : 0.0;
+        case VR_launch_clearance:
+        case VR_best_clearance:
+            /* the clearances follow y1 only while it is the running maximum of the current flight */
+            *value = (k == 0 && d->sim.disc.mode == TMP_FLIGHT && d->v.y1 > d->sim.disc.clearance &&
+                      (unknown == VR_clearance || (unknown == VR_launch_clearance ? d->sim.disc.landings == 0
+                                                                                   : d->v.y1 > d->flights.best_clearance)))
+                         ? 1.0 : 0.0;
             return TMP_FMI_OK;
         case VR_airtime:
         case VR_t_liftoff:
-        case VR_t_landing: *value = 0.0; return TMP_FMI_OK;
+        case VR_t_landing:
+        case VR_launch_airtime:
+        case VR_launch_t_liftoff:
+        case VR_launch_t_landing:
+        case VR_best_airtime: *value = 0.0; return TMP_FMI_OK;
         default: return TMP_FMI_ERROR;
     }
 }

@@ -6,7 +6,9 @@ with ``F_ext`` held constant over the step. The solver is adaptive and locates l
 and landing inside the step, so the results do not depend on the communication step size. This class only keeps the flight bookkeeping across steps (the
 solver sees one step at a time): ``airborne``, ``airtime`` of the last completed flight,
 ``clearance`` of the current or last flight, ``t_liftoff``, ``t_landing`` and ``jumps``
-(lift-offs so far).
+(lift-offs so far), and the launch (the first flight: ``launch_airtime``, ``launch_clearance``,
+``launch_t_liftoff``, ``launch_t_landing``) and the best flight so far (``best_airtime``,
+``best_clearance``).
 """
 
 from __future__ import annotations
@@ -48,6 +50,22 @@ class FlightRecord:
     t_liftoff: float = 0.0
     t_landing: float = 0.0
     jumps: int = 0
+    landings: int = 0
+    launch_t_liftoff: float = 0.0
+    launch_t_landing: float = 0.0
+    launch_airtime: float = 0.0
+    launch_clearance: float = 0.0
+    best_airtime: float = 0.0  # over the completed flights
+    best_clearance: float = 0.0
+
+    def landed(self) -> None:
+        """Record the flight that just completed (airtime, clearance, t_landing are its own)."""
+        self.landings += 1
+        if self.landings == 1:
+            self.launch_t_landing, self.launch_airtime = self.t_landing, self.airtime
+            self.launch_clearance = self.clearance
+        self.best_airtime = max(self.best_airtime, self.airtime)
+        self.best_clearance = max(self.best_clearance, self.clearance)
 
 
 class TMPJumper(TMPSlave):
@@ -101,6 +119,12 @@ class TMPJumper(TMPSlave):
             "airtime": lambda: rec.airtime, "clearance": lambda: rec.clearance,
             "t_liftoff": lambda: rec.t_liftoff, "t_landing": lambda: rec.t_landing,
             "jumps": lambda: rec.jumps,
+            # during the first flight the launch is the current flight; the best counts it too
+            "launch_t_liftoff": lambda: rec.launch_t_liftoff, "launch_t_landing": lambda: rec.launch_t_landing,
+            "launch_airtime": lambda: rec.launch_airtime,
+            "launch_clearance": lambda: rec.clearance if mode == FLIGHT and rec.landings == 0 else rec.launch_clearance,
+            "best_airtime": lambda: rec.best_airtime,
+            "best_clearance": lambda: max(rec.best_clearance, rec.clearance) if mode == FLIGHT else rec.best_clearance,
         }
         return values[name]()
 
@@ -118,9 +142,12 @@ class TMPJumper(TMPSlave):
             else:
                 rec.t_liftoff, rec.clearance = flight.t_liftoff, flight.clearance
                 rec.jumps += 1
+                if rec.jumps == 1:
+                    rec.launch_t_liftoff = flight.t_liftoff
             if flight.t_landing is not None:
                 rec.t_landing = flight.t_landing
                 rec.airtime = flight.t_landing - rec.t_liftoff
+                rec.landed()
         self._x = np.array(sim.final_state, dtype=float)
         self._mode = int(sim.final_mode)
 

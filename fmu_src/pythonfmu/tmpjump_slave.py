@@ -7,14 +7,24 @@ variables and makes every FMI entry point safe.
 Why every entry point catches everything: in pythonfmu 0.7.0 a Python exception escaping a
 slave method becomes ``fmi2Fatal`` and the C layer releases the Python instance, so any later
 call on it (even ``fmi2FreeInstance``) touches freed memory. The slaves therefore never raise.
-The statuses pythonfmu can return are OK, Discard (``do_step`` returning False) and Fatal, so
-bad input is handled like this:
+The statuses pythonfmu can return are OK, Discard (``do_step`` returning False) and Fatal (a
+Python exception), never Error, so bad input is handled like this:
 
-* every problem is logged with status ``fmi2Error`` through the FMI logger (pythonfmu forwards
-  messages only when the importer instantiated with ``loggingOn=True``), naming the variable,
-  its value and what is allowed;
+* every problem is logged with status ``fmi2Error``, naming the variable, its value and what is
+  allowed. pythonfmu 0.7.0 forwards its log queue only when the importer instantiated with
+  ``loggingOn=True``, against the FMI standard (which filters debug messages, not errors); where
+  :mod:`importer_logger` can reach the importer's logger directly (pythonfmu 0.7.0 on Linux
+  x86-64), errors are delivered that way whatever ``loggingOn`` says;
+* invalid parameters make ``exitInitializationMode`` fail: the slave raises after logging, which
+  pythonfmu turns into ``fmi2Fatal``. This is the only failure pythonfmu lets a slave report before
+  the first result row, so a default ``fmpy.simulate_fmu`` call raises instead of returning rows
+  of NaN that look like a result. pythonfmu then releases its references to the slave, its class
+  and its log queue once too often (again in ``fmi2FreeInstance`` or ``fmi2Reset``); the slave
+  keeps one extra reference to each (:data:`_REFUSED`) so that the instance stays safe to use,
+  reset and free;
 * a quantity that cannot be computed reads as NaN (never silently: the error is logged);
-* the next ``fmi2DoStep`` refuses the step with ``fmi2Discard`` and a message naming the cause.
+* a ``fmi2DoStep`` that cannot be completed (a NaN input, a fold limit) is refused with
+  ``fmi2Discard`` and a message naming the cause.
 
 Fixed parameters are checked together at ``exitInitializationMode`` (one at a time, an
 intermediate combination could be invalid); setting one after initialization is refused with an
@@ -28,6 +38,7 @@ import math
 from typing import Any, Callable, Optional
 
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import __version__ as PYTHONFMU_VERSION
 from pythonfmu.enums import Fmi2Status
 
 import tmpjump
@@ -37,6 +48,7 @@ from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 from tmpjump_interface import (CALCULATED_PARAMETER, DEFAULT_EXPERIMENTS, INPUT, MODEL_DESCRIPTIONS, OUTPUT,
                                PARAMETER, VARIABLES, Var)
+from importer_logger import ImporterLogger
 
 STATE_FORMAT = "tmpjump-pythonfmu-state-1"
 """Tag of a serialized FMU state; a state of another format or model is refused."""
@@ -56,6 +68,14 @@ _INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, No
 _SCALAR_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 
 NAN = float("nan")
+
+_REFUSED: list[tuple[Any, ...]] = []
+"""One extra reference to the slave, its class and its log queue per refused initialization: pythonfmu
+releases each of them once more than it owns after a Fatal (see the module docstring)."""
+
+
+class ParametersRefused(Exception):
+    """Raised out of ``exitInitializationMode`` so that pythonfmu returns ``fmi2Fatal``."""
 
 _ENUMERATIONS = {v.name: v.enumeration for variables in VARIABLES.values() for v in variables
                  if v.enumeration is not None}
@@ -118,6 +138,7 @@ class TMPSlave(Fmi2Slave):
         self._config: Any = None
         self._config_error: Optional[str] = None
         self._logged: set[str] = set()
+        self._importer = ImporterLogger(kwargs.get("logger"), self.instance_name, PYTHONFMU_VERSION)
         for spec in VARIABLES[self.MODEL]:
             self._register(spec)
 
@@ -144,7 +165,13 @@ class TMPSlave(Fmi2Slave):
             return
         self._logged.add(message)
         # The FMI logger takes a printf format string: a literal '%' must be doubled.
-        self.log(message.replace("%", "%%"), Fmi2Status.error)
+        text = message.replace("%", "%%")
+        try:
+            if self._importer.log(int(Fmi2Status.error), "logStatusError", text):
+                return
+        except Exception:  # noqa: BLE001 - a failing importer callback: fall back to the queue
+            pass
+        self.log(text, Fmi2Status.error)
 
     def _guard(self, where: str, action: Callable[[], Any], fallback: Any = None) -> Any:
         """Run ``action``; on any exception log it with status Error and return ``fallback``."""
@@ -259,14 +286,19 @@ class TMPSlave(Fmi2Slave):
         pass
 
     def exit_initialization_mode(self) -> None:
-        def finish() -> None:
+        def finish() -> Optional[str]:
             self._initialized = True
             try:
                 self._checked_config()
                 self._on_initialized()
             except TMPJumpError as exc:
                 self._error(f"invalid parameters: {exc}", once=True)
-        self._guard("fmi2ExitInitializationMode", finish)
+                return str(exc)
+            return None
+        refused = self._guard("fmi2ExitInitializationMode", finish)
+        if refused is not None:
+            _REFUSED.append((self, type(self), self.log_queue))
+            raise ParametersRefused(f"invalid parameters: {refused}")
 
     def _on_initialized(self) -> None:
         """Hook: set up the dynamic state once the parameters are fixed."""
