@@ -1,5 +1,6 @@
-"""The documentation runs as written: the README's Python section block by block, and the
-``Examples`` of the public functions' docstrings as doctests."""
+"""The documentation runs as written: the README's Python section block by block, the
+``Examples`` of the public functions' docstrings as doctests, and the README's two commands are
+what CI runs (the first installing what the second needs)."""
 
 from __future__ import annotations
 
@@ -50,3 +51,35 @@ def test_readme_python_block_runs(index: int, native_fmus: dict[str, Path], tmp_
     exec(compile(block.replace("build/fmus/", f"{fmu_dir}/"), f"README block {index}", "exec"), {})
     if index == 0:
         assert (tmp_path / "jump.png").stat().st_size > 0
+
+
+# -- the two commands ----------------------------------------------------------------------------
+def readme_commands() -> list[str]:
+    """The command lines of the README's "Two commands" block, without their comments."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Two commands", 1)[1]
+    block = re.search(r"```bash\n(.*?)```", section, re.S)
+    assert block, "the README's 'Two commands' section has no bash block"
+    return [line.split("#", 1)[0].strip() for line in block.group(1).splitlines() if line.strip()]
+
+
+def test_ci_runs_the_readme_commands_as_written() -> None:
+    commands = readme_commands()
+    assert len(commands) == 2
+    ci_lines = [line.strip() for line in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()]
+    for command in commands:
+        assert command in ci_lines, f"{command!r} is not a line of .ci/run"
+    assert not any("pip install" in line for line in ci_lines if line not in commands), \
+        ".ci/run installs Python packages the README's commands do not"
+
+
+def test_the_install_command_brings_the_test_runner() -> None:
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
+    install, test = readme_commands()
+    assert test.startswith("python3 -m pytest")
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    extras = re.search(r"-e\s+\"?\.(?:\[([\w,]+)\])?\"?", install)
+    assert extras, install
+    wanted = project["dependencies"] + [d for e in (extras.group(1) or "").split(",") if e
+                                        for d in project["optional-dependencies"][e]]
+    assert any(re.match(r"pytest\b", d) for d in wanted), f"{install!r} does not install pytest"
