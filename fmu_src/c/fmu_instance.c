@@ -454,18 +454,29 @@ static tmp_fmi_status check_bounds(tmp_instance *inst, const char *function) {
         if (v->causality != TMP_CAUSALITY_PARAMETER && v->causality != TMP_CAUSALITY_INPUT) continue;
         value = v->type == TMP_TYPE_REAL ? *(const double *)field_of(inst, v) : (double)*(const int *)field_of(inst, v);
         if (!isfinite(value) || (v->has_min && value < v->min) || (v->has_max && value > v->max)) {
-            char range[96];
+            /* The value in SI and in the display unit users set (MODEL.md: "52 rad (2979.38 deg)"),
+             * the range in the display unit: the wording of the CLI's errors. */
+            const int shown = v->display_unit[0] != '\0';
+            const char *u = shown ? v->display_unit : v->unit;
+            const char *sep = u[0] ? " " : "";
+            const double f = shown ? v->display_factor : 1.0;
+            char range[128], value_text[96];
+            if (shown) {
+                snprintf(value_text, sizeof value_text, "%.17g %s (%.6g %s)", value, v->unit, f * value, u);
+            } else {
+                snprintf(value_text, sizeof value_text, "%.17g%s%s", value, sep, u);
+            }
             if (v->has_min && v->has_max) {
-                snprintf(range, sizeof range, "%.17g <= %s <= %.17g", v->min, v->name, v->max);
+                snprintf(range, sizeof range, "%.9g%s%s <= %s <= %.9g%s%s", f * v->min, sep, u, v->name, f * v->max, sep, u);
             } else if (v->has_min) {
-                snprintf(range, sizeof range, "%s >= %.17g", v->name, v->min);
+                snprintf(range, sizeof range, "%s >= %.9g%s%s", v->name, f * v->min, sep, u);
             } else if (v->has_max) {
-                snprintf(range, sizeof range, "%s <= %.17g", v->name, v->max);
+                snprintf(range, sizeof range, "%s <= %.9g%s%s", v->name, f * v->max, sep, u);
             } else {
                 snprintf(range, sizeof range, "a finite %s", v->name);
             }
-            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: invalid %s %s = %.17g: allowed %s", function,
-                    v->causality == TMP_CAUSALITY_PARAMETER ? "parameter" : "input", v->name, value, range);
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: invalid %s %s = %s: allowed %s", function,
+                    v->causality == TMP_CAUSALITY_PARAMETER ? "parameter" : "input", v->name, value_text, range);
             return TMP_FMI_ERROR;
         }
     }

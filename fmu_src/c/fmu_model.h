@@ -53,6 +53,9 @@ typedef struct tmp_variable {
     double min;
     int has_max;
     double max;
+    const char *unit;         /* SI unit, "" for none */
+    const char *display_unit; /* preferred display unit ("mm", "deg", "g"), "" for none */
+    double display_factor;    /* display value = display_factor * SI value (1 for none) */
 } tmp_variable;
 
 /* What the glue needs to know about the model of this FMU. */

@@ -1,0 +1,209 @@
+"""Every command's outputs: paths checked before the work starts, a reader that leaves early, umask.
+
+For each command and each of its file outputs: an unsupported figure format, a path that is a
+folder (or a file where a folder is wanted), and a folder where nothing can be created (a full
+disk or a read-only folder) must end the command with one ``error:`` line and exit status 2
+before the work starts. These run in-process, with the command's work replaced by a function that
+fails the test if it is called. A reader that closes the pipe early (``tmpjump jump | head -1``)
+must end the command quietly (exit 0 or 141, nothing on stderr); those run as real processes,
+since the command redirects the process's stdout when its reader has gone.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tmpjump.cli import main
+
+EXIT_QUIET = (0, 141)  # 141 = 128 + SIGPIPE, what shells report for a tool whose reader left
+
+
+# -- places that cannot be written ------------------------------------------------------------------
+def _cannot_create_in(folder: Path) -> bool:
+    try:
+        (folder / ".tmpjump-probe").touch()
+    except OSError:
+        return True
+    (folder / ".tmpjump-probe").unlink()
+    return False
+
+
+@pytest.fixture
+def read_only_folder(tmp_path: Path) -> Any:
+    """A folder in which no file can be created, standing in for a full disk.
+
+    chmod 555 does not stop root (who runs CI here); then a folder of a read-only system
+    filesystem is used, if this machine has one."""
+    folder = tmp_path / "read-only"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        if _cannot_create_in(folder):
+            yield folder
+            return
+        for candidate in (Path("/sys"), Path("/proc")):
+            if candidate.is_dir() and _cannot_create_in(candidate):
+                yield candidate
+                return
+        pytest.skip("no folder on this machine refuses new files to this user")
+    finally:
+        folder.chmod(0o755)
+
+
+@pytest.fixture
+def places(tmp_path: Path, read_only_folder: Path) -> dict[str, str]:
+    """{dir}: an existing folder; {file}: an existing file; {ro}: a folder nothing can be created in."""
+    (tmp_path / "a-folder").mkdir()
+    (tmp_path / "a-file.txt").write_text("not a folder\n")
+    return {"dir": str(tmp_path / "a-folder"), "file": str(tmp_path / "a-file.txt"), "ro": str(read_only_folder)}
+
+
+def _forbid(monkeypatch: pytest.MonkeyPatch, target: str) -> None:
+    def work_started(*args: Any, **kwargs: Any) -> Any:
+        raise AssertionError(f"{target} ran although an output path is unusable")
+
+    monkeypatch.setattr(target, work_started)
+
+
+# (command line, what the message must say, the work that must not start)
+JUMP = "tmpjump.commands.jump.release_jump"
+CURVE = "tmpjump.commands.curve.force"
+SWEEP = "tmpjump.commands.sweep.run_study"
+OPT_LINEAR = "tmpjump.studies.optimize_linear.optimise_reading"
+OPT_JUMP = "tmpjump.studies.optimize_jump.maximise"
+CALIBRATE = "tmpjump.commands.calibrate.calibrate"
+REPORT = "tmpjump.report.paper_report.write_paper_report"
+BUILD = "tmpjump.commands.build.build_fmus"
+VALIDATE = "tmpjump.harness.report.run_validation"
+
+BAD_OUTPUTS = [
+    ("jump --plot out.xyz", "unsupported figure format .xyz", JUMP),
+    ("jump --plot out", "unsupported figure format (no extension)", JUMP),
+    ("jump --plot {dir}", "is a folder", JUMP),
+    ("jump --plot {ro}/jump.png", "cannot write", JUMP),
+    ("jump --plot {file}/jump.png", "is a file, not a folder", JUMP),
+    ("curve --plot curve.docx", "unsupported figure format .docx", CURVE),
+    ("curve --plot {dir}", "is a folder", CURVE),
+    ("curve --plot {ro}/curve.png", "cannot write", CURVE),
+    ("sweep --param alpha --values 30,40 --csv {dir}", "is a folder", SWEEP),
+    ("sweep --param alpha --values 30,40 --csv {ro}/a.csv", "cannot write", SWEEP),
+    ("sweep --param alpha --values 30,40 --plot-dir {file}", "is a file, not a folder", SWEEP),
+    ("sweep --param alpha --values 30,40 --plot-dir {ro}/figs", "cannot write", SWEEP),
+    ("optimize linear-equivalent --out {dir}", "is a folder", OPT_LINEAR),
+    ("optimize linear-equivalent --out {ro}/opt.json", "cannot write", OPT_LINEAR),
+    ("optimize jump --out {dir}", "is a folder", OPT_JUMP),
+    ("optimize jump --out {ro}/opt.json", "cannot write", OPT_JUMP),
+    ("calibrate --target analytical --out {dir}", "is a folder", CALIBRATE),
+    ("calibrate --target analytical --out {ro}/fit.json", "cannot write", CALIBRATE),
+    ("report paper --out {file}", "is a file, not a folder", REPORT),
+    ("report paper --out {ro}/paper", "cannot write", REPORT),
+    ("build --out {file}", "is a file, not a folder", BUILD),
+    ("build --out {ro}/fmus", "cannot write", BUILD),
+    ("validate --out {file}", "is a file, not a folder", VALIDATE),
+    ("validate --out {ro}/validation", "cannot write", VALIDATE),
+    ("all --reports {file}", "is a file, not a folder", BUILD),
+    ("all --reports {ro}/reports", "cannot write", BUILD),
+]
+
+
+@pytest.mark.parametrize("command, says, work", BAD_OUTPUTS, ids=[c for c, _, _ in BAD_OUTPUTS])
+def test_unusable_output_path_is_one_line_before_the_work(command: str, says: str, work: str,
+                                                          places: dict[str, str], monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str],
+                                                          tmp_path: Path) -> None:
+    monkeypatch.chdir(tmp_path)
+    _forbid(monkeypatch, work)
+    status = main(command.format(**places).split())
+    out, err = capsys.readouterr()
+    assert status == 2
+    assert out == ""
+    assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert says in err, err
+    assert not any(p.name.startswith(".tmpjump") for p in tmp_path.rglob("*")), "a probe file was left behind"
+
+
+def test_unsupported_format_names_the_supported_ones(capsys: pytest.CaptureFixture[str],
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    _forbid(monkeypatch, JUMP)
+    assert main(["jump", "--plot", "out.xyz"]) == 2
+    err = capsys.readouterr().err
+    assert ".png" in err and ".pdf" in err and ".svg" in err
+
+
+def test_jump_plot_says_what_it_wrote(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    figure = tmp_path / "figures" / "jump.png"
+    assert main(["jump", "--plot", str(figure)]) == 0
+    assert f"wrote {figure}" in capsys.readouterr().out
+    assert figure.stat().st_size > 1000
+
+
+# -- permissions ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_outputs_get_the_permissions_of_the_umask(umask: int, mode: int, tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    old = os.umask(umask)
+    try:
+        status = main(["sweep", "--param", "alpha", "--values", "40,50", "--serial", "--no-progress",
+                       "--csv", str(tmp_path / "alpha.csv"), "--plot-dir", str(tmp_path / "figs")])
+    finally:
+        os.umask(old)
+    assert status == 0, capsys.readouterr().err
+    written = [tmp_path / "alpha.csv", *sorted((tmp_path / "figs").iterdir())]
+    assert len(written) >= 2
+    for path in written:
+        assert stat.S_IMODE(path.stat().st_mode) == mode, path
+
+
+def test_rewriting_a_file_keeps_its_permissions(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "fit.json"
+    out.write_text("{}\n")
+    out.chmod(0o640)
+    assert main(["optimize", "linear-equivalent", "--readings", "printed", "--points", "20",
+                 "--max-evaluations", "20", "--json", "--out", str(out)]) == 0
+    assert stat.S_IMODE(out.stat().st_mode) == 0o640
+    assert out.read_text() != "{}\n"
+
+
+# -- a reader that leaves early ---------------------------------------------------------------------
+PIPED = [
+    ["jump"],
+    ["curve", "--points", "401"],
+    ["linearize"],
+    ["sweep", "--param", "alpha", "--values", "30:70:10", "--serial", "--no-progress"],
+] + [[command, "--help"] for command in ("all", "curve", "jump", "report", "build", "linearize", "validate",
+                                         "sweep", "optimize", "calibrate")] + [
+    ["optimize", "jump", "--help"], ["optimize", "linear-equivalent", "--help"]]
+
+
+def test_a_reader_that_leaves_early_ends_every_command_quietly() -> None:
+    """stdout's reader is gone before the command writes (its read end is closed at once): the
+    write fails with EPIPE, as in ``tmpjump jump | head -1`` when head has already exited."""
+    script = "from tmpjump.cli import entry_point; entry_point()"
+    running = []
+    for args in PIPED:
+        proc = subprocess.Popen([sys.executable, "-c", script, *args], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+        assert proc.stdout is not None
+        proc.stdout.close()
+        running.append((args, proc))
+    for args, proc in running:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode in EXIT_QUIET, (args, proc.returncode, err.decode())
+        assert err.decode() == "", (args, err.decode())
+
+
+def test_head_reads_the_first_line_and_the_command_ends_quietly() -> None:
+    """The real thing: ``tmpjump sweep ... | head -3`` through a shell."""
+    command = (f"{sys.executable} -c 'from tmpjump.cli import entry_point; entry_point()' sweep --param alpha "
+               "--values 30:70:5 --serial --no-progress | head -3; echo \"status ${PIPESTATUS[0]}\" >&2")
+    done = subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=300)
+    assert done.stdout.splitlines()[0].startswith("| # | alpha")
+    assert len(done.stdout.splitlines()) == 3
+    assert done.stderr.strip() in ("status 0", "status 141"), done.stderr
