@@ -15,7 +15,6 @@ against the independent oracle (tests/oracle_model.py).
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -171,6 +170,8 @@ def test_pythonfmu_jumper_has_the_liftoff_criterion(python_fmus: dict[str, Path]
         assert times[value] == pytest.approx(expected, rel=1e-6), criterion
     # the spring alone pulls later than spring plus damper: about 1 % here, far above the tolerance
     assert times[1] > 1.005 * times[0]
-    result = simulate_fmu(str(python_fmus["TMPJumper"]), stop_time=0.02, step_size=0.01, output_interval=0.01,
-                          start_values={"liftoff": 2}, output=["jumps", "k_eq"])
-    assert math.isnan(float(result["k_eq"][-1]))  # invalid parameters: logged error, NaN, Discard
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # invalid: Fatal, logged
+        simulate_fmu(str(python_fmus["TMPJumper"]), stop_time=0.02, step_size=0.01, output_interval=0.01,
+                     start_values={"liftoff": 2}, output=["jumps", "k_eq"])

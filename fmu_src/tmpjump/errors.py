@@ -58,3 +58,9 @@ class FoldLimitError(TMPJumpError):
 
 class OutOfRangeError(TMPJumpError):
     """A compression lies outside the bellow's reachable range."""
+
+
+class OutputPathError(TMPJumpError):
+    """An output file or folder cannot be written: an unsupported format, a folder where a file is
+    wanted (or the reverse), or a place where no file can be created (permissions, a read-only or
+    full file system)."""

@@ -270,14 +270,16 @@ LOG_CATEGORIES: list[tuple[str, str]] = [
 MODELS: dict[str, ModelInfo] = {
     SPRING: ModelInfo(
         description="TMP origami bellow (Sadeghi et al.) as a nonlinear spring-damper force element: "
-                    "F(u, u_dot) = F_spring(u) + C u_dot (MODEL.md eqs. 1, 12-13)",
+                    "F(u, u_dot) = F_spring(u) + C u_dot (MODEL.md eqs. 1, 12-13). Drive the inputs u "
+                    "(compression, m) and u_dot from the master: they start at 0, where the force is 0",
         start_time=0.0, stop_time=1.0, step_size=1e-3, tolerance=1e-10),
     # The release jump of the nonlinear preset lands at 0.6085 s and lifts off again (a small hop)
     # at 0.658 s: stopping at 0.63 s shows exactly one jump.
     JUMPER: ModelInfo(
         description="Two-mass TMP origami jumping robot (Sadeghi et al.) with ground contact: release, "
                     "flight and landing (MODEL.md eqs. 10-15); in Co-Simulation an adaptive integrator "
-                    "locates lift-off and landing inside doStep",
+                    "locates lift-off and landing inside doStep. The release jump: launch_airtime, "
+                    "launch_clearance (the first flight); later hops: airtime, clearance, jumps",
         start_time=0.0, stop_time=0.63, step_size=1e-3, tolerance=1e-10),
 }
 
@@ -398,7 +400,8 @@ VARIABLES: list[Variable] = [
     Variable("airborne", "output", "discrete", "Boolean", "True while the lower mass m1 is off the ground",
              (JUMPER,), initial="calculated", depends=()),
     Variable("airtime", "output", "discrete", "Real",
-             "Airtime of the last completed flight, landing minus lift-off time (0 before the first landing)",
+             "Airtime of the last completed flight, landing minus lift-off time (0 before the first landing); "
+             "for the release jump read launch_airtime",
              (JUMPER,), unit="s", display_unit="ms", initial="calculated", min=0.0, depends=()),
     Variable("clearance", "output", "continuous", "Real",
              "Highest y1 of the current flight, or of the last one while on the ground "
@@ -410,6 +413,26 @@ VARIABLES: list[Variable] = [
              (JUMPER,), unit="s", initial="calculated", depends=()),
     Variable("jumps", "output", "discrete", "Integer", "Number of lift-offs so far", (JUMPER,),
              initial="calculated", min=0, depends=()),
+    # The launch (the first flight) and the best flight: after the release jump the jumper rebounds
+    # into small hops, so at the end of a long run the per-flight outputs above describe a hop.
+    Variable("launch_airtime", "output", "discrete", "Real",
+             "Airtime of the launch, the first flight (the release jump): its landing minus lift-off "
+             "time (0 until it lands); keeps its value however long the simulation runs", (JUMPER,),
+             unit="s", display_unit="ms", initial="calculated", min=0.0, depends=()),
+    Variable("launch_clearance", "output", "continuous", "Real",
+             "Highest y1 of the launch, the first flight (the running maximum while it flies; "
+             "0 before the first lift-off)", (JUMPER,),
+             unit="m", display_unit="mm", initial="calculated", min=0.0, depends=("y1",)),
+    Variable("launch_t_liftoff", "output", "discrete", "Real", "Time of the first lift-off (0 before it)",
+             (JUMPER,), unit="s", initial="calculated", depends=()),
+    Variable("launch_t_landing", "output", "discrete", "Real", "Time of the first landing (0 before it)",
+             (JUMPER,), unit="s", initial="calculated", depends=()),
+    Variable("best_airtime", "output", "discrete", "Real",
+             "Longest airtime of the flights completed so far (0 before the first landing)", (JUMPER,),
+             unit="s", display_unit="ms", initial="calculated", min=0.0, depends=()),
+    Variable("best_clearance", "output", "continuous", "Real",
+             "Highest y1 of all flights so far, the current one included (0 before the first lift-off)",
+             (JUMPER,), unit="m", display_unit="mm", initial="calculated", min=0.0, depends=("y1",)),
     # -- event indicators of the jumper (Model Exchange; FMI 3 lists them in ModelStructure) --
     Variable("liftoff_indicator", "local", "continuous", "Real",
              "Lift-off event indicator: the ground reaction (or m1 g + F) on the ground", (JUMPER,),

@@ -143,6 +143,13 @@ def _c_string(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _display_factor(v: Variable) -> float:
+    """display value = factor * SI value, for the error messages of the C glue (1 without a display unit)."""
+    if v.unit is None or v.display_unit is None:
+        return 1.0
+    return dict(interface.UNITS[v.unit].display)[v.display_unit]
+
+
 def _c_double(x: float | None) -> str:
     if x is None:
         return "0.0"
@@ -439,7 +446,8 @@ def variables_header(mt: ModelTable) -> str:
             f"    {{VR_{v.c_name}, {_c_string(v.name)}, {_C_TYPE_ENUM[v.type]}, {_C_CAUSALITY[v.causality]}, "
             f"{_C_VARIABILITY[v.variability]}, offsetof(model_values, {v.c_name}), "
             f"{int(start is not None)}, {_c_double(start)}, "
-            f"{int(v.min is not None)}, {_c_double(v.min)}, {int(v.max is not None)}, {_c_double(v.max)}}},")
+            f"{int(v.min is not None)}, {_c_double(v.min)}, {int(v.max is not None)}, {_c_double(v.max)}, "
+            f"{_c_string(v.unit or '')}, {_c_string(v.display_unit or '')}, {_c_double(_display_factor(v))}}},")
     lines.append("};")
 
     def vr_array(name: str, items: list[Variable]) -> None:

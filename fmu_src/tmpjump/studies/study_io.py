@@ -2,7 +2,11 @@
 
 "Atomic": every file is written to a temporary file in the same directory and renamed onto its
 name only when complete, so that a failing or interrupted command leaves no half-written
-output (and an older complete file stays as it was).
+output (and an older complete file stays as it was). The file gets the permissions any other
+tool would give it: those of the file it replaces, else what the user's umask leaves of
+``rw-rw-rw-`` (the temporary file itself is created owner-only). A failure to write (a full
+disk, a folder that became read-only) is an :class:`tmpjump.errors.OutputPathError` naming
+the file.
 """
 
 from __future__ import annotations
@@ -12,12 +16,13 @@ import io
 import json
 import math
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
-from tmpjump.errors import TMPJumpError
+from tmpjump.errors import OutputPathError, TMPJumpError
 
 
 class StudyInputError(TMPJumpError):
@@ -28,18 +33,51 @@ LINE = "__line__"
 """Key of a CSV row's line number in the rows of :func:`read_csv_table`."""
 
 
+def _umask() -> int:
+    """The process's umask, read without changing it where the system allows (Linux)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)  # elsewhere: set and restore (not thread-safe, but cheap and brief)
+    os.umask(mask)
+    return mask
+
+
+def output_mode(target: Path) -> int:
+    """The permission bits a written file gets: the replaced file's, else 0o666 minus the umask."""
+    try:
+        return stat.S_IMODE(target.stat().st_mode)
+    except OSError:
+        return 0o666 & ~_umask()
+
+
 @contextmanager
 def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
-    """A temporary path next to ``path``; renamed onto ``path`` when the block ends without error."""
+    """A temporary path next to ``path``; renamed onto ``path`` when the block ends without error.
+
+    Raises
+    ------
+    OutputPathError
+        If the folder cannot be made, or the file cannot be created, written or renamed.
+    """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix or target.suffix, dir=target.parent)
-    os.close(fd)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix or target.suffix, dir=target.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputPathError(f"cannot write {target}: {exc.strerror or exc}") from None
     try:
         yield Path(tmp)
+        os.chmod(tmp, output_mode(target))
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError) and not isinstance(exc, BrokenPipeError):
+            raise OutputPathError(f"cannot write {target}: {exc.strerror or exc}") from None
         raise
 
 
