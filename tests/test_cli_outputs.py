@@ -139,18 +139,17 @@ def test_unsupported_format_names_the_supported_ones(capsys: pytest.CaptureFixtu
 
 def test_jump_plot_says_what_it_wrote(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     figure = tmp_path / "figures" / "jump.png"
-    assert main(["jump", "--plot", str(figure)]) == 0
+    assert main(["jump", "--rtol", "1e-6", "--atol", "1e-9", "--plot", str(figure)]) == 0
     assert f"wrote {figure}" in capsys.readouterr().out
     assert figure.stat().st_size > 1000
 
 
 # -- permissions ------------------------------------------------------------------------------------
-@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
-def test_outputs_get_the_permissions_of_the_umask(umask: int, mode: int, tmp_path: Path,
-                                                  capsys: pytest.CaptureFixture[str]) -> None:
-    old = os.umask(umask)
+def test_sweep_outputs_get_the_permissions_of_the_umask(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The issue's case: --csv and --plot-dir files were rw------- whatever the umask."""
+    old = os.umask(0o027)
     try:
-        status = main(["sweep", "--param", "alpha", "--values", "40,50", "--serial", "--no-progress",
+        status = main(["sweep", "--param", "alpha", "--values", "40,50", "--serial", "--no-progress", "--rtol", "1e-6",
                        "--csv", str(tmp_path / "alpha.csv"), "--plot-dir", str(tmp_path / "figs")])
     finally:
         os.umask(old)
@@ -158,7 +157,21 @@ def test_outputs_get_the_permissions_of_the_umask(umask: int, mode: int, tmp_pat
     written = [tmp_path / "alpha.csv", *sorted((tmp_path / "figs").iterdir())]
     assert len(written) >= 2
     for path in written:
-        assert stat.S_IMODE(path.stat().st_mode) == mode, path
+        assert stat.S_IMODE(path.stat().st_mode) == 0o640, path
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_json_output_gets_the_permissions_of_the_umask(umask: int, mode: int, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "opt.json"
+    old = os.umask(umask)
+    try:
+        status = main(["optimize", "linear-equivalent", "--readings", "printed", "--points", "20",
+                       "--max-evaluations", "20", "--json", "--out", str(out)])
+    finally:
+        os.umask(old)
+    assert status == 0, capsys.readouterr().err
+    assert stat.S_IMODE(out.stat().st_mode) == mode
 
 
 def test_rewriting_a_file_keeps_its_permissions(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -172,37 +185,60 @@ def test_rewriting_a_file_keeps_its_permissions(tmp_path: Path, capsys: pytest.C
 
 
 # -- a reader that leaves early ---------------------------------------------------------------------
+# Real runs of the quick commands (looser tolerances: only the output matters here), the help of
+# the long ones (minutes of work; their output goes through the same console script).
 PIPED = [
-    ["jump"],
+    ["jump", "--rtol", "1e-6", "--atol", "1e-9"],
     ["curve", "--points", "401"],
     ["linearize"],
-    ["sweep", "--param", "alpha", "--values", "30:70:10", "--serial", "--no-progress"],
-] + [[command, "--help"] for command in ("all", "curve", "jump", "report", "build", "linearize", "validate",
-                                         "sweep", "optimize", "calibrate")] + [
-    ["optimize", "jump", "--help"], ["optimize", "linear-equivalent", "--help"]]
+    ["sweep", "--param", "alpha", "--values", "30:70:20", "--serial", "--no-progress", "--rtol", "1e-6"],
+    ["optimize", "linear-equivalent", "--readings", "printed", "--points", "20", "--max-evaluations", "20"],
+] + [[command, "--help"] for command in ("all", "report", "build", "validate", "calibrate", "optimize")] + [
+    ["optimize", "jump", "--help"], ["--help"]]
+
+# One child process runs every command of PIPED as the console script does (run_console), each
+# with stdout a fresh pipe whose read end is already closed (as in `tmpjump jump | head -1` when
+# head has exited) and stderr a file of its own; it prints each command's status and stderr.
+CHILD = r"""
+import json, os, sys, tempfile
+from tmpjump.cli import run_console
+
+report = os.fdopen(os.dup(1), "w")
+for args in json.loads(sys.argv[1]):
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    os.dup2(write_end, 1)
+    os.close(write_end)
+    err = tempfile.TemporaryFile()
+    os.dup2(err.fileno(), 2)
+    sys.stdout = os.fdopen(os.dup(1), "w")
+    sys.stderr = os.fdopen(os.dup(2), "w")
+    status = run_console(args)
+    sys.stderr.flush()
+    err.seek(0)
+    report.write(json.dumps([args, status, err.read().decode()]) + "\n")
+    report.flush()
+os._exit(0)
+"""
 
 
 def test_a_reader_that_leaves_early_ends_every_command_quietly() -> None:
-    """stdout's reader is gone before the command writes (its read end is closed at once): the
-    write fails with EPIPE, as in ``tmpjump jump | head -1`` when head has already exited."""
-    script = "from tmpjump.cli import entry_point; entry_point()"
-    running = []
-    for args in PIPED:
-        proc = subprocess.Popen([sys.executable, "-c", script, *args], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
-        assert proc.stdout is not None
-        proc.stdout.close()
-        running.append((args, proc))
-    for args, proc in running:
-        _, err = proc.communicate(timeout=300)
-        assert proc.returncode in EXIT_QUIET, (args, proc.returncode, err.decode())
-        assert err.decode() == "", (args, err.decode())
+    import json
+
+    done = subprocess.run([sys.executable, "-c", CHILD, json.dumps(PIPED)], capture_output=True, text=True,
+                          timeout=600, stdin=subprocess.DEVNULL)
+    assert done.returncode == 0, done.stderr
+    results = [json.loads(line) for line in done.stdout.splitlines()]
+    assert [r[0] for r in results] == PIPED, done.stderr
+    for args, status, err in results:
+        assert status in EXIT_QUIET, (args, status, err)
+        assert err == "", (args, err)
 
 
-def test_head_reads_the_first_line_and_the_command_ends_quietly() -> None:
-    """The real thing: ``tmpjump sweep ... | head -3`` through a shell."""
+def test_head_reads_the_first_lines_and_the_command_ends_quietly() -> None:
+    """The issue's case through a shell: ``tmpjump sweep ... | head -3``."""
     command = (f"{sys.executable} -c 'from tmpjump.cli import entry_point; entry_point()' sweep --param alpha "
-               "--values 30:70:5 --serial --no-progress | head -3; echo \"status ${PIPESTATUS[0]}\" >&2")
+               "--values 30:70:10 --serial --no-progress --rtol 1e-6 | head -3; echo \"status ${PIPESTATUS[0]}\" >&2")
     done = subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=300)
     assert done.stdout.splitlines()[0].startswith("| # | alpha")
     assert len(done.stdout.splitlines()) == 3

@@ -7,7 +7,9 @@ import sys
 import time
 from pathlib import Path
 
+from tmpjump.commands.output_files import check_output_folder
 from tmpjump.commands.validate import MAX_EXIT_STATUS
+from tmpjump.paths import default_fmu_dir
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,6 +47,10 @@ def run(args: argparse.Namespace) -> int:
     from tmpjump.report.paper_report import headline, write_paper_report
     from tmpjump.commands.build import build_fmus
 
+    # every place this command writes, before minutes of work
+    check_output_folder(args.reports / "paper", "--reports")
+    check_output_folder(default_fmu_dir(), "FMU folder")
+    check_output_folder(default_report_dir(), "validation report folder")
     start = time.time()
     _stage("building the FMUs (pythonfmu FMI 2 CS; native FMI 2 and FMI 3, ME + CS)")
     fmus = build_fmus("all")

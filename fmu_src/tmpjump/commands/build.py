@@ -6,6 +6,7 @@ import argparse
 import importlib
 from pathlib import Path
 
+from tmpjump.commands.output_files import check_output_folder
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import TARGETS
 from tmpjump.fmi.native_platforms import select as select_platforms
@@ -49,6 +50,7 @@ def build_fmus(target: str = "all", out_dir: Path | None = None, platforms: str 
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output_folder(args.out or default_fmu_dir(), "--out")
     for path in build_fmus(args.target, args.out, args.platforms):
         print(path)
     return 0

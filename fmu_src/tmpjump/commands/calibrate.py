@@ -13,6 +13,7 @@ from tmpjump.errors import InvalidParameterError
 from tmpjump.studies.study_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.output import format_table
+from tmpjump.commands.output_files import check_output_file
 from tmpjump.commands.study_args import add_batch_arguments, batch_options
 from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
 from tmpjump.measurements.cycle import is_cycle
@@ -86,6 +87,8 @@ def _targets(args: argparse.Namespace) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out is not None:
+        check_output_file(args.out, "--out")
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     targets = _targets(args)
     options = batch_options(args)

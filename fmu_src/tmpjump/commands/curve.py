@@ -10,6 +10,7 @@ from tmpjump.errors import InvalidParameterError
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 from tmpjump.commands.design_args import add_design_arguments, compression_from_args, design_from_args
 from tmpjump.commands.output import format_table, print_json
+from tmpjump.commands.output_files import check_figure_file
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,11 +20,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_design_arguments(p)
     p.add_argument("--points", type=int, default=201, help="number of compressions K (default 201)")
     p.add_argument("--json", action="store_true", help="print one JSON object (u_m, F_N, energy_J, ...)")
-    p.add_argument("--plot", metavar="FILE.png", default=None, help="write the curve as a PNG figure")
+    p.add_argument("--plot", metavar="FILE.png", default=None,
+                   help="write the curve as a figure (.png, .pdf, .svg, ...: the name's extension)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.plot:
+        check_figure_file(args.plot, "--plot")
     if args.points < 2:
         raise InvalidParameterError("--points", args.points, "at least 2 points")
     design = design_from_args(args)
@@ -43,4 +47,6 @@ def run(args: argparse.Namespace) -> int:
     rows = [(float(u[i] * 1e3), float(F[i]), float(U[i])) for i in range(0, args.points, step)]
     print(format_table(["u [mm]", "F [N]", "U [J]"], rows))
     print(f"\nF_max = {summary['F_max_N']:.6g} N at u_max = {u_max * 1e3:.6g} mm, R_n = {summary['R_n']:.6g}")
+    if args.plot:
+        print(f"wrote {args.plot}")
     return 0

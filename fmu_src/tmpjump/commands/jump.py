@@ -9,6 +9,7 @@ from typing import Any
 from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.output import print_json
+from tmpjump.commands.output_files import check_figure_file
 from tmpjump.errors import InvalidParameterError
 from tmpjump.simulation.solver import SolverOptions, release_jump
 
@@ -21,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rtol", type=float, default=1e-10, help="relative tolerance (default 1e-10)")
     p.add_argument("--atol", type=float, default=1e-12, help="absolute tolerance, m and m/s (default 1e-12)")
     p.add_argument("--json", action="store_true", help="print one JSON object of the metrics")
-    p.add_argument("--plot", metavar="FILE.png", default=None, help="write the time response as a PNG figure")
+    p.add_argument("--plot", metavar="FILE.png", default=None,
+                   help="write the time response as a figure (.png, .pdf, .svg, ...: the name's extension)")
     p.add_argument("--eta-from", type=Path, default=None, metavar="FILE",
                    help="take eta from a measured load-unload file (the mean over its cycles; see tmpjump cycle)")
     add_cycle_reading_arguments(p)
@@ -42,6 +44,8 @@ def _eta_from(args: argparse.Namespace) -> dict | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.plot:
+        check_figure_file(args.plot, "--plot")
     measured = _eta_from(args)
     jumper = jumper_from_args(args)
     options = SolverOptions(rtol=args.rtol, atol=args.atol)
@@ -69,4 +73,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"lift-off at {result.t_liftoff:.6f} s, landing at {result.t_landing:.6f} s")
     print(f"F_max {result.F_max:.6g} N, U {result.stored_energy:.6g} J, R_n {result.R_n:.6g}, "
           f"k_eq {result.k_eq:.6g} N/m, C {result.C:.6g} N s/m, H0 {result.H0 * 1e3:.6g} mm")
+    if args.plot:
+        print(f"wrote {args.plot}")
     return 0

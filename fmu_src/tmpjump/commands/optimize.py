@@ -13,6 +13,7 @@ from tmpjump.studies.sweep import PARAMETERS, StudyBase, parameter, parse_bounds
 from tmpjump.units import DEG, MM
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.output import format_table
+from tmpjump.commands.output_files import check_output_file
 from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
                          release_from_args)
 
@@ -80,6 +81,8 @@ def _N_values(spec: str) -> list[int]:
 
 
 def run_linear(args: argparse.Namespace) -> int:
+    if args.out is not None:
+        check_output_file(args.out, "--out")
     from tmpjump.studies.optimize_linear import optimise_reading
 
     keys = [k.strip() for k in args.readings.split(",") if k.strip()]
@@ -140,6 +143,8 @@ def run_linear(args: argparse.Namespace) -> int:
 
 # -- jump ----------------------------------------------------------------------------------------------
 def run_jump(args: argparse.Namespace) -> int:
+    if args.out is not None:
+        check_output_file(args.out, "--out")
     from tmpjump.studies.optimize_jump import JumpProblem, ReleaseLimits, maximise, prototype_jumps
 
     if len(args.param) != len(args.values):

@@ -38,6 +38,8 @@ def figure_formats() -> tuple[str, ...]:
 def check_figure_file(path: str | Path, flag: str) -> Path:
     """A figure file that can be written: a supported format, a file name, a writable folder."""
     p = Path(path)
+    if _is(p, flag, Path.is_dir):
+        raise OutputPathError(f"{flag} {p}: is a folder; give a file name")
     suffix = p.suffix.lower().lstrip(".")
     formats = figure_formats()
     if suffix not in formats:

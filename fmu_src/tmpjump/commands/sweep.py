@@ -16,6 +16,7 @@ from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, grid, par
                      random_points, run_study, study_bounds)
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.output import format_table
+from tmpjump.commands.output_files import check_output_file, check_output_folder
 from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
                          release_from_args)
 
@@ -132,6 +133,10 @@ def csv_columns(names: Sequence[str]) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.csv is not None:
+        check_output_file(args.csv, "--csv")
+    if args.plot_dir is not None:
+        check_output_folder(args.plot_dir, "--plot-dir")
     base_jumper = jumper_from_args(args)
     base = StudyBase.from_jumper(base_jumper, release_from_args(args))
     kind, names, points = study_points(args, base)

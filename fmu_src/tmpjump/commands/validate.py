@@ -8,6 +8,7 @@ from pathlib import Path
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import default_fmu_dir
 from tmpjump.commands.output import print_json
+from tmpjump.commands.output_files import check_output_folder
 
 MAX_EXIT_STATUS = 255
 
@@ -47,7 +48,7 @@ def _fmus(args: argparse.Namespace) -> list[Path]:
 def run(args: argparse.Namespace) -> int:
     from tmpjump.harness.report import default_report_dir, run_validation
 
-    out_dir = args.out or default_report_dir()
+    out_dir = check_output_folder(args.out or default_report_dir(), "--out")
     summary = run_validation(_fmus(args), out_dir, quick=args.quick, cosim=args.cosim)
     if args.json:
         print_json(summary.to_dict())

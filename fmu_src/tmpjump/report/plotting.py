@@ -16,6 +16,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
 from tmpjump.simulation.solver import JumpResult  # noqa: E402
+from tmpjump.studies.study_io import atomic_path  # noqa: E402
 
 
 def force_curve_figure(
@@ -89,9 +90,12 @@ def jump_figure(result: JumpResult, path: str | Path, *, linear: JumpResult | No
         tl = np.linspace(0.0, linear.simulation.segments[-1].t[-1], 1500)
         xl, _ = linear.simulation.sample(tl)
         ax.plot(tl, xl[0] * 1e3, lw=1, color="gray", label="lower mass, equivalent linear")
-    for te, name in ((result.t_liftoff, "lift-off"), (result.t_landing, "landing")):
+    # Labels beside their lines, inside the axes: the landing ends the time axis, so its label
+    # goes to the left of its line (to the right it was cut off at the figure's edge).
+    for te, name, dx, ha in ((result.t_liftoff, "lift-off", 3, "left"), (result.t_landing, "landing", -3, "right")):
         ax.axvline(te, color="k", lw=0.8, ls=":")
-        ax.annotate(name, (te, ax.get_ylim()[1]), xytext=(3, -12), textcoords="offset points", fontsize=8)
+        ax.annotate(name, (te, ax.get_ylim()[1]), xytext=(dx, -12), textcoords="offset points", fontsize=8,
+                    ha=ha)
     ax.annotate("", xy=(result.t_landing, -15), xytext=(result.t_liftoff, -15),
                 arrowprops=dict(arrowstyle="<->"))
     ax.text(0.5 * (result.t_liftoff + result.t_landing), -12, f"airtime {result.airtime:.3f} s",
@@ -108,9 +112,12 @@ def jump_figure(result: JumpResult, path: str | Path, *, linear: JumpResult | No
 
 
 def _save(fig: "plt.Figure", path: str | Path) -> Path:
+    """Write the figure atomically, in the format its name's extension says (permissions as any file)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, format=path.suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
     return path
