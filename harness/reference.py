@@ -61,17 +61,20 @@ FORCE_RELATIVE_TOLERANCE = 1e-9
 FORCE_FLOORS = {"F": 1e-6, "F_spring": 1e-6, "F_damper": 1e-6, "theta_M": 1e-9, "folding_ratio": 1e-9,
                 "energy": 1e-9}
 
-JUMP_OUTPUTS = ("y1", "y2", "airtime", "clearance", "t_liftoff", "t_landing", "jumps", "airborne")
+JUMP_OUTPUTS = ("y1", "y2", "launch_airtime", "launch_clearance", "launch_t_liftoff", "launch_t_landing",
+                "airtime", "jumps", "airborne")
 
 
 @dataclass(frozen=True)
 class ReferenceJump:
     """The reference release jump of a preset, and where to stop the FMU runs.
 
+    The release jump is read from the FMU's launch outputs (``launch_airtime``,
+    ``launch_clearance``, ``launch_t_liftoff``), which keep the first flight however long the run.
     ``stop_time`` lies between the first landing and the next lift-off (the jumper hops again
-    after landing), so that at the end of a run the FMU's ``airtime``, ``clearance`` and
-    ``t_liftoff`` outputs all describe the first flight. ``after_landing`` continues the
-    reference from the landing to just past ``stop_time``.
+    after landing), so that the run ends on the ground with ``jumps`` = 1 and the per-flight
+    ``airtime`` equal to the launch's. ``after_landing`` continues the reference from the
+    landing to just past ``stop_time``.
     """
 
     preset: str
@@ -167,9 +170,9 @@ def compare_jump(run: JumpRun) -> JumpComparison:
     cmp.y_ref = np.vstack([x[0], x[2]])
     last = r[-1]
     cmp.metrics = {
-        "airtime": float(last["airtime"]) - ref.result.airtime,
-        "clearance": float(last["clearance"]) - ref.result.clearance,
-        "t_liftoff": float(last["t_liftoff"]) - ref.result.t_liftoff,
+        "airtime": float(last["launch_airtime"]) - ref.result.airtime,
+        "clearance": float(last["launch_clearance"]) - ref.result.clearance,
+        "t_liftoff": float(last["launch_t_liftoff"]) - ref.result.t_liftoff,
         "jumps": float(last["jumps"]) - 1.0,
     }
     # fmpy's band check against the reference resampled densely (events included).

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import re
-import shutil
 import subprocess
 from dataclasses import dataclass
 from xml.etree import ElementTree
@@ -19,6 +18,7 @@ from fmpy.validation import validate_fmu
 
 from tmpjump.model.design import CREASE_LAWS
 from tmpjump.model.presets import preset_jumper
+from tmpjump.paths import environment_tool
 
 from tmpjump.harness.checks import Check, at_most
 from tmpjump.harness.fmus import FMUInfo, crease_law_value, parameter_values
@@ -83,6 +83,10 @@ EXPECTED: dict[str, tuple[Expected, ...]] = {
         Expected("airborne", "output", kind="Boolean"), Expected("airtime", "output", dims=(TIME,)),
         Expected("clearance", "output", dims=(LENGTH,)), Expected("t_liftoff", "output", dims=(TIME,)),
         Expected("t_landing", "output", dims=(TIME,)), Expected("jumps", "output", kind="Integer"),
+        # the launch (first flight) and the best flight so far (ARCHITECTURE.md, wave 2)
+        Expected("launch_airtime", "output", dims=(TIME,)), Expected("launch_clearance", "output", dims=(LENGTH,)),
+        Expected("launch_t_liftoff", "output", dims=(TIME,)), Expected("launch_t_landing", "output", dims=(TIME,)),
+        Expected("best_airtime", "output", dims=(TIME,)), Expected("best_clearance", "output", dims=(LENGTH,)),
     ),
 }
 
@@ -112,12 +116,12 @@ def fmpy_validation(info: FMUInfo) -> Check:
 
 def fmutool_check(info: FMUInfo) -> Check:
     """``fmutool -input FMU -check`` (fmu-manipulation-toolbox): the number of errors it reports."""
-    exe = shutil.which("fmutool")
+    command = environment_tool("fmutool")  # this interpreter's, even when its environment is not activated
     name = "fmutool -check: errors"
-    if exe is None:
+    if command is None:
         return Check(info.label, GROUP, name, math.nan, 0, detail="fmutool is not installed "
                      "(pip install fmu-manipulation-toolbox)")
-    proc = subprocess.run([exe, "-input", str(info.path), "-check"], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run([*command, "-input", str(info.path), "-check"], capture_output=True, text=True, timeout=300)
     text = proc.stdout + proc.stderr
     errors = [line.split("|", 1)[-1].strip() for line in text.splitlines() if line.startswith("ERROR")]
     total = re.search(r"-check: (\d+) error", text)

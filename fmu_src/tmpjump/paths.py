@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import shutil
+import sys
+import sysconfig
+from importlib import metadata
 from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
@@ -33,3 +37,28 @@ def fmu_src_dir() -> Path:
 def default_fmu_dir() -> Path:
     """``build/fmus/``: where ``tmpjump build`` writes the FMUs."""
     return repo_root() / "build" / "fmus"
+
+
+def environment_tool(name: str) -> list[str] | None:
+    """The command line that runs console script ``name`` of the running interpreter's environment.
+
+    A tool installed with tmpjump (``fmutool`` of fmu-manipulation-toolbox) lives next to the
+    interpreter, which is not on PATH when the environment is not activated
+    (``venv/bin/tmpjump validate``). In order: the script next to ``sys.executable`` (not
+    resolved: a virtual environment's ``python`` is a link to the base interpreter), the
+    environment's scripts folder, the package's console-script entry point run by this
+    interpreter (a tool of a base environment that a ``--system-site-packages`` environment sees),
+    and last PATH. None if there is no such tool.
+    """
+    for folder in (Path(sys.executable).parent, Path(sysconfig.get_path("scripts"))):
+        for candidate in (folder / name, folder / f"{name}.exe"):
+            if candidate.is_file():
+                return [str(candidate)]
+    for entry in metadata.entry_points(group="console_scripts"):
+        if entry.name == name:
+            module, _, attr = entry.value.partition(":")
+            call = attr.strip() or "main"
+            return [sys.executable, "-c", f"import sys; sys.argv[0] = {name!r}; "
+                                          f"from {module.strip()} import {call.split('.')[0]}; sys.exit({call}())"]
+    found = shutil.which(name)
+    return [found] if found else None
