@@ -43,6 +43,15 @@ def test_crease_stiffnesses_are_recovered_from_force_points(force_csv):
     assert result.dof == 13 and all(0 <= f["standard_error"] < 1e-6 for f in fitted.values())
 
 
+def test_csv_fit_of_design_parameters_shows_no_uncalibrated_paper_table(force_csv, capsys):
+    """kM_hat, kS_hat of a CSV design do not apply to the paper's prototypes: no table of them
+    titled "the calibrated model" (it showed the uncalibrated prototypes)."""
+    assert main(["calibrate", "--csv", str(force_csv), "--fit", "kM_hat,kS_hat", "--max-evaluations", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "the calibrated model" not in out and "| prototype |" not in out
+    assert "none of the fitted parameters (kM_hat, kS_hat)" in out
+
+
 def test_eta_is_recovered_from_jump_metrics_of_the_oracle():
     ref = om.jump({**om.PRESETS["nonlinear"], "eta": 0.8})
     target = JumpTarget("nonlinear", preset_jumper("nonlinear"), ref["airtime"], ref["clearance"])
@@ -98,6 +107,7 @@ def test_paper_table_fit_command_reports_both_rows(capsys):
     f = payload["fitted"]["main_fold_coefficient"]
     assert f["start"] == 32.0 and math.isfinite(f["value"])
     assert [r["prototype"] for r in payload["paper_tables"]] == ["nonlinear", "linear"]
+    assert all(r["applied"] == ["main_fold_coefficient"] for r in payload["paper_tables"])
     for row in payload["paper_tables"]:
         assert row["analytical"]["airtime_s"] in (0.495, 0.484) and math.isfinite(row["experimental"]["airtime_z"])
     assert payload["residuals"]["weighting"] == "(model - data) / data"

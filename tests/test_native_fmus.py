@@ -31,7 +31,8 @@ PARAMETERS = ("N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", 
               "main_fold_coefficient", "crease_law", "eta", "m1", "m2", "u_max")
 SD_OUTPUTS = ("F", "F_spring", "F_damper", "theta_M", "folding_ratio", "energy")
 JUMPER_OUTPUTS = ("y1", "v1", "y2", "v2", "u", "F_spring", "F_damper", "R_ground", "airborne", "airtime",
-                  "clearance", "t_liftoff", "t_landing", "jumps")
+                  "clearance", "t_liftoff", "t_landing", "jumps", "launch_airtime", "launch_clearance",
+                  "launch_t_liftoff", "launch_t_landing", "best_airtime", "best_clearance")
 OUT = ["airtime", "clearance", "t_liftoff", "t_landing", "jumps", "airborne", "y1", "v1", "R_ground"]
 
 

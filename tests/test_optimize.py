@@ -151,6 +151,18 @@ def test_jump_optimum_over_alpha_sits_at_the_small_alpha_bound_and_respects_the_
     assert best.metrics["F_max_N"] <= 5.0 * (1 + 1e-9)
     ref = release_jump(best.jumper)
     assert relative_error(best.metrics["airtime_s"], ref.airtime) < 1e-6
+    # 4 generations of 6: the population has not settled, and the result says so and what to change
+    assert not best.converged and best.spread > best.tol
+    assert best.convergence_note().startswith("not converged") and "--maxiter" in best.convergence_note()
+
+
+def test_jump_search_reports_convergence_when_the_population_settles():
+    """One parameter, a narrow range: differential evolution settles well before 20 generations."""
+    base = StudyBase.from_jumper(preset_jumper("parametric-base"), ("folding_ratio", 0.75))
+    problem = JumpProblem(base, {"alpha": (30.0, 30.1)}, ReleaseLimits(("folding_ratio", 0.75)))
+    best = maximise(problem, popsize=4, maxiter=20, seed=1, serial=True)
+    assert best.converged and best.spread <= best.tol and best.generations < 20
+    assert best.convergence_note().startswith("converged")
 
 
 def test_jump_command_bad_input(capsys):

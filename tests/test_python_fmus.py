@@ -38,7 +38,8 @@ DESIGN_PARAMETERS = ("N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "thet
 CALCULATED = ("H0", "k_eq", "C")
 SD_OUTPUTS = ("F", "F_spring", "F_damper", "theta_M", "folding_ratio", "energy")
 JUMPER_OUTPUTS = ("y1", "v1", "y2", "v2", "u", "F_spring", "F_damper", "R_ground", "airborne", "airtime",
-                  "clearance", "t_liftoff", "t_landing", "jumps")
+                  "clearance", "t_liftoff", "t_landing", "jumps", "launch_airtime", "launch_clearance",
+                  "launch_t_liftoff", "launch_t_landing", "best_airtime", "best_clearance")
 
 # Stop times between the first landing and the next lift-off of the release experiment (reference
 # solver: nonlinear lands at 0.6085 s and hops again at 0.6576 s; linear lands at 0.9594 s and

@@ -137,7 +137,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"... {len(data_rows) - len(shown)} more data points")
     print(f"\nresiduals: {payload['residuals']['weighting']}; cost {result.cost:.6g}, {result.dof} degrees of freedom; "
           f"standard errors {payload['standard_errors']}")
-    print("\nthe calibrated model against both rows of the paper's jumping table:")
+    applied = tables[0]["applied"] if tables else []
+    if not applied:
+        # e.g. kM_hat, kS_hat fitted to a CSV of another design: nothing of the fit applies to the
+        # paper's prototypes, and a table of them would show the uncalibrated model.
+        print(f"\nthe paper's jumping table is not shown: none of the fitted parameters ({', '.join(names)}) is a "
+              "model option shared by every design, so none applies to its two prototypes")
+        return 0
+    print(f"\nthe calibrated model ({', '.join(applied)} applied to both prototypes) against both rows of the "
+          "paper's jumping table:")
     rows = []
     for r in tables:
         a, e = r["analytical"], r["experimental"]

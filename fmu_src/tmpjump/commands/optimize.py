@@ -172,7 +172,8 @@ def run_jump(args: argparse.Namespace) -> int:
         "optimum": {"design": best.jumper.to_dict(), "values": {PARAMETERS[n].column: v for n, v in best.values.items()},
                     "folding_ratio": best.jumper.folding_ratio, "metrics": best.metrics},
         "search": {"method": "scipy.optimize.differential_evolution", "candidates": best.evaluations,
-                   "generations": best.generations, "message": best.message, "popsize": args.popsize,
+                   "generations": best.generations, "message": best.message, "converged": best.converged,
+                   "relative_spread": best.spread, "tol": best.tol, "popsize": args.popsize,
                    "seed": args.seed},
         "prototype": {label: {"design": j.to_dict() if j is not None else None, "metrics": m, "error": e or None}
                       for label, (j, m, e) in proto.items()},
@@ -195,5 +196,5 @@ def run_jump(args: argparse.Namespace) -> int:
     ref = proto["under the same limits"][1].get(key, math.nan)
     if math.isfinite(ref):
         print(f"{args.maximize}: {best.metrics[key] / ref:.4f} x the prototype's under the same limits")
-    print(f"{best.evaluations} candidates in {best.generations} generations ({best.message})")
+    print(f"{best.evaluations} candidates in {best.generations} generations; {best.convergence_note()}")
     return 0

@@ -414,7 +414,8 @@ def reproduce_tables(result: CalibrationResult, options: BatchOptions = BatchOpt
 
     When the fit was to the paper's prototypes, their own fitted values are used; after a fit to
     a CSV only the fitted *shared* model options are applied to the prototypes (a CSV design's
-    creases and eta are not theirs).
+    creases and eta are not theirs). Each row's ``applied`` lists the fitted values applied to
+    the prototype (empty: the row is the uncalibrated prototype).
     """
     fitted_on = {t.label: t for t in result.targets if isinstance(t, JumpTarget)}
     on_prototypes = set(fitted_on) <= set(JUMP_ANALYTICAL) and bool(fitted_on) and len(fitted_on) == len(result.targets)
@@ -440,7 +441,8 @@ def reproduce_tables(result: CalibrationResult, options: BatchOptions = BatchOpt
             note = note or ev.tmp.error[k]
             k += 1
         a, e = JUMP_ANALYTICAL[label], JUMP_EXPERIMENTAL[label]
-        rows.append({"prototype": label, "airtime_s": airtime, "clearance_m": clearance,
+        rows.append({"prototype": label, "applied": [p.name for p, _ in use], "airtime_s": airtime,
+                     "clearance_m": clearance,
                      "analytical": {"airtime_s": a.airtime, "clearance_m": a.clearance,
                                     "airtime_rel": airtime / a.airtime - 1, "clearance_rel": clearance / a.clearance - 1},
                      "experimental": {"airtime_s": e.airtime, "clearance_m": e.clearance,

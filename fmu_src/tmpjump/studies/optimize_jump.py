@@ -131,6 +131,23 @@ class JumpOptimum:
     evaluations: int
     generations: int
     message: str
+    converged: bool = False
+    """True if differential evolution stopped because its population settled (relative spread of
+    the population's objective values at most ``tol``), False if it ran out of generations."""
+    spread: float = math.nan
+    """The population's relative spread at the end, std / |mean| of the objective values."""
+    tol: float = math.nan
+    """The relative spread at which the search counts as converged."""
+
+    def convergence_note(self) -> str:
+        """One sentence on whether the optimum can be trusted, and what to change if not."""
+        if self.converged:
+            return (f"converged: the population settled (relative spread {self.spread:.2g} <= tol {self.tol:g}) "
+                    f"after {self.generations} generations")
+        return (f"not converged: {self.generations} generations ran out before the population settled "
+                f"(relative spread {self.spread:.2g} > tol {self.tol:g}), so a better design may exist; "
+                f"rerun with a larger --maxiter (e.g. {2 * max(self.generations, 1)}) or --popsize, or narrower "
+                "bounds, and trust the optimum once it stops changing")
 
 
 def _scores(problem: JumpProblem, X: np.ndarray, run: dict, history: list, counter: list) -> np.ndarray:
@@ -183,7 +200,10 @@ def maximise(problem: JumpProblem, *, popsize: int = 15, maxiter: int = 30, seed
     # The best jump evaluated (DE's own best, kept here with its jumper and metrics).
     _, best_x, jumper, metrics = max(history, key=lambda h: h[0])
     x = {n: float(v) for n, v in zip(names, best_x)}
-    return JumpOptimum(x, jumper, metrics, candidates[0], generations[0], str(result.message))
+    energies = np.asarray(result.population_energies, dtype=float)
+    spread = float(np.std(energies) / abs(np.mean(energies))) if energies.size and np.mean(energies) else math.nan
+    return JumpOptimum(x, jumper, metrics, candidates[0], generations[0], str(result.message),
+                       converged=bool(result.success), spread=spread, tol=tol)
 
 
 def prototype_jumps(problem: JumpProblem, **run: Any) -> dict[str, tuple[Jumper | None, dict[str, float], str]]:
