@@ -59,10 +59,13 @@ def read_only_folder(tmp_path: Path) -> Any:
 
 @pytest.fixture
 def places(tmp_path: Path, read_only_folder: Path) -> dict[str, str]:
-    """{dir}: an existing folder; {file}: an existing file; {ro}: a folder nothing can be created in."""
+    """{dir}: an existing folder ({ssp_dir} one named like an SSP archive); {file}: an existing file;
+    {ro}: a folder nothing can be created in."""
     (tmp_path / "a-folder").mkdir()
+    (tmp_path / "a-folder.ssp").mkdir()
     (tmp_path / "a-file.txt").write_text("not a folder\n")
-    return {"dir": str(tmp_path / "a-folder"), "file": str(tmp_path / "a-file.txt"), "ro": str(read_only_folder)}
+    return {"dir": str(tmp_path / "a-folder"), "file": str(tmp_path / "a-file.txt"), "ro": str(read_only_folder),
+            "ssp_dir": str(tmp_path / "a-folder.ssp")}
 
 
 def _forbid(monkeypatch: pytest.MonkeyPatch, target: str) -> None:
@@ -82,6 +85,8 @@ CALIBRATE = "tmpjump.commands.calibrate.calibrate"
 REPORT = "tmpjump.report.paper_report.write_paper_report"
 BUILD = "tmpjump.commands.build.build_fmus"
 VALIDATE = "tmpjump.harness.report.run_validation"
+CYCLE = "tmpjump.commands.cycle.analyse_from_args"
+SSP = "tmpjump.fmi.native_fmus.build_fmu"
 
 BAD_OUTPUTS = [
     ("jump --plot out.xyz", "unsupported figure format .xyz", JUMP),
@@ -108,6 +113,10 @@ BAD_OUTPUTS = [
     ("build --out {ro}/fmus", "cannot write", BUILD),
     ("validate --out {file}", "is a file, not a folder", VALIDATE),
     ("validate --out {ro}/validation", "cannot write", VALIDATE),
+    ("cycle --csv cycles.csv --plot cycles.txt", "unsupported figure format .txt", CYCLE),
+    ("cycle --csv cycles.csv --plot {ro}/cycles.png", "cannot write", CYCLE),
+    ("ssp --out {ssp_dir}", "is a folder", SSP),
+    ("ssp --out {ro}/system.ssp", "cannot write", SSP),
     ("all --reports {file}", "is a file, not a folder", BUILD),
     ("all --reports {ro}/reports", "cannot write", BUILD),
 ]
@@ -193,7 +202,8 @@ PIPED = [
     ["linearize"],
     ["sweep", "--param", "alpha", "--values", "30:70:20", "--serial", "--no-progress", "--rtol", "1e-6"],
     ["optimize", "linear-equivalent", "--readings", "printed", "--points", "20", "--max-evaluations", "20"],
-] + [[command, "--help"] for command in ("all", "report", "build", "validate", "calibrate", "optimize")] + [
+] + [[command, "--help"] for command in ("all", "report", "build", "validate", "calibrate", "optimize", "ssp",
+                                         "cycle", "crease-stiffness")] + [
     ["optimize", "jump", "--help"], ["--help"]]
 
 # One child process runs every command of PIPED as the console script does (run_console), each

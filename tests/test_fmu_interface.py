@@ -172,6 +172,6 @@ def test_pythonfmu_jumper_has_the_liftoff_criterion(python_fmus: dict[str, Path]
     assert times[1] > 1.005 * times[0]
     from fmpy.fmi1 import FMICallException
 
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # invalid: Fatal, logged
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # invalid: Error, logged
         simulate_fmu(str(python_fmus["TMPJumper"]), stop_time=0.02, step_size=0.01, output_interval=0.01,
                      start_values={"liftoff": 2}, output=["jumps", "k_eq"])

@@ -3,8 +3,8 @@
 FMU state: simulate, save, step, restore, step again must give bit-identical outputs (in the same
 instance, and in another instance through the serialized bytes). Bad input must give a logged
 Error message naming the cause, delivered whatever ``loggingOn`` says, and a refused
-initialization or step (pythonfmu 0.7.0 can return only OK, Discard and Fatal: invalid parameters
-make exitInitializationMode Fatal, bad inputs refuse the step with Discard), and never take the
+initialization or step (invalid parameters make exitInitializationMode return Error, bad inputs
+refuse the step with Discard), and never take the
 importing process down, not even when the refused instance is used, reset and freed afterwards.
 """
 
@@ -141,7 +141,7 @@ BAD_PARAMETERS = [
 def test_parameter_out_of_bounds_gives_a_logged_error_and_no_step(slave: Any, name: str, parameter: str,
                                                                   value: Any, named: str) -> None:
     s = slave(name, parameters={parameter: value})
-    assert s.init_status == 4  # fmi2Fatal: the strongest status pythonfmu 0.7.0 lets a slave return
+    assert s.init_status == 3  # fmi2Error (our build of pythonfmu's binary: a slave's exception is an Error)
     errors = s.errors()
     assert errors and errors[0].startswith(f"invalid parameters: invalid {named} = ")
     assert "allowed" in errors[0]
@@ -156,7 +156,7 @@ def test_parameter_out_of_bounds_gives_a_logged_error_and_no_step(slave: Any, na
 @pytest.mark.parametrize("logging_on", [False, True])
 def test_errors_reach_the_logger_once_whatever_logging_on_says(slave: Any, logging_on: bool) -> None:
     s = slave("TMPJumper", parameters={"alpha": 52.0}, logging_on=logging_on)
-    assert s.init_status == 4
+    assert s.init_status == 3
     refused = [m for m in s.errors() if m.startswith("invalid parameters: invalid alpha = 52")]
     assert len(refused) == 1, s.messages
     assert "2979.38 deg" in refused[0] and "90 deg" in refused[0]  # in the display unit too
@@ -164,7 +164,7 @@ def test_errors_reach_the_logger_once_whatever_logging_on_says(slave: Any, loggi
 
 def test_a_refused_instance_can_be_reset_and_used(slave: Any) -> None:
     s = slave("TMPJumper", parameters={"alpha": 52.0})
-    assert s.init_status == 4
+    assert s.init_status == 3
     s.fmu.reset()
     s.fmu.setupExperiment(startTime=0.0)
     s.fmu.enterInitializationMode()
@@ -179,7 +179,7 @@ def test_default_simulate_fmu_raises_and_logs_for_a_bad_parameter(python_fmus: d
     from fmpy import simulate_fmu
     from fmpy.fmi1 import FMICallException
 
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 4"):
+    with pytest.raises(FMICallException, match=r"fmi2ExitInitializationMode failed with status 3 \(error\)"):
         simulate_fmu(str(python_fmus["TMPJumper"]), start_values={"alpha": 52})
     out = capfd.readouterr().out
     assert out.count("invalid alpha = 52 rad (2979.38 deg): allowed 0 deg < alpha < 90 deg") == 1, out

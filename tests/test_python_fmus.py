@@ -83,7 +83,7 @@ class Slave:
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
         self.init_status: int | None = None
-        """The status of exitInitializationMode (0 OK; 4 Fatal: the parameters were refused)."""
+        """The status of exitInitializationMode (0 OK; 3 Error: the parameters were refused)."""
         if initialize:
             self.fmu.setupExperiment(startTime=0.0)
             self.fmu.enterInitializationMode()

@@ -4,24 +4,21 @@ The physics is not here: the slaves call :mod:`tmpjump`. This module turns the i
 (:mod:`tmpjump.fmi.interface`, as :mod:`tmpjump_interface` maps it for pythonfmu) into pythonfmu
 variables and makes every FMI entry point safe.
 
-Why every entry point catches everything: in pythonfmu 0.7.0 a Python exception escaping a
-slave method becomes ``fmi2Fatal`` and the C layer releases the Python instance, so any later
-call on it (even ``fmi2FreeInstance``) touches freed memory. The slaves therefore never raise.
-The statuses pythonfmu can return are OK, Discard (``do_step`` returning False) and Fatal (a
-Python exception), never Error, so bad input is handled like this:
+Why every entry point catches everything but one: the binary our build puts into the FMU
+(``fmu_src/pythonfmu_export``, pythonfmu 0.7.0's wrapper with fixes) answers a Python exception
+escaping a slave method with ``fmi2Error`` and keeps the instance; pythonfmu's own binaries (the
+win64 DLL of the FMU) answer ``fmi2Fatal`` and release the instance's Python objects although
+they stay in use. So the slaves raise only where a failing call is what the importer must see:
 
+* invalid parameters make ``exitInitializationMode`` fail. The slave logs which parameter and
+  why, then raises :class:`ParametersRefused`, so that a default ``fmpy.simulate_fmu`` call
+  raises instead of returning rows of NaN that look like a result (a refused *step* comes too
+  late: fmpy has already recorded the first row). Where pythonfmu's own binary over-releases
+  after the exception (Windows), the slave keeps one extra reference to itself, its class and its
+  log queue (:data:`_REFUSED`), so that the instance stays safe to reset and free;
 * every problem is logged with status ``fmi2Error``, naming the variable, its value and what is
-  allowed. pythonfmu 0.7.0 forwards its log queue only when the importer instantiated with
-  ``loggingOn=True``, against the FMI standard (which filters debug messages, not errors); where
-  :mod:`importer_logger` can reach the importer's logger directly (pythonfmu 0.7.0 on Linux
-  x86-64), errors are delivered that way whatever ``loggingOn`` says;
-* invalid parameters make ``exitInitializationMode`` fail: the slave raises after logging, which
-  pythonfmu turns into ``fmi2Fatal``. This is the only failure pythonfmu lets a slave report before
-  the first result row, so a default ``fmpy.simulate_fmu`` call raises instead of returning rows
-  of NaN that look like a result. pythonfmu then releases its references to the slave, its class
-  and its log queue once too often (again in ``fmi2FreeInstance`` or ``fmi2Reset``); the slave
-  keeps one extra reference to each (:data:`_REFUSED`) so that the instance stays safe to use,
-  reset and free;
+  allowed (our binary forwards errors whatever ``loggingOn`` says, as the FMI standard wants;
+  pythonfmu's own only with ``loggingOn=True``);
 * a quantity that cannot be computed reads as NaN (never silently: the error is logged);
 * a ``fmi2DoStep`` that cannot be completed (a NaN input, a fold limit) is refused with
   ``fmi2Discard`` and a message naming the cause.
@@ -35,10 +32,10 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from typing import Any, Callable, Optional
 
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
-from pythonfmu import __version__ as PYTHONFMU_VERSION
 from pythonfmu.enums import Fmi2Status
 
 import tmpjump
@@ -48,7 +45,6 @@ from tmpjump.errors import InvalidParameterError, TMPJumpError
 
 from tmpjump_interface import (CALCULATED_PARAMETER, DEFAULT_EXPERIMENTS, INPUT, MODEL_DESCRIPTIONS, OUTPUT,
                                PARAMETER, VARIABLES, Var)
-from importer_logger import ImporterLogger
 
 STATE_FORMAT = "tmpjump-pythonfmu-state-1"
 """Tag of a serialized FMU state; a state of another format or model is refused."""
@@ -70,12 +66,13 @@ _SCALAR_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 NAN = float("nan")
 
 _REFUSED: list[tuple[Any, ...]] = []
-"""One extra reference to the slave, its class and its log queue per refused initialization: pythonfmu
-releases each of them once more than it owns after a Fatal (see the module docstring)."""
+"""Windows only: one extra reference to the slave, its class and its log queue per refused
+initialization, which pythonfmu's own binary releases once more than it owns after the exception."""
 
 
 class ParametersRefused(Exception):
-    """Raised out of ``exitInitializationMode`` so that pythonfmu returns ``fmi2Fatal``."""
+    """Raised out of ``exitInitializationMode``: the importer gets fmi2Error (fmi2Fatal from
+    pythonfmu's own binaries). The reason is the error message logged just before."""
 
 _ENUMERATIONS = {v.name: v.enumeration for variables in VARIABLES.values() for v in variables
                  if v.enumeration is not None}
@@ -138,7 +135,6 @@ class TMPSlave(Fmi2Slave):
         self._config: Any = None
         self._config_error: Optional[str] = None
         self._logged: set[str] = set()
-        self._importer = ImporterLogger(kwargs.get("logger"), self.instance_name, PYTHONFMU_VERSION)
         for spec in VARIABLES[self.MODEL]:
             self._register(spec)
 
@@ -165,13 +161,7 @@ class TMPSlave(Fmi2Slave):
             return
         self._logged.add(message)
         # The FMI logger takes a printf format string: a literal '%' must be doubled.
-        text = message.replace("%", "%%")
-        try:
-            if self._importer.log(int(Fmi2Status.error), "logStatusError", text):
-                return
-        except Exception:  # noqa: BLE001 - a failing importer callback: fall back to the queue
-            pass
-        self.log(text, Fmi2Status.error)
+        self.log(message.replace("%", "%%"), Fmi2Status.error)
 
     def _guard(self, where: str, action: Callable[[], Any], fallback: Any = None) -> Any:
         """Run ``action``; on any exception log it with status Error and return ``fallback``."""
@@ -297,8 +287,9 @@ class TMPSlave(Fmi2Slave):
             return None
         refused = self._guard("fmi2ExitInitializationMode", finish)
         if refused is not None:
-            _REFUSED.append((self, type(self), self.log_queue))
-            raise ParametersRefused(f"invalid parameters: {refused}")
+            if sys.platform == "win32":  # pythonfmu's own DLL: see the module docstring
+                _REFUSED.append((self, type(self), self.log_queue))
+            raise ParametersRefused("invalid parameters (the error logged before this one says which)")
 
     def _on_initialized(self) -> None:
         """Hook: set up the dynamic state once the parameters are fixed."""

@@ -7,6 +7,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
+from tmpjump.commands.output_files import check_output_file
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import repo_root
 
@@ -36,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else repo_root() / "build" / "ssp" / "TMPJumperSystem.ssp"
     if out.suffix != ".ssp":
         raise TMPJumpError(f"invalid --out {str(out)!r}: an SSP archive's name ends in .ssp")
+    check_output_file(out, "--out")
     with tempfile.TemporaryDirectory(prefix="tmpjump_ssp_") as tmp:
         work = Path(tmp)
         spring = build_fmu("TMPSpringDamper", 2, work / "fmus", work / "gen")

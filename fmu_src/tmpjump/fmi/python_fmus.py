@@ -43,7 +43,7 @@ from tmpjump.fmi.fmu_archive import write_fmu_archive
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import fmu_src_dir
 
-SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py", "importer_logger.py")
+SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py")
 BUILD_TIMEOUT_S = 600.0
 
 _GUID_NAMESPACE = uuid.UUID("6f0c0eb1-cde4-50d4-8a5e-7c3a2b1f0e11")
