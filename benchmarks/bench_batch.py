@@ -154,6 +154,9 @@ def dask_seconds(jumpers, options: BatchOptions) -> dict:
 
 def scaling(seed: int, sizes=(10, 100, 1000, 10_000), numpy_limit: int = 1000) -> list[dict]:
     """designs/s of each engine against the batch size (the README's table)."""
+    from tmpjump.simulation.batch_native import physics_library
+
+    physics_library()  # compile outside the timed runs
     rows = []
     jumpers = study_jumpers(max(sizes), seed)
     c1, c2 = BatchOptions(engine="c"), BatchOptions(engine="c", threads=2)

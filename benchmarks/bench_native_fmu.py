@@ -70,9 +70,15 @@ def c_release_jump(lib) -> float:
     return float(out[0])
 
 
-def c_host_timing(fmu: Path, work: Path, mode: str) -> dict[str, float]:
-    """Compile benchmarks/c_host/fmu_step_timing.c and run it on the extracted FMI 2 TMPJumper."""
+def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False) -> dict[str, float]:
+    """Compile benchmarks/c_host/fmu_step_timing.c and run it on the extracted FMI 2 TMPJumper.
+
+    A pythonfmu FMU needs libpython in the host process (LD_PRELOAD) and this interpreter's packages.
+    """
+    import os
+    import site
     import subprocess
+    import sysconfig
 
     import fmpy
     from fmpy import extract
@@ -85,7 +91,14 @@ def c_host_timing(fmu: Path, work: Path, mode: str) -> dict[str, float]:
         subprocess.run([compiler(), "-O2", "-std=c99", f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-rdynamic",
                         "-o", str(program), str(source), "-ldl", "-lm"], check=True)
     unzipped = extract(str(fmu), str(work / f"x-{fmu.parent.name}"))
-    out = subprocess.run([str(program), unzipped, mode, "1e-3"], capture_output=True, text=True, check=True).stdout
+    env = dict(os.environ)
+    repeats = "10"
+    if python_fmu:
+        env["LD_PRELOAD"] = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LDLIBRARY"))
+        env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages() + sys.path)
+        repeats = "1"
+    out = subprocess.run([str(program), unzipped, mode, "1e-3", repeats], capture_output=True, text=True, check=True,
+                         env=env).stdout
     return {k: float(v) for k, v in (item.split("=") for item in out.split())}
 
 
@@ -141,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         rows["native FMI2 CS doStep at 1 ms, C host"] = cs["ns_per_call"] * 1e-9
         rows["native FMI2 ME SetTime+SetStates+GetDerivatives, C host"] = me["ns_per_call"] * 1e-9
         allocations = int(me["allocations"])
+        if "python" in fmus:
+            rows["pythonfmu CS doStep at 1 ms, C host"] = c_host_timing(fmus["python"], work, "cs", True)["ns_per_call"] * 1e-9
     python_key = "pythonfmu CS 1 ms (fmpy.simulate_fmu)"
     ratio = rows[python_key] / rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"] if python_key in rows else None
     if args.json:

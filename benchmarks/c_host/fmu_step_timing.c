@@ -15,6 +15,7 @@
  * benchmarks/bench_native_fmu.py, which builds and runs it).
  */
 #define _GNU_SOURCE
+#include <limits.h>
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -102,9 +103,13 @@ int main(int argc, char **argv) {
         SYMBOL(fmi2SetContinuousStatesTYPE, fmi2SetContinuousStates);
         SYMBOL(fmi2GetContinuousStatesTYPE, fmi2GetContinuousStates);
         SYMBOL(fmi2GetDerivativesTYPE, fmi2GetDerivatives);
-        if (!fmi2Instantiate || !fmi2DoStep || !fmi2GetDerivatives || !fmi2Reset) return fail("FMI symbols missing");
-        c = fmi2Instantiate("timing", me ? fmi2ModelExchange : fmi2CoSimulation, guid, "", &callbacks, fmi2False,
-                            fmi2False);
+        if (!fmi2Instantiate || !fmi2Reset || !(me ? (void *)fmi2GetDerivatives : (void *)fmi2DoStep))
+            return fail("FMI symbols missing (a Co-Simulation-only FMU has no Model Exchange)");
+        char resources[4200], absolute[4096];
+        if (!realpath(argv[1], absolute)) return fail("cannot resolve the FMU directory");
+        snprintf(resources, sizeof resources, "file://%s/resources", absolute); /* pythonfmu needs it */
+        c = fmi2Instantiate("timing", me ? fmi2ModelExchange : fmi2CoSimulation, guid, resources, &callbacks,
+                            fmi2False, fmi2False);
         if (!c) return fail("fmi2Instantiate returned NULL");
         for (int r = 0; r < repeats; r++) {
             double t0, elapsed, x0[4];

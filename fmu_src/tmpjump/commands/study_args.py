@@ -24,11 +24,13 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--engine", choices=ENGINES, default=defaults.engine,
                        help="numpy: the vectorised NumPy integrator (default, pure Python, runs on any dask "
                             "worker); c: the native C release jump (faster; compiled with gcc on first use)")
+    group.add_argument("--threads", type=int, default=defaults.threads,
+                       help=f"C engine: threads per batch (default {defaults.threads})")
 
 
 def batch_options(args: argparse.Namespace) -> BatchOptions:
     """The batch options of the flags (validated)."""
-    return BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine)
+    return BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=args.threads)
 
 
 def add_execution_arguments(parser: argparse.ArgumentParser) -> None:

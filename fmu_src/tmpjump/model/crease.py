@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,12 +49,12 @@ class Crease:
     theta_2: Value
     law: str = "secant"
 
-    @property
+    @cached_property  # a crease of a batch holds arrays: computed once, not at every evaluation
     def a_low(self) -> Value:
         """Rate of the lower stiffening branch, pi / (3.5 theta_1), 1/rad."""
         return math.pi / (3.5 * self.theta_1)
 
-    @property
+    @cached_property
     def a_high(self) -> Value:
         """Rate of the upper stiffening branch, pi / (2 pi - 3.5 theta_2), 1/rad."""
         return math.pi / (2.0 * math.pi - 3.5 * self.theta_2)

@@ -34,9 +34,16 @@ def check_reachable(design: BellowParameters, u: ArrayLike) -> FloatArray:
         If some u is NaN, or outside (-N d (1 - sin theta_M0), N d sin theta_M0).
     """
     u_arr = np.asarray(u, dtype=float)
-    s = sin_theta_M(design, u_arr)
+    _check_sine(design, u_arr, sin_theta_M(design, u_arr))
+    return u_arr
+
+
+def _check_sine(design: BellowParameters, u_arr: FloatArray, s: FloatArray) -> None:
+    """Raise OutOfRangeError unless every sin(theta_M) = s (at compressions u_arr) is inside (0, 1)."""
     if s.ndim == 0:  # the integrators' hot path: one compression at a time
         bad_any, first = not 0.0 < float(s) < 1.0, float(u_arr)
+    elif s.min(initial=0.5) > 0.0 and s.max(initial=0.5) < 1.0:  # two reductions: the batch engine's hot path
+        return
     else:
         bad = ~((s > 0.0) & (s < 1.0))
         bad_any = bool(np.any(bad))
@@ -46,7 +53,6 @@ def check_reachable(design: BellowParameters, u: ArrayLike) -> FloatArray:
         raise OutOfRangeError(
             f"compression u = {first!r} m ({first / MM:.6g} mm) is outside the reachable range "
             f"{lo / MM:.6g} mm < u < {hi / MM:.6g} mm (theta_M between 90 deg and 0 deg)")
-    return u_arr
 
 
 def theta_M(design: BellowParameters, u: ArrayLike) -> FloatArray:
@@ -87,7 +93,9 @@ def fold_angles(design: BellowParameters, u: ArrayLike) -> FoldAngles:
     angle the kinematics give in closed form. The C physics (tmp_physics.c, fold_angles_at)
     performs the same operations. Raises outside the reachable range.
     """
-    s = sin_theta_M(design, check_reachable(design, u))
+    u_arr = np.asarray(u, dtype=float)
+    s = sin_theta_M(design, u_arr)
+    _check_sine(design, u_arr, s)
     c = np.sqrt((1.0 - s) * (1.0 + s))
     return FoldAngles(s, c, np.arcsin(s), sub_fold_angle(design, s, c))
 
