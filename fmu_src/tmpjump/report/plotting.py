@@ -82,7 +82,7 @@ def jump_figure(result: JumpResult, path: str | Path, *, linear: JumpResult | No
     x, _ = sim.sample(t)
     j = sim.system.jumper
     cg = (j.m1 * x[0] + j.m2 * x[2]) / (j.m1 + j.m2)
-    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    fig, ax = plt.subplots(figsize=(7.0, 5.2))
     ax.plot(t, x[2] * 1e3, lw=2, label="upper mass y2")
     ax.plot(t, x[0] * 1e3, lw=2, label="lower mass y1")
     ax.plot(t, cg * 1e3, lw=1.5, ls="-.", label="centre of gravity")
@@ -107,7 +107,8 @@ def jump_figure(result: JumpResult, path: str | Path, *, linear: JumpResult | No
     ax.set_ylabel("height [mm]")
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    # below the axes: inside, it covered the landing label and the curves
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     return _save(fig, path)
 
 
