@@ -86,6 +86,7 @@ REPORT = "tmpjump.report.paper_report.write_paper_report"
 BUILD = "tmpjump.commands.build.build_fmus"
 VALIDATE = "tmpjump.harness.report.run_validation"
 CYCLE = "tmpjump.commands.cycle.analyse_from_args"
+LINEARIZE_FMU = "tmpjump.harness.fmu_linearize.linearization"
 SSP = "tmpjump.fmi.native_fmus.build_fmu"
 
 BAD_OUTPUTS = [
@@ -117,6 +118,8 @@ BAD_OUTPUTS = [
     ("cycle --csv cycles.csv --plot {ro}/cycles.png", "cannot write", CYCLE),
     ("ssp --out {ssp_dir}", "is a folder", SSP),
     ("ssp --out {ro}/system.ssp", "cannot write", SSP),
+    ("linearize --fmu model.fmu --bode bode.txt", "unsupported figure format .txt", LINEARIZE_FMU),
+    ("linearize --fmu model.fmu --bode {ro}/bode.png", "cannot write", LINEARIZE_FMU),
     ("all --reports {file}", "is a file, not a folder", BUILD),
     ("all --reports {ro}/reports", "cannot write", BUILD),
 ]

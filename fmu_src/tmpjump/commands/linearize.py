@@ -9,6 +9,7 @@ import numpy as np
 
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.output import print_json
+from tmpjump.commands.output_files import check_figure_file
 from tmpjump.errors import TMPJumpError
 from tmpjump.simulation.linearize import MODES, linearize
 
@@ -90,6 +91,8 @@ def _run_fmu(args: argparse.Namespace) -> int:
 
     if args.mode is not None:
         raise TMPJumpError("--mode is for the built-in jumper; with --fmu use --at-time T or --steady-state")
+    if args.bode:
+        check_figure_file(args.bode, "--bode")
     design = [d for d in DESIGN_DESTS if getattr(args, d, None) is not None]
     if design or args.preset != "nonlinear":
         raise TMPJumpError("the design flags (--preset, --N, ...) are for the built-in jumper, not for --fmu "
