@@ -19,6 +19,7 @@ from tmpjump.model.design import CREASE_LAWS
 from tmpjump.model.jumper import Jumper
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import interface
+from tmpjump.fmi.archive_safety import UnsafeFMUError, check_fmu_archive
 
 MODELS: tuple[str, ...] = tuple(interface.MODELS)
 """The models of the project (the interface table's list)."""
@@ -96,11 +97,16 @@ def inspect_fmu(path: Path | str, models: tuple[str, ...] | None = MODELS) -> FM
     Raises
     ------
     HarnessError
-        If the file is not a readable FMU, or its model is not one of ``models``.
+        If the file is not a readable FMU, has an entry that would be extracted outside its folder
+        (:mod:`tmpjump.fmi.archive_safety`), or its model is not one of ``models``.
     """
     path = Path(path)
     if not path.exists():
         raise HarnessError(f"{path}: no such file")
+    try:
+        check_fmu_archive(path)  # before fmpy or libcosim extract anything
+    except UnsafeFMUError as exc:
+        raise HarnessError(str(exc)) from exc
     try:
         description = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for unreadable archives

@@ -454,6 +454,11 @@ def measure_response(info: FMUInfo, interface: str, scn: Scenario, exc: Excitati
     after = base[0] >= scn.lead_time - 1e-9
     # The regular output grid, without fmpy's accumulated rounding (c2d needs exact multiples of h).
     tau = np.arange(int(np.count_nonzero(after))) * (CS_STEP if interface == "CS" else ME_OUTPUT_INTERVAL)
+    if tau.size < 2 or not np.all(np.isfinite(base)) or not np.all(np.isfinite(pert)):
+        # e.g. a non-finite start value: the FMU refused its steps and returned a few NaN rows
+        resp.error = (f"the FMU gave no finite response after the perturbation's start (t = {scn.lead_time:.4g} s): "
+                      f"{base.shape[1]} output rows up to t = {base[0][-1]:.4g} s")
+        return resp
     resp.t = tau
     resp.fmu = (pert[1:] - base[1:])[:, after]
     resp.linear = _linear_prediction(scn, interface, exc, tau)

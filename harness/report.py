@@ -12,7 +12,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable, TypeVar
 
 # Imported before any FMU is loaded: a pythonfmu FMU puts its resources (with a copy of tmpjump)
 # on sys.path, and nothing should be imported from there.
@@ -20,6 +20,8 @@ from tmpjump.harness import cosim, figures, linear, reference, static
 from tmpjump.harness.checks import Check, failed, not_measured
 from tmpjump.harness.fmus import FMUInfo, open_fmus
 from tmpjump.harness.massfmu import build_mass_fmu
+
+D = TypeVar("D")
 
 REPORT_NAME = "report.md"
 SUMMARY_NAME = "summary.json"
@@ -96,6 +98,17 @@ def _progress(message: str) -> None:
 
 
 # -- per FMU -----------------------------------------------------------------------------------------
+def _guarded(info: FMUInfo, stage: str, run: Callable[[], tuple[list[Check], D]], no_data: D) -> tuple[list[Check], D]:
+    """``run()`` (checks, data), or, if it raises, a failed row naming the exception and ``no_data``:
+    an FMU that breaks a stage in an unforeseen way (a NaN start value, a crafted file) fails that
+    stage, and the other stages and FMUs are still validated."""
+    try:
+        return run()
+    except Exception as exc:  # noqa: BLE001 - any failure of an FMU under test is a finding
+        text = " ".join(f"{type(exc).__name__}: {exc}".split())
+        return not_measured(info.label, stage, [f"{stage} checks ran"], 0, f"the {stage} checks stopped: {text}"), no_data
+
+
 def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
     """Static, reference and linear checks of one FMU, with its figures."""
 
@@ -103,9 +116,9 @@ def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
                       f"{' + '.join(info.interfaces)})")
     name = figures.slug(info.label)
     _progress(f"{info.label}: static checks")
-    section.checks += static.static_checks(info)
+    section.checks += _guarded(info, "static", lambda: (static.static_checks(info), None), None)[0]
     _progress(f"{info.label}: against the reference solver")
-    checks, data = reference.validate_reference(info)
+    checks, data = _guarded(info, "reference", lambda: reference.validate_reference(info), [])
     section.checks += checks
     if info.model == "TMPJumper":
         for preset in sorted({c.run.preset for c in data}):
@@ -114,7 +127,7 @@ def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
     elif data:
         section.figures.append(figures.force_grid_figure(info.label, data, fig_dir / f"{name}_force_grid.png"))
     _progress(f"{info.label}: linear models")
-    checks, lin = linear.validate_linear(info, quick=quick)
+    checks, lin = _guarded(info, "linear", lambda: linear.validate_linear(info, quick=quick), {})
     section.checks += checks
     signals = lin.get("small_signal", [])
     for mode in ("ground", "flight"):

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
+from tmpjump.fmi.archive_safety import check_fmu_archive
 from tmpjump.paths import default_fmu_dir
 from tmpjump.commands.output import print_json
 from tmpjump.commands.output_files import check_output_folder
@@ -37,11 +38,14 @@ def _fmus(args: argparse.Namespace) -> list[Path]:
         missing = [str(p) for p in args.fmu if not p.is_file()]
         if missing:
             raise TMPJumpError(f"no such FMU file: {', '.join(missing)}")
-        return [p.resolve() for p in args.fmu]
-    root = default_fmu_dir()
-    found = sorted(root.glob("*/*.fmu")) if root.is_dir() else []
-    if not found:
-        raise TMPJumpError(f"no FMUs under {root}: run 'tmpjump build' first, or pass --fmu PATH")
+        found = [p.resolve() for p in args.fmu]
+    else:
+        root = default_fmu_dir()
+        found = sorted(root.glob("*/*.fmu")) if root.is_dir() else []
+        if not found:
+            raise TMPJumpError(f"no FMUs under {root}: run 'tmpjump build' first, or pass --fmu PATH")
+    for path in found:  # a zip-slip archive is refused before any importer extracts it
+        check_fmu_archive(path)
     return found
 
 
