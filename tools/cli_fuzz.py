@@ -17,8 +17,8 @@ enforced by the parent (a hang kills and replaces the worker). Each run is class
 
 Usage::
 
-    python tools/cli_fuzz.py [--timeout 60] [--jobs 2] [--commands curve,jump,...] [--limit N]
-                             [--json build/cli_fuzz.json]
+    python tools/cli_fuzz.py [--timeout 60] [--jobs 2] [--commands curve,jump,...] [--stride K]
+                             [--limit N] [--json build/cli_fuzz.json]
 
 It prints the counts per class and per command and every run that is not ok or clean-error.
 The short, deterministic version of this matrix is ``tests/test_cli_bad_input.py``.
@@ -231,6 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--commands", default=",".join(COMMANDS), help="comma-separated subset")
     parser.add_argument("--limit", type=int, default=None, help="only the first N runs")
+    parser.add_argument("--stride", type=int, default=1, help="only every STRIDE-th run (a spread-out subset)")
     parser.add_argument("--json", type=Path, default=None, help="write every result here")
     args = parser.parse_args(argv)
     if args.worker:
@@ -240,7 +241,8 @@ def main(argv: list[str] | None = None) -> int:
     from queue import Queue
 
     with tempfile.TemporaryDirectory(prefix="tmpjump-cli-fuzz-") as tmp:
-        runs = matrix(Path(tmp), set(args.commands.split(",")))[: args.limit]
+        runs = matrix(Path(tmp), set(args.commands.split(",")))[:: max(1, args.stride)][: args.limit]
+        log = open(args.json.with_suffix(".jsonl"), "w") if args.json else None  # noqa: SIM115 - progress
         pool: Queue = Queue()
         workers = [Worker() for _ in range(max(1, args.jobs))]
         for w in workers:
@@ -253,6 +255,9 @@ def main(argv: list[str] | None = None) -> int:
             finally:
                 pool.put(w)
             result["command"], result["class"] = run[0], classify(result)
+            if log is not None:
+                log.write(json.dumps({k: result.get(k) for k in ("class", "command", "argv", "seconds")}) + "\n")
+                log.flush()
             return result
 
         start = time.time()
@@ -260,6 +265,8 @@ def main(argv: list[str] | None = None) -> int:
             results = list(executor.map(one, runs))
         for w in workers:
             w.close()
+        if log is not None:
+            log.close()
     counts = Counter(r["class"] for r in results)
     by_command = Counter((r["command"], r["class"]) for r in results)
     print(f"{len(results)} runs in {time.time() - start:.0f} s: " +

@@ -3,7 +3,8 @@
 Each subcommand lives in its own module under :mod:`tmpjump.commands` and provides
 ``register(subparsers)``; the module list is :data:`tmpjump.commands.COMMAND_MODULES`.
 Every error caused by the user's input ends the program with exit status 2 and one line on
-stderr that starts with ``error:``, never a traceback. A reader that goes away early
+stderr that starts with ``error:``, never a traceback; any other failure is one line too, with
+exit status 1 (:mod:`tmpjump.commands.error_report`). A reader that goes away early
 (``tmpjump jump | head -1``) ends the program quietly with status 141, as a shell reports a
 tool ended by SIGPIPE.
 """
@@ -18,7 +19,7 @@ import sys
 from typing import NoReturn, Sequence
 
 from tmpjump.commands import COMMAND_MODULES
-from tmpjump.errors import TMPJumpError
+from tmpjump.commands.error_report import run_handler
 
 DESCRIPTION = """\
 Nonlinear TMP origami springs: force law, reference jump solver, FMUs and design studies.
@@ -80,14 +81,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if extra:
         _unrecognized(getattr(args, "_command_parser", parser), extra)
     try:
-        status = args.handler(args)
-    except TMPJumpError as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
+        return run_handler(args.handler, args)  # any failure: one line (commands/error_report.py)
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
         return 130
-    return int(status or 0)
 
 
 def run_console(argv: Sequence[str] | None = None) -> int:

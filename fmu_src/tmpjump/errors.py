@@ -64,3 +64,25 @@ class OutputPathError(TMPJumpError):
     """An output file or folder cannot be written: an unsupported format, a folder where a file is
     wanted (or the reverse), or a place where no file can be created (permissions, a read-only or
     full file system)."""
+
+
+class NonFiniteResultError(TMPJumpError):
+    """A result came out NaN or infinite: the inputs are outside what the model can evaluate.
+
+    Parameters
+    ----------
+    what : str
+        The computation, e.g. ``"the force curve"``.
+    name : str
+        The first non-finite quantity, with its unit, e.g. ``"F [N]"``.
+    value : float
+        Its value.
+    where : str
+        Where it occurs, e.g. ``"at u = 110 mm"`` (may be empty).
+    """
+
+    def __init__(self, what: str, name: str, value: float, where: str = "") -> None:
+        self.what, self.name, self.value = what, name, value
+        super().__init__(f"{what} is not finite for these inputs: {name} = {value!r}"
+                         + (f" {where}" if where else "")
+                         + "; a parameter is far outside a physical TMP design")

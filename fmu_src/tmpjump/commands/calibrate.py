@@ -12,12 +12,16 @@ from tmpjump.studies.calibrate import (SPECS, ForceTarget, calibrate, csv_target
 from tmpjump.errors import InvalidParameterError
 from tmpjump.studies.study_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
+from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file
-from tmpjump.commands.study_args import add_batch_arguments, batch_options
+from tmpjump.commands.study_args import add_batch_arguments, batch_options, check_count
 from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
 from tmpjump.measurements.cycle import is_cycle
 from tmpjump.measurements.cycle_file import CycleFileError, read_cycle_file
+
+MAX_EVALUATIONS = 100_000
+"""Largest --max-evaluations (each is a batch of jumps or force curves)."""
 
 # Flags that set a particular design, meaningless for the two prototypes of the paper's tables.
 _GEOMETRY_FLAGS = ("N", "alpha_deg", "c_mm", "d_mm", "l_mm", "m_mm", "kM_hat", "kS_hat", "eta", "m1_g", "m2_g",
@@ -90,9 +94,12 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_output_file(args.out, "--out")
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
+    check_count("--max-evaluations", args.max_evaluations, 1, MAX_EVALUATIONS)
     targets = _targets(args)
     options = batch_options(args)
     result = calibrate(targets, names, options=options, max_evaluations=args.max_evaluations)
+    # standard errors may be undefined (NaN) without spare data; the fit itself must be finite
+    require_finite("the calibration", {**{n: f["value"] for n, f in result.fitted().items()}, "cost": result.cost})
     tables = reproduce_tables(result, options)
     kind = "force-displacement" if isinstance(targets[0], ForceTarget) else "jump metrics"
     data_rows = []

@@ -9,8 +9,13 @@ import numpy as np
 from tmpjump.errors import InvalidParameterError
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 from tmpjump.commands.design_args import add_design_arguments, compression_from_args, design_from_args
+from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table, print_json
 from tmpjump.commands.output_files import check_figure_file
+
+
+MAX_CURVE_POINTS = 1_000_000
+"""Largest --points (8 MB per array; a figure or table of more says nothing more)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,14 +33,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.plot:
         check_figure_file(args.plot, "--plot")
-    if args.points < 2:
-        raise InvalidParameterError("--points", args.points, "at least 2 points")
+    if not 2 <= args.points <= MAX_CURVE_POINTS:
+        raise InvalidParameterError("--points", args.points, f"2 to {MAX_CURVE_POINTS:,} points")
     design = design_from_args(args)
     u_max = compression_from_args(args, design)
+    if not u_max > 0.0:  # R_n compares energies at u_max: a curve needs a compression range
+        raise InvalidParameterError("compression", f"{u_max * 1e3:.6g} mm", "a release compression u_max > 0")
     u = np.linspace(0.0, u_max, args.points)
     F = force(design, u)
     U = stored_energy(design, u)
     summary = {"F_max_N": float(F[-1]), "R_n": nonlinearity_ratio(design, u_max), "u_max_m": u_max}
+    require_finite("the force curve", {"F [N]": F, "U [J]": U, "R_n": summary["R_n"]},
+                   where=lambda _name, i: f"at u = {u[i] * 1e3:.6g} mm")
     if args.plot:
         from tmpjump.report.plotting import force_curve_figure
 

@@ -8,6 +8,7 @@ from typing import Any
 
 from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import print_json
 from tmpjump.commands.output_files import check_figure_file
 from tmpjump.errors import InvalidParameterError
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         jump_figure(result, args.plot, linear=linear, title=f"Release jump, preset {args.preset}")
     out: dict[str, Any] = dict(result.metrics())
     out["linear_equivalent"] = {"airtime_s": linear.airtime, "clearance_m": linear.clearance}
+    require_finite("the release jump", out)
     if measured is not None:
         out["eta_from"] = measured
     if args.json:

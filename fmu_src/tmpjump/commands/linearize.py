@@ -8,6 +8,7 @@ import argparse
 import numpy as np
 
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import print_json
 from tmpjump.commands.output_files import check_figure_file
 from tmpjump.errors import TMPJumpError
@@ -68,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
             raise TMPJumpError(f"{flag} needs --fmu PATH (the built-in jumper takes --mode)")
     mode = args.mode or "ground"
     model = linearize(jumper_from_args(args), mode)
+    require_finite(f"the linear model ({mode})", {name: getattr(model, name) for name in ("A", "B", "C", "D")})
     out = model.to_dict()
     if args.json:
         print_json(out)

@@ -9,13 +9,24 @@ from pathlib import Path
 from tmpjump.errors import InvalidParameterError
 from tmpjump.paper.readings import READINGS, reading
 from tmpjump.studies.study_io import json_text, write_text_atomic
-from tmpjump.studies.sweep import PARAMETERS, StudyBase, parameter, parse_bounds, parse_values, study_bounds
+from tmpjump.studies.sweep import (MAX_STUDY_POINTS, PARAMETERS, StudyBase, parameter, parse_bounds, parse_values,
+                                   study_bounds)
 from tmpjump.units import DEG, MM
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
+from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file
-from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
-                         release_from_args)
+from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, check_count,
+                                         check_seed, execution, progress_bar, release_from_args)
+
+MAX_POPSIZE = 1_000
+"""Largest --popsize (population per parameter; scipy's default is 15)."""
+MAX_GENERATIONS = 100_000
+"""Largest --maxiter."""
+MAX_OBJECTIVE_POINTS = 1_000_000
+"""Largest --points of optimize linear-equivalent (8 MB per force array)."""
+MAX_EVALUATIONS = 1_000_000
+"""Largest --max-evaluations per search."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -90,10 +101,8 @@ def run_linear(args: argparse.Namespace) -> int:
         raise InvalidParameterError("--readings", args.readings, "at least one reading")
     readings = [reading(k) for k in keys]
     N_values = _N_values(args.N_values)
-    if args.points < 2:
-        raise InvalidParameterError("--points", args.points, "at least 2 points")
-    if args.max_evaluations < 1:
-        raise InvalidParameterError("--max-evaluations", args.max_evaluations, "at least 1")
+    check_count("--points", args.points, 2, MAX_OBJECTIVE_POINTS)
+    check_count("--max-evaluations", args.max_evaluations, 1, MAX_EVALUATIONS)
     if not (math.isfinite(args.u_max_mm) and args.u_max_mm > 0):
         raise InvalidParameterError("--compression-mm", args.u_max_mm, "a compression > 0 mm")
     results = [optimise_reading(r, N_values=N_values, constraint=args.constraint, points=args.points,
@@ -155,6 +164,14 @@ def run_jump(args: argparse.Namespace) -> int:
         if getattr(args, PARAMETERS[name].column, None) is not None:
             raise InvalidParameterError("--param", name, f"a parameter not also fixed by its own flag "
                                         f"(--{PARAMETERS[name].column.replace('_', '-')})")
+    check_count("--popsize", args.popsize, 1, MAX_POPSIZE, "population per parameter")
+    check_count("--maxiter", args.maxiter, 1, MAX_GENERATIONS, "generations")
+    check_seed("--seed", args.seed)
+    candidates = args.popsize * len(bounds) * (args.maxiter + 1)
+    if candidates > MAX_STUDY_POINTS:
+        raise InvalidParameterError("--popsize/--maxiter", f"{candidates:,} candidate designs "
+                                    f"({args.popsize} x {len(bounds)} parameters x {args.maxiter + 1} generations)",
+                                    f"at most {MAX_STUDY_POINTS:,}")
     base_jumper = jumper_from_args(args)
     release = release_from_args(args)
     base = StudyBase.from_jumper(base_jumper, release)
@@ -164,6 +181,7 @@ def run_jump(args: argparse.Namespace) -> int:
     with progress_bar(args.maxiter, not args.no_progress, "generation") as update:
         best = maximise(problem, popsize=args.popsize, maxiter=args.maxiter, seed=args.seed, progress=update,
                         **run_kw)
+    require_finite("the optimum", best.metrics)
     proto = prototype_jumps(problem, **run_kw)
     payload = {
         "objective": args.maximize, "bounds": {PARAMETERS[n].column: list(b) for n, b in bounds.items()},

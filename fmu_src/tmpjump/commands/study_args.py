@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from contextlib import contextmanager
 from typing import Iterator
 
 from tmpjump.simulation.batch import ENGINES, BatchOptions
 from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE
+from tmpjump.studies.sweep import MAX_STUDY_POINTS
 from tmpjump.errors import InvalidParameterError
 from tmpjump.model.presets import preset_experiment
 
@@ -48,12 +50,37 @@ def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
+def check_count(flag: str, value: int, low: int, high: int, what: str = "") -> int:
+    """``value`` if ``low <= value <= high``, else InvalidParameterError naming the flag and the range."""
+    if not low <= value <= high:
+        raise InvalidParameterError(flag, value, f"an integer from {low:,} to {high:,}" + (f" ({what})" if what else ""))
+    return value
+
+
+def check_seed(flag: str, value: int) -> int:
+    """A random seed: any integer >= 0 (numpy refuses negative seeds)."""
+    if value < 0:
+        raise InvalidParameterError(flag, value, "an integer >= 0")
+    return value
+
+
+WORKERS_PER_CORE = 4
+"""Local dask worker processes per core at most (each is a Python process of ~100 MB)."""
+
+
+def max_local_workers() -> int:
+    """The largest --workers for a local cluster on this machine."""
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
+
+
 def execution(args: argparse.Namespace) -> dict:
     """Keyword arguments of :func:`tmpjump.studies.distributed.evaluate` from the flags."""
-    if args.workers is not None and args.workers < 1:
-        raise InvalidParameterError("--workers", args.workers, "an integer >= 1")
-    if args.chunk_size < 1:
-        raise InvalidParameterError("--chunk-size", args.chunk_size, "an integer >= 1")
+    most = max_local_workers()
+    if args.workers is not None and not 1 <= args.workers <= most:
+        raise InvalidParameterError("--workers", args.workers, f"1 to {most} local worker processes "
+                                    f"({WORKERS_PER_CORE} per core here; a larger cluster: --scheduler)")
+    if not 1 <= args.chunk_size <= MAX_STUDY_POINTS:
+        raise InvalidParameterError("--chunk-size", args.chunk_size, f"an integer from 1 to {MAX_STUDY_POINTS:,}")
     return {"scheduler": args.scheduler, "workers": args.workers, "serial": args.serial,
             "chunk_size": args.chunk_size}
 

@@ -25,6 +25,12 @@ def sin_theta_M(design: BellowParameters, u: ArrayLike) -> FloatArray:
     return ew.sin(design.theta_M0) - np.asarray(u, dtype=float) / (design.N * design.d)
 
 
+def _lane(x: ArrayLike, at: int) -> float:
+    """Entry ``at`` of a limit that may be one number or one per design of a batch."""
+    flat = np.ravel(np.asarray(x, dtype=float))
+    return float(flat[at] if at < flat.size else flat[0])
+
+
 def check_reachable(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """Return ``u`` as an array, raising if any value lies outside the reachable range.
 
@@ -41,15 +47,17 @@ def check_reachable(design: BellowParameters, u: ArrayLike) -> FloatArray:
 def _check_sine(design: BellowParameters, u_arr: FloatArray, s: FloatArray) -> None:
     """Raise OutOfRangeError unless every sin(theta_M) = s (at compressions u_arr) is inside (0, 1)."""
     if s.ndim == 0:  # the integrators' hot path: one compression at a time
-        bad_any, first = not 0.0 < float(s) < 1.0, float(u_arr)
+        bad_any, first, at = not 0.0 < float(s) < 1.0, float(u_arr), 0
     elif s.min(initial=0.5) > 0.0 and s.max(initial=0.5) < 1.0:  # two reductions: the batch engine's hot path
         return
     else:
         bad = ~((s > 0.0) & (s < 1.0))
         bad_any = bool(np.any(bad))
-        first = float(np.ravel(u_arr)[np.flatnonzero(np.ravel(bad))[0]]) if bad_any else 0.0
+        at = int(np.flatnonzero(np.ravel(bad))[0]) if bad_any else 0
+        first = float(np.ravel(np.broadcast_to(u_arr, s.shape))[at]) if bad_any else 0.0
     if bad_any:
-        lo, hi = design.full_stretch_compression, design.full_fold_compression
+        # A batch of designs has arrays of limits: name those of the lane that is out of range.
+        lo, hi = (_lane(x, at) for x in (design.full_stretch_compression, design.full_fold_compression))
         raise OutOfRangeError(
             f"compression u = {first!r} m ({first / MM:.6g} mm) is outside the reachable range "
             f"{lo / MM:.6g} mm < u < {hi / MM:.6g} mm (theta_M between 90 deg and 0 deg)")

@@ -40,6 +40,12 @@ class SolverError(TMPJumpError):
     """The integrator failed (step size underflow and the like)."""
 
 
+MIN_RTOL = 1e-13
+"""Smallest relative tolerance of the reference solver."""
+MIN_ATOL = 1e-20
+"""Smallest absolute tolerance, m and m/s (far below any physical resolution)."""
+
+
 @dataclass(frozen=True)
 class SolverOptions:
     """Integrator settings of the reference solver.
@@ -55,20 +61,30 @@ class SolverOptions:
         in-flight oscillations; both take about a second per jump.
     max_step : float
         Largest step, s.
+    max_evaluations : int
+        Work bound of one :func:`simulate` call: derivative evaluations before it gives up with a
+        SolverError (a release jump of the presets takes 2,000 to 12,000; an extreme design, e.g.
+        a 1e300 N/rad crease or g = 1e308 m/s^2, would otherwise run for hours).
     """
 
     rtol: float = 1e-10
     atol: float = 1e-12
     method: str = "LSODA"
     max_step: float = math.inf
+    max_evaluations: int = 100_000
 
     def __post_init__(self) -> None:
-        for name in ("rtol", "atol"):
+        # Below these the integrator only grinds: rtol under ~100 machine epsilons is clipped by
+        # scipy, and a subnormal atol (1e-320) makes the error weight of a zero state infinite.
+        for name, low in (("rtol", MIN_RTOL), ("atol", MIN_ATOL)):
             value = getattr(self, name)
-            if not (math.isfinite(value) and 0 < value < 1):
-                raise InvalidParameterError(name, value, f"0 < {name} < 1")
+            if not (math.isfinite(value) and low <= value < 1):
+                raise InvalidParameterError(name, value, f"{low:g} <= {name} < 1")
         if not self.max_step > 0:
             raise InvalidParameterError("max_step", self.max_step, "max_step > 0 s")
+        if isinstance(self.max_evaluations, bool) or not isinstance(self.max_evaluations, int) \
+                or self.max_evaluations < 1:
+            raise InvalidParameterError("max_evaluations", self.max_evaluations, "a positive integer")
 
 
 @dataclass
@@ -247,11 +263,20 @@ def simulate(
     landing = _event(lambda _t, y: y[0], -1.0, True)
     apex = _event(lambda _t, y: y[1], -1.0, False)
 
+    evaluations = [0]
+
+    def derivatives(tt: float, y: FloatArray, seg_mode: int) -> FloatArray:
+        evaluations[0] += 1
+        if evaluations[0] > options.max_evaluations:
+            raise SolverError(f"the integrator used up its {options.max_evaluations} derivative evaluations by "
+                              f"t = {tt:.6g} s (of {t_end:.6g} s): the design is too stiff or too fast to integrate")
+        return system.derivatives(y, seg_mode, history(tt))
+
     while t < t_end:
         t_stop = next(s for s in stops if s > t)
         events = fold_events + ([liftoff] if mode == GROUND else [landing, apex])
         seg_mode = mode
-        sol = solve_ivp(lambda tt, y: system.derivatives(y, seg_mode, history(tt)), (t, t_stop), x,
+        sol = solve_ivp(lambda tt, y, m=seg_mode: derivatives(tt, y, m), (t, t_stop), x,
                         method=options.method, rtol=options.rtol, atol=options.atol,
                         max_step=options.max_step, events=events, dense_output=True)
         if sol.status < 0:

@@ -126,6 +126,10 @@ def json_text(obj: Any) -> str:
     return json.dumps(json_clean(obj), indent=2) + "\n"
 
 
+MAX_CSV_BYTES = 100_000_000
+"""Largest CSV input read (it is read whole)."""
+
+
 def read_csv_table(path: str | Path, required: Sequence[Sequence[str]]) -> tuple[list[str], list[dict[str, str]]]:
     """The header and rows of a user's CSV file.
 
@@ -144,6 +148,9 @@ def read_csv_table(path: str | Path, required: Sequence[Sequence[str]]) -> tuple
     p = Path(path)
     if not p.is_file():
         raise StudyInputError(f"CSV file {str(p)!r} does not exist")
+    if p.stat().st_size > MAX_CSV_BYTES:
+        raise StudyInputError(f"CSV file {str(p)!r} has {p.stat().st_size:,} bytes: at most {MAX_CSV_BYTES:,} "
+                              "(a measured curve is a few thousand rows)")
     try:
         text = p.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
@@ -158,15 +165,18 @@ def read_csv_table(path: str | Path, required: Sequence[Sequence[str]]) -> tuple
         raise StudyInputError(f"CSV file {str(p)!r} has columns {', '.join(header) or 'none'}; "
                               f"it needs the columns {wanted}")
     rows = []
-    for row in reader:
-        if not any((v or "").strip() for k, v in row.items() if k is not None):
-            continue  # a blank line
-        if None in row or any(v is None for v in row.values()):
-            raise StudyInputError(f"CSV file {str(p)!r}, line {reader.line_num}: "
-                                  f"{len(header)} cells expected")
-        cleaned = {k: (v or "").strip() for k, v in row.items()}
-        cleaned[LINE] = str(reader.line_num)
-        rows.append(cleaned)
+    try:
+        for row in reader:
+            if not any((v or "").strip() for k, v in row.items() if k is not None):
+                continue  # a blank line
+            if None in row or any(v is None for v in row.values()):
+                raise StudyInputError(f"CSV file {str(p)!r}, line {reader.line_num}: "
+                                      f"{len(header)} cells expected")
+            cleaned = {k: (v or "").strip() for k, v in row.items()}
+            cleaned[LINE] = str(reader.line_num)
+            rows.append(cleaned)
+    except csv.Error as exc:  # e.g. a cell over the csv module's 131,072-character field limit
+        raise StudyInputError(f"CSV file {str(p)!r}, line {reader.line_num + 1}: not a table of numbers ({exc})") from None
     if not rows:
         raise StudyInputError(f"CSV file {str(p)!r} has a header but no data rows")
     return header, rows

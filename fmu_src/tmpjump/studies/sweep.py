@@ -70,6 +70,10 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
 )}
 """Sweepable parameters by MODEL.md name (``compression`` is the release compression u_max)."""
 
+MAX_STUDY_POINTS = 1_000_000
+"""Most designs in one study (about 80 minutes on the batch engine on one core; more is a
+mistyped step rather than a plan)."""
+
 ALIASES: dict[str, str] = {p.column: p.name for p in PARAMETERS.values() if p.column != p.name}
 ALIASES["u_max"] = "compression"
 
@@ -116,8 +120,12 @@ def parse_values(name: str, spec: str) -> tuple[float, ...]:
         if stop < start:
             raise InvalidParameterError(f"--values for {p.name}", spec,
                                         f"STOP >= START (a reversed range: did you mean {stop:g}:{start:g}:{step:g}?)")
-        count = int(math.floor((stop - start) / step * (1 + 1e-12) + 1e-9)) + 1
-        values = tuple(float(np.round(start + i * step, 12)) for i in range(count))
+        steps = (stop - start) / step * (1 + 1e-12) + 1e-9
+        if not steps < MAX_STUDY_POINTS:  # before any list is made (30:70:1e-9 is 4e10 points)
+            raise InvalidParameterError(f"--values for {p.name}", spec,
+                                        f"at most {MAX_STUDY_POINTS:,} values (this range has {steps + 1:.3g})")
+        count = int(math.floor(steps)) + 1
+        values = tuple(_grid_value(start + i * step) for i in range(count))
     else:
         values = tuple(_number(s, p.name) for s in spec.split(",") if s.strip())
     if not values:
@@ -139,18 +147,30 @@ def parse_bounds(name: str, spec: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _grid_value(x: float) -> float:
+    """A grid value rounded to 12 decimals (30.000000000000004 -> 30.0); huge values as they are
+    (rounding 1e308 to 12 decimals overflows)."""
+    return float(np.round(x, 12)) if abs(x) < 1e15 else float(x)
+
+
 def grid(axes: Sequence[tuple[str, Sequence[float]]]) -> list[dict[str, float]]:
     """Every combination of the axes' values (the last axis varies fastest)."""
     names = [parameter(n).name for n, _ in axes]
     if len(set(names)) != len(names):
         raise InvalidParameterError("--param", ", ".join(names), "each parameter at most once")
+    size = math.prod(len(vals) for _, vals in axes)
+    if size > MAX_STUDY_POINTS:
+        raise InvalidParameterError("grid", f"{size:,} designs (" + " x ".join(str(len(v)) for _, v in axes) + ")",
+                                    f"at most {MAX_STUDY_POINTS:,} designs")
     return [dict(zip(names, combo)) for combo in itertools.product(*(vals for _, vals in axes))]
 
 
 def random_points(bounds: dict[str, tuple[float, float]], samples: int, seed: int) -> list[dict[str, float]]:
     """``samples`` points drawn uniformly inside the bounds (integers uniformly for N)."""
-    if not (isinstance(samples, int) and samples >= 1):
-        raise InvalidParameterError("--samples", samples, "an integer >= 1")
+    if not (isinstance(samples, int) and 1 <= samples <= MAX_STUDY_POINTS):
+        raise InvalidParameterError("--samples", samples, f"an integer from 1 to {MAX_STUDY_POINTS:,}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidParameterError("--seed", seed, "an integer >= 0")
     rng = np.random.default_rng(seed)
     columns = {}
     for name, (lo, hi) in bounds.items():
@@ -302,8 +322,14 @@ def run_study(
                       serial=serial, progress=progress, checkpoint=checkpoint, report=report, notice=notice)
         for k, i in enumerate(where):
             rows[i].metrics = ev.metrics(k)
-            rows[i].error = ev.error[k]
+            rows[i].error = ev.error[k] or _non_finite(rows[i].metrics)
     return rows
+
+
+def _non_finite(metrics: dict[str, float]) -> str:
+    """The reason a row whose jump "succeeded" still failed: a NaN or infinite result (else "")."""
+    bad = [f"{k} = {v!r}" for k, v in metrics.items() if not math.isfinite(v)]
+    return ("non-finite results: " + ", ".join(bad[:3]) + " (a parameter far outside a physical design)") if bad else ""
 
 
 def one_at_a_time_rows(
