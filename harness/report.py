@@ -118,7 +118,8 @@ def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
     _progress(f"{info.label}: static checks")
     section.checks += _guarded(info, "static", lambda: (static.static_checks(info), None), None)[0]
     _progress(f"{info.label}: against the reference solver")
-    checks, data = _guarded(info, "reference", lambda: reference.validate_reference(info), [])
+    no_comparisons: list[Any] = []
+    checks, data = _guarded(info, "reference", lambda: reference.validate_reference(info), no_comparisons)
     section.checks += checks
     if info.model == "TMPJumper":
         for preset in sorted({c.run.preset for c in data}):
@@ -127,7 +128,8 @@ def validate_one(info: FMUInfo, fig_dir: Path, quick: bool) -> Section:
     elif data:
         section.figures.append(figures.force_grid_figure(info.label, data, fig_dir / f"{name}_force_grid.png"))
     _progress(f"{info.label}: linear models")
-    checks, lin = _guarded(info, "linear", lambda: linear.validate_linear(info, quick=quick), {})
+    no_linear_data: dict[str, Any] = {}
+    checks, lin = _guarded(info, "linear", lambda: linear.validate_linear(info, quick=quick), no_linear_data)
     section.checks += checks
     signals = lin.get("small_signal", [])
     for mode in ("ground", "flight"):

@@ -211,6 +211,19 @@ class Worker:
 _NON_FINITE = re.compile(r"(?<![\w.])-?(nan|inf|infinity)(?![\w])", re.IGNORECASE)
 
 
+def _unexplained(stdout: str) -> list[str]:
+    """The output lines that would carry an unexplained NaN: not a table row whose last cell (the
+    error column of a study) gives the reason, not a line that says a design failed."""
+    out = []
+    for line in stdout.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")] if line.lstrip().startswith("|") else []
+        if (cells and _NON_FINITE.search(" ".join(cells[:-1])) and cells[-1] and not _NON_FINITE.fullmatch(cells[-1])) \
+                or "failed" in line:
+            continue
+        out.append(line)
+    return out
+
+
 def classify(result: dict) -> str:
     """The class of one run (see the module docstring)."""
     if "kind" in result:
@@ -218,8 +231,7 @@ def classify(result: dict) -> str:
     if "exception" in result or "Traceback (most recent call last)" in result["stderr"]:
         return "traceback"
     if result["status"] == 0:
-        lines = [l for l in result["stdout"].splitlines() if "failed" not in l]
-        return "silent-wrong" if any(_NON_FINITE.search(l) for l in lines) else "ok"
+        return "silent-wrong" if any(_NON_FINITE.search(l) for l in _unexplained(result["stdout"])) else "ok"
     err = [l for l in result["stderr"].splitlines() if l.strip()]
     return "clean-error" if len(err) == 1 and err[0].startswith("error:") else "noisy-error"
 

@@ -96,6 +96,6 @@ def run_handler(handler: Callable[[argparse.Namespace], int | None], args: argpa
             code, message = describe(exc)
             sys.stderr.write(f"error: {message}\n")
             return code
-    for warning in caught:  # success: the warnings are news, show them as Python would
-        warnings.showwarning(warning.message, warning.category, warning.filename, warning.lineno)
+    for warning in caught:  # success: the warnings are news, shown as Python shows them
+        sys.stderr.write(warnings.formatwarning(warning.message, warning.category, warning.filename, warning.lineno))
     return status

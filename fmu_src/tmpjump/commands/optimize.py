@@ -166,7 +166,7 @@ def run_jump(args: argparse.Namespace) -> int:
                                         f"(--{PARAMETERS[name].column.replace('_', '-')})")
     check_count("--popsize", args.popsize, 1, MAX_POPSIZE, "population per parameter")
     check_count("--maxiter", args.maxiter, 1, MAX_GENERATIONS, "generations")
-    check_seed("--seed", args.seed)
+    check_seed("--seed", args.seed, high=2**32 - 1)  # scipy's differential_evolution seeds a 32-bit generator
     candidates = args.popsize * len(bounds) * (args.maxiter + 1)
     if candidates > MAX_STUDY_POINTS:
         raise InvalidParameterError("--popsize/--maxiter", f"{candidates:,} candidate designs "

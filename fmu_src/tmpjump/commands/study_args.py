@@ -57,10 +57,10 @@ def check_count(flag: str, value: int, low: int, high: int, what: str = "") -> i
     return value
 
 
-def check_seed(flag: str, value: int) -> int:
-    """A random seed: any integer >= 0 (numpy refuses negative seeds)."""
-    if value < 0:
-        raise InvalidParameterError(flag, value, "an integer >= 0")
+def check_seed(flag: str, value: int, high: int | None = None) -> int:
+    """A random seed: an integer >= 0 (numpy refuses negative seeds), at most ``high`` if given."""
+    if value < 0 or (high is not None and value > high):
+        raise InvalidParameterError(flag, value, "an integer >= 0" + (f" and <= {high}" if high is not None else ""))
     return value
 
 

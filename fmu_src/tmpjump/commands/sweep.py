@@ -12,7 +12,7 @@ from tmpjump.errors import InvalidParameterError
 from tmpjump.studies.study_io import csv_text, json_text, write_text_atomic
 from tmpjump.studies.checkpoint import Checkpoint
 from tmpjump.studies.distributed import RunReport
-from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, grid, parameter, parse_bounds, parse_values,
+from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, check_grid_size, grid, parameter, parse_bounds, parse_values,
                      random_points, run_study, study_bounds)
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.output import format_table
@@ -110,8 +110,10 @@ def study_points(args: argparse.Namespace, base: StudyBase) -> tuple[str, list[s
     if not axes:
         raise InvalidParameterError("--param", "none", "at least one --param NAME --values SPEC, or --samples K")
     value_axes = [(n, parse_values(n, spec)) for n, spec in axes]
+    check_grid_size(value_axes)  # before the values are checked (a design each)
     for n, values in value_axes:
-        base.check_values(n, values)
+        # Each parameter's own limits are an interval: its smallest and largest value decide.
+        base.check_values(n, [min(values), max(values)])
     return "grid", names, grid(value_axes)
 
 

@@ -153,15 +153,20 @@ def _grid_value(x: float) -> float:
     return float(np.round(x, 12)) if abs(x) < 1e15 else float(x)
 
 
+def check_grid_size(axes: Sequence[tuple[str, Sequence[float]]]) -> None:
+    """Raise InvalidParameterError if the grid of ``axes`` has more than MAX_STUDY_POINTS designs."""
+    size = math.prod(len(vals) for _, vals in axes)
+    if size > MAX_STUDY_POINTS:
+        raise InvalidParameterError("grid", f"{size:,} designs (" + " x ".join(str(len(v)) for _, v in axes) + ")",
+                                    f"at most {MAX_STUDY_POINTS:,} designs")
+
+
 def grid(axes: Sequence[tuple[str, Sequence[float]]]) -> list[dict[str, float]]:
     """Every combination of the axes' values (the last axis varies fastest)."""
     names = [parameter(n).name for n, _ in axes]
     if len(set(names)) != len(names):
         raise InvalidParameterError("--param", ", ".join(names), "each parameter at most once")
-    size = math.prod(len(vals) for _, vals in axes)
-    if size > MAX_STUDY_POINTS:
-        raise InvalidParameterError("grid", f"{size:,} designs (" + " x ".join(str(len(v)) for _, v in axes) + ")",
-                                    f"at most {MAX_STUDY_POINTS:,} designs")
+    check_grid_size(axes)
     return [dict(zip(names, combo)) for combo in itertools.product(*(vals for _, vals in axes))]
 
 
