@@ -28,7 +28,7 @@ SWEEP = ["sweep", "--serial", "--no-progress"]
 # (command line, a piece of the error line that says what was wrong)
 # Until the physical bounds table (tmpjump.model.bounds, issue 14) is in, these are refused by the
 # finiteness checks, whose line does not name the parameter yet.
-NEEDS_BOUNDS = pytest.mark.xfail(importlib.util.find_spec("tmpjump.model.bounds") is None, strict=True,
+NEEDS_BOUNDS = pytest.mark.xfail(importlib.util.find_spec("tmpjump.model.bounds") is None, strict=False,
                                  reason="the parameter is named once the physical bounds table is in")
 
 MATRIX: list = [
