@@ -12,6 +12,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tmpjump.commands.build",
     "tmpjump.commands.linearize",
     "tmpjump.commands.ssp",
+    "tmpjump.commands.crosscheck",
     "tmpjump.commands.validate",
     "tmpjump.commands.sweep",
     "tmpjump.commands.optimize",

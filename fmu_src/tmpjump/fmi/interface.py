@@ -465,24 +465,29 @@ def model_variables(model: str) -> list[Variable]:
     return [v for v in VARIABLES if model in v.models]
 
 
-@lru_cache(maxsize=1)
-def _preset_values() -> dict[str, Any]:
+DEFAULT_PRESET = "nonlinear"
+"""The preset whose values are the FMUs' start values."""
+
+
+@lru_cache(maxsize=8)
+def _preset_values(preset: str = DEFAULT_PRESET) -> dict[str, Any]:
     from tmpjump.model.presets import preset_jumper  # only when start values are asked for
 
-    return preset_jumper("nonlinear").to_dict()
+    return preset_jumper(preset).to_dict()
 
 
-def start_value(variable: Variable) -> Number | None:
+def start_value(variable: Variable, preset: str = DEFAULT_PRESET) -> Number | None:
     """The start value of a row in SI: an int for Integer and Enumeration rows, else a float.
 
-    ``"preset"`` and ``"preset:<name>"`` are taken from the ``nonlinear`` preset; an Enumeration's
-    choice becomes the value of its item. None: the variable has no start value.
+    ``"preset"`` and ``"preset:<name>"`` are taken from ``preset`` (default the ``nonlinear``
+    preset; another one builds a variant FMU, e.g. a cross-check case); an Enumeration's choice
+    becomes the value of its item. None: the variable has no start value.
     """
     start = variable.start
     if isinstance(start, str):
         if not (start == "preset" or start.startswith("preset:")):
             raise ValueError(f"start {start!r} of {variable.name}: a number, 'preset' or 'preset:<name>'")
-        value = _preset_values()[start.split(":", 1)[1] if ":" in start else variable.name]
+        value = _preset_values(preset)[start.split(":", 1)[1] if ":" in start else variable.name]
         if variable.type == "Enumeration":
             return ENUMERATIONS[str(variable.declared_type)].value_of(value)
         start = value

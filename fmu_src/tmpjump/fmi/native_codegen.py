@@ -107,12 +107,12 @@ class ModelTable:
         return "{" + str(uuid.uuid5(TOKEN_NAMESPACE, hashlib.sha256(text.encode()).hexdigest())) + "}"
 
 
-def model_table(model: str) -> ModelTable:
-    """The variables of ``model`` with start values resolved from the nonlinear preset."""
+def model_table(model: str, preset: str = interface.DEFAULT_PRESET) -> ModelTable:
+    """The variables of ``model`` with start values resolved from ``preset`` (default: nonlinear)."""
     variables = interface.model_variables(model)
     starts: dict[str, float | None] = {}
     for v in variables:
-        start = interface.start_value(v)
+        start = interface.start_value(v, preset)
         starts[v.name] = None if start is None else float(start)
     return ModelTable(model, variables, starts)
 

@@ -129,7 +129,7 @@ def generated_cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tmpjump" / "generated"
 
 
-def generated_header_dir(work: Path) -> Path:
+def generated_header_dir(work: Path, preset: str = interface.DEFAULT_PRESET) -> Path:
     """A directory holding the generated ``<model>_variables.h`` of every model, named after a hash
     of their text.
 
@@ -141,7 +141,8 @@ def generated_header_dir(work: Path) -> Path:
     see the same flags and are compiled once per platform. Falls back to ``work`` where the cache
     cannot be written.
     """
-    headers = {codegen.header_name(m): codegen.variables_header(codegen.model_table(m)) for m in interface.MODELS}
+    headers = {codegen.header_name(m): codegen.variables_header(codegen.model_table(m, preset))
+               for m in interface.MODELS}
     digest = hashlib.sha256(repr(sorted(headers.items())).encode()).hexdigest()[:16]
     cache = generated_cache_dir()
     for directory in (cache / digest, work / digest):
@@ -172,9 +173,9 @@ def _compile_binaries(model: str, fmi: int, gen: Path, work: Path, targets: tupl
 
 
 def _package(model: str, fmi: int, out_dir: Path, gen: Path, targets: tuple[Platform, ...],
-             binaries: dict[Platform, Path]) -> Path:
+             binaries: dict[Platform, Path], preset: str = interface.DEFAULT_PRESET) -> Path:
     """Write ``out_dir/fmi<fmi>/<model>.fmu`` from the compiled binaries; returns its path."""
-    mt = codegen.model_table(model)
+    mt = codegen.model_table(model, preset)
     src = c_source_dir()
     files: dict[str, bytes] = {}
     description = codegen.model_description_fmi2(mt) if fmi == 2 else codegen.model_description_fmi3(mt)
@@ -197,15 +198,18 @@ def _package(model: str, fmi: int, out_dir: Path, gen: Path, targets: tuple[Plat
 
 
 def build_fmu(model: str, fmi: int, out_dir: Path, work: Path,
-              targets: tuple[Platform, ...] = platforms_.PLATFORMS, submit: Submit = _inline) -> Path:
+              targets: tuple[Platform, ...] = platforms_.PLATFORMS, submit: Submit = _inline,
+              preset: str = interface.DEFAULT_PRESET) -> Path:
     """Generate, compile (for every platform of ``targets``) and package one FMU.
 
     Returns its path ``out_dir/fmi<fmi>/<model>.fmu``. ``submit`` runs the compilations (default:
-    one after the other; pass a pool's ``submit`` to run them in parallel).
+    one after the other; pass a pool's ``submit`` to run them in parallel). ``preset`` names the
+    preset whose values are the start values (another than the default makes a variant FMU with its
+    own instantiation token, e.g. for a cross-check case).
     """
-    gen = generated_header_dir(work)
+    gen = generated_header_dir(work, preset)
     futures = _compile_binaries(model, fmi, gen, work, targets, submit)
-    return _package(model, fmi, out_dir, gen, targets, {t: f.result() for t, f in futures.items()})
+    return _package(model, fmi, out_dir, gen, targets, {t: f.result() for t, f in futures.items()}, preset)
 
 
 def _documentation(mt: codegen.ModelTable, fmi: int) -> str:
