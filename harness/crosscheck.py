@@ -22,12 +22,12 @@ import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
+from importlib.metadata import version as _distribution_version
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from tmpjump import __version__
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi.fmu_archive import write_fmu_archive
 from tmpjump.model import kinematics
@@ -38,6 +38,8 @@ from tmpjump.simulation.history import ForceHistory, StepSequence
 from tmpjump.simulation.solver import SolverOptions, simulate
 
 EXPORTER = "tmpjump"
+__version__ = _distribution_version("tmpjump")
+"""The exporting tool's version in the layout (the installed distribution's)."""
 JUMPER_OUTPUTS = ("y1", "v1", "y2", "v2", "u")
 SPRING_OUTPUTS = ("F", "F_spring", "F_damper", "theta_M")
 REFERENCE_OPTIONS = SolverOptions(rtol=1e-12, atol=1e-14)
