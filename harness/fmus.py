@@ -1,7 +1,7 @@
 """What an FMU under test is: its model, FMI version, interfaces, and its parameter values.
 
 The harness reads this from the FMU's ``modelDescription.xml`` (through fmpy) and never from
-the project's source: an FMU is a black box with the interface of ARCHITECTURE.md.
+the project's source: an FMU is a black box with the interface of docs/ARCHITECTURE.md.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from tmpjump.fmi.archive_safety import UnsafeFMUError, check_fmu_archive
 
 MODELS: tuple[str, ...] = tuple(interface.MODELS)
 """The models of the project (the interface table's list)."""
-"""The model identifiers of ARCHITECTURE.md the harness knows how to validate."""
+"""The model identifiers of docs/ARCHITECTURE.md the harness knows how to validate."""
 
 PRESETS: tuple[str, ...] = ("nonlinear", "linear")
 """The two prototypes of the paper; the FMUs' start values are the first."""

@@ -36,7 +36,7 @@ from tmpjump.harness.instance import open_instance
 GROUP = "reference"
 
 CS_STEPS: tuple[float, ...] = (1e-3, 1e-2, 5e-2)
-"""Communication step sizes of the CS runs, s (ARCHITECTURE.md: accuracy must not depend on them)."""
+"""Communication step sizes of the CS runs, s (docs/ARCHITECTURE.md: accuracy must not depend on them)."""
 
 ME_RELATIVE_TOLERANCE = 1e-10
 """fmpy's CVode tolerance for the ME runs (its absolute tolerance is this times the state nominals)."""
@@ -279,7 +279,7 @@ def force_grid_points(jumper: Jumper) -> tuple[np.ndarray, np.ndarray]:
 
 
 def force_reference(jumper: Jumper, u: np.ndarray, u_dot: np.ndarray) -> dict[str, np.ndarray]:
-    """The Python model's values at the grid points (ARCHITECTURE.md: F = F_spring + F_damper, F_damper = C u_dot)."""
+    """The Python model's values at the grid points (docs/ARCHITECTURE.md: F = F_spring + F_damper, F_damper = C u_dot)."""
     design = jumper.design
     F_spring = np.asarray(tmp_force.force(design, u), dtype=float)
     F_damper = jumper.C * u_dot

@@ -1,6 +1,6 @@
-"""Static checks: fmpy's validator, ``fmutool -check``, and the interface of ARCHITECTURE.md.
+"""Static checks: fmpy's validator, ``fmutool -check``, and the interface of docs/ARCHITECTURE.md.
 
-The expected interface below is ARCHITECTURE.md ("FMU interface") written as data: every
+The expected interface below is docs/ARCHITECTURE.md ("FMU interface") written as data: every
 variable's name, causality and SI dimension. Units are compared by their base-unit exponents
 (the FMU's ``UnitDefinitions``), so ``N.s/m`` and ``kg/s`` are the same unit, while a
 millimetre where a metre is expected is caught by the unit's ``factor``.
@@ -43,7 +43,7 @@ CREASE_STIFFNESS: tuple[Dim, ...] = ((1, 1, -2, -1), (1, 1, -2, 0))
 
 @dataclass(frozen=True)
 class Expected:
-    """One variable of ARCHITECTURE.md: name, causality, type family and dimension(s)."""
+    """One variable of docs/ARCHITECTURE.md: name, causality, type family and dimension(s)."""
 
     name: str
     causality: str
@@ -83,7 +83,7 @@ EXPECTED: dict[str, tuple[Expected, ...]] = {
         Expected("airborne", "output", kind="Boolean"), Expected("airtime", "output", dims=(TIME,)),
         Expected("clearance", "output", dims=(LENGTH,)), Expected("t_liftoff", "output", dims=(TIME,)),
         Expected("t_landing", "output", dims=(TIME,)), Expected("jumps", "output", kind="Integer"),
-        # the launch (first flight) and the best flight so far (ARCHITECTURE.md, wave 2)
+        # the launch (first flight) and the best flight so far (docs/ARCHITECTURE.md, wave 2)
         Expected("launch_airtime", "output", dims=(TIME,)), Expected("launch_clearance", "output", dims=(LENGTH,)),
         Expected("launch_t_liftoff", "output", dims=(TIME,)), Expected("launch_t_landing", "output", dims=(TIME,)),
         Expected("best_airtime", "output", dims=(TIME,)), Expected("best_clearance", "output", dims=(LENGTH,)),
@@ -145,7 +145,7 @@ def _dimension(info: FMUInfo, unit_name: str | None) -> tuple[Dim, float] | None
 
 
 def interface_problems(info: FMUInfo) -> list[str]:
-    """Every difference between the FMU's variables and ARCHITECTURE.md (names, causality, types, units)."""
+    """Every difference between the FMU's variables and docs/ARCHITECTURE.md (names, causality, types, units)."""
     problems: list[str] = []
     for exp in EXPECTED[info.model]:
         var = info.variables.get(exp.name)
@@ -178,7 +178,7 @@ def interface_problems(info: FMUInfo) -> list[str]:
 
 def interface_check(info: FMUInfo) -> Check:
     problems = interface_problems(info)
-    return at_most(info.label, GROUP, "interface vs ARCHITECTURE.md: mismatches", len(problems), 0,
+    return at_most(info.label, GROUP, "interface vs docs/ARCHITECTURE.md: mismatches", len(problems), 0,
                    detail="; ".join(problems[:8]) + (" ..." if len(problems) > 8 else ""))
 
 
@@ -213,7 +213,7 @@ def start_values_check(info: FMUInfo) -> Check:
 
 
 def directional_derivative_check(info: FMUInfo) -> list[Check]:
-    """Native ME FMUs must declare providesDirectionalDerivative(s) (ARCHITECTURE.md)."""
+    """Native ME FMUs must declare providesDirectionalDerivative(s) (docs/ARCHITECTURE.md)."""
     if "ME" not in info.interfaces:
         return []
     # Read the XML itself: fmpy 0.3 maps only the FMI 2 spelling (providesDirectionalDerivative);
