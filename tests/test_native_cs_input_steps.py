@@ -10,6 +10,8 @@ the rest of a step would be off by about 1e-4 m.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
@@ -25,6 +27,7 @@ PRESS = StepSequence(times=(0.0, 0.07, 0.091), values=(0.3, 0.0, 0.2))
 SAMPLES = (0.049, 0.07, 0.084, 0.098, 0.14)
 
 
+@lru_cache(maxsize=1)  # the same reference for both communication steps
 def reference_states() -> dict[float, np.ndarray]:
     system = JumperSystem(preset_jumper("nonlinear"))
     return {t: simulate(system, PRESS, t_end=t).final_state for t in SAMPLES}
