@@ -89,7 +89,6 @@ PLATFORMS: tuple[Platform, ...] = (
     Platform("aarch64-darwin", "darwin64", f"aarch64-macos.{MACOS_MINIMUM}", ".dylib"),
 )
 BY_NAME: dict[str, Platform] = {p.name: p for p in PLATFORMS}
-FMI2_DIRS: tuple[str, ...] = ("win64", "linux64", "darwin64")
 
 
 def host_platform() -> Platform:
