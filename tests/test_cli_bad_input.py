@@ -105,6 +105,15 @@ def test_known_error_classes_are_input_errors() -> None:
     assert describe(FileNotFoundError(2, "No such file or directory", "x.csv"))[1] == "x.csv: No such file or directory"
 
 
+def test_a_runtime_error_raised_inside_scipy_is_an_input_error() -> None:
+    from scipy.optimize import brentq
+
+    with pytest.raises(RuntimeError) as err:
+        brentq(lambda x: x - 5.0, 0.0, 10.0, maxiter=1)  # "Failed to converge after 1 iterations"
+    assert describe(err.value)[0] == 2
+    assert describe(RuntimeError("dask went away"))[0] == 1  # raised outside scipy: a bug
+
+
 def test_a_bug_is_one_line_with_exit_1_and_a_way_to_the_traceback(capsys, monkeypatch) -> None:
     monkeypatch.delenv("TMPJUMP_TRACEBACK", raising=False)
     status = run_handler(_raising(TypeError("unsupported format string passed to numpy.ndarray.__format__")),

@@ -9,7 +9,7 @@ exception                                                 status  line
 :class:`~tmpjump.errors.TMPJumpError` (bad input)          2       its message
 ``ValueError`` of a library (numpy: a negative seed, ...)  2       "invalid value: ..."
 ``ArithmeticError`` (division by zero, overflow),          2       "the computation failed for these inputs
-numpy's ``LinAlgError``, ``FloatingPointError``                    (...): the values are far outside ..."
+numpy's ``LinAlgError``, a RuntimeError raised in scipy            (...): the values are far outside ..."
 ``MemoryError``                                            2       "not enough memory ... (smaller sizes)"
 ``csv.Error``                                              2       "cannot read the CSV input: ..."
 ``OSError`` (a file that cannot be read or written)        2       "<file>: <reason>"
@@ -50,12 +50,23 @@ def one_line(text: object, limit: int = MAX_MESSAGE_CHARS) -> str:
     return flat if len(flat) <= limit else flat[: limit - 3] + "..."
 
 
+def _raised_in(exc: BaseException, packages: tuple[str, ...]) -> bool:
+    """True if the innermost frame of the exception's traceback is in one of ``packages``."""
+    tb = exc.__traceback__
+    if tb is None:
+        return False
+    while tb.tb_next is not None:
+        tb = tb.tb_next
+    return str(tb.tb_frame.f_globals.get("__name__", "")).startswith(packages)
+
+
 def _is_numeric_failure(exc: BaseException) -> bool:
     if isinstance(exc, ArithmeticError):  # ZeroDivisionError, OverflowError, FloatingPointError
         return True
-    name = type(exc).__name__
-    module = type(exc).__module__ or ""
-    return name == "LinAlgError" or (isinstance(exc, RuntimeError) and module.startswith(("scipy", "numpy")))
+    if type(exc).__name__ == "LinAlgError":
+        return True
+    # scipy raises plain RuntimeErrors (differential_evolution, root finders) on non-finite values
+    return isinstance(exc, RuntimeError) and _raised_in(exc, ("scipy.", "numpy."))
 
 
 def describe(exc: BaseException) -> tuple[int, str]:
