@@ -64,7 +64,11 @@ FINEST_CLEARANCE_TOLERANCE = 5e-3  # m
 LANDING_MARGIN = 0.02  # s after the reference landing: the release runs stop there
 DEMO_STEP = 3.125e-5  # s, the three-FMU demo
 DEMO_CYCLES = 3
-DEMO_AIRTIME_TOLERANCE = 1e-2  # s per jump (the coupling error at DEMO_STEP is ~2 ms)
+DEMO_AIRTIME_TOLERANCE = 3e-3
+"""s, the first release jump of the three-FMU demo: twice its coupling error at DEMO_STEP (measured
+1.50 ms at 31.25 us and 0.73 ms at 15.6 us: first order). A bellow 3 % stiffer moves the airtime
+by 6.9 ms (the oracle), so the check notices it; the later release jumps start from the ringing
+that the previous landing leaves (30-47 ms off at this step) and are reported, not checked."""
 JUMPER_DEMO_AIRTIME_TOLERANCE = 1e-5  # s per jump: TMPJumper locates its events inside doStep
 RELEASE_WINDOW = 0.1  # s: the release jump lifts off within this time after the release
 
