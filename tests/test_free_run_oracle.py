@@ -173,7 +173,20 @@ def changes(values: np.ndarray) -> np.ndarray:
     return values[1:][values[1:] != values[:-1]]
 
 
-OUTPUTS = ["y1", "v1", "y2", "v2", "airborne", "R_ground", "jumps", "t_liftoff", "t_landing"]
+OUTPUTS = ["y1", "v1", "y2", "v2", "airborne", "R_ground", "jumps", "t_liftoff", "t_landing", "clearance"]
+
+
+def assert_clearances(label: str, r, run: dict, rel: float) -> None:
+    """After each landing that leaves m1 on the ground, the FMU's clearance output (the highest y1
+    of the last flight) is the oracle's largest apex of that flight."""
+    flights = run["flights"]
+    for k, flight in enumerate(flights):
+        if k + 1 < len(flights) and flights[k + 1]["immediate"]:
+            continue  # the next flight started at the landing: the output is already its own
+        after = np.flatnonzero(r["time"] > flight["t_landing"])
+        assert after.size, label
+        got = float(r["clearance"][after[0]])
+        assert got == pytest.approx(flight["clearance"], rel=rel, abs=1e-10), (label, k, got, flight["clearance"])
 
 
 @pytest.mark.parametrize("fmi", ["fmi2", "fmi3"])
@@ -191,6 +204,7 @@ def test_native_co_simulation_free_run_matches_the_oracle(native_fmus, fmi, name
     if run["flights"] and run["flights"][0]["t_liftoff"] == 0.0:  # t_liftoff 0 is also its "none yet" value
         liftoffs = np.concatenate([[0.0], liftoffs])
     assert_same_flights(f"{fmi} CS {name}", liftoffs, changes(r["t_landing"]), run, 3e-8)
+    assert_clearances(f"{fmi} CS {name}", r, run, 1e-7)
     # the trajectory at every communication point (after a landing the error grows like v1 dt)
     x = run["sample"](r["time"])
     for i, state in enumerate(("y1", "y2")):
