@@ -180,9 +180,8 @@ MUTATIONS: list[Mutation] = [
       "clearance = first apex instead of the highest"),
     m("c-liftoff-nudge-zero", "C events", PHYS_C,
       r"x\[0\] = TMP_LIFTOFF_NUDGE;", "x[0] = 0.0;", C_EVENTS,
-      "no nudge past the landing surface at lift-off",
-      equivalent="the landing indicator then starts at 0, which the z0 > 0 test of the event location "
-                 "does not count as a crossing; the nudge changes the airtime by ~4e-13 s"),
+      "no nudge past the landing surface at lift-off (the airtime changes by ~4e-13 s only, but the "
+      "state after the event is observable: tests/test_fmi3_cs_events.py)"),
     m("c-no-event-at-start", "C events", "tmp_simulate.c",
       r"if \(z0\[i\] <= 0\.0 && !\(i == TMP_Z_APEX\)\)", "if (0 && z0[i] <= 0.0 && !(i == TMP_Z_APEX))",
       C_EVENTS, "no lift-off at the start of a run whose release already pulls m1 up"),
