@@ -214,6 +214,33 @@ def test_native_co_simulation_free_run_matches_the_oracle(native_fmus, fmi, name
 
 
 @pytest.mark.parametrize("fmi", ["fmi2", "fmi3"])
+def test_native_co_simulation_with_long_steps_logs_every_flight(native_fmus, fmi):
+    """Communication steps of 0.25 s: the integrator inside doStep takes its own steps, so that a
+    2 ms hop fits into one of them; every landing it logs (time, airtime, clearance) is the oracle's."""
+    name = "nonlinear-50mm"
+    p, u0 = case_params(name)
+    run = oracle_run(name)
+    path = native_fmus[f"{fmi}/TMPJumper"]
+    messages = []
+
+    def logger(*args):  # FMI 2: (env, instance, status, category, message); FMI 3: (env, status, category, message)
+        if args[-2] == b"logEvents":
+            messages.append(args[-1].decode())
+
+    simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=T_END, output_interval=0.25, relative_tolerance=1e-12,
+                 start_values=start_values(path, p, u0), output=["jumps"], debug_logging=True, logger=logger)
+    landings = [m for m in messages if m.startswith("landing at t = ")]
+    liftoffs = [float(m.split()[4]) for m in messages if m.startswith("lift-off at t = ")]
+    times = [float(m.split()[4]) for m in landings]
+    assert_same_flights(f"{fmi} CS 0.25 s {name}", liftoffs, times, run, 3e-8)
+    for m, flight in zip(landings, run["flights"]):
+        airtime = float(m.split("airtime ")[1].split()[0])
+        clearance = float(m.split("clearance ")[1].split()[0])
+        assert airtime == pytest.approx(flight["airtime"], abs=3e-8)
+        assert clearance == pytest.approx(flight["clearance"], rel=1e-6, abs=1e-10), (m, flight["clearance"])
+
+
+@pytest.mark.parametrize("fmi", ["fmi2", "fmi3"])
 @pytest.mark.parametrize("name", list(CASES))
 def test_native_model_exchange_free_run_matches_the_oracle(native_fmus, fmi, name):
     p, u0 = case_params(name)

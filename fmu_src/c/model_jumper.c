@@ -203,7 +203,7 @@ static void log_events(tmp_instance *inst, double t, int events, const double x[
     if (!tmp_log_enabled(inst, TMP_LOG_EVENTS)) return;
     if (events & TMP_EVENT_LANDING) {
         tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "landing at t = %.12g s: airtime %.12g s, clearance %.12g m",
-                t, disc->airtime, disc->clearance);
+                t, disc->airtime, disc->landed_clearance); /* the landed flight's, also when the next one began */
     }
     if (events & TMP_EVENT_LIFTOFF) {
         tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "lift-off at t = %.12g s (jump %d), y2 = %.12g m", t, disc->jumps,
