@@ -60,8 +60,10 @@ COMMANDS: dict[str, list[str]] = {
     "linearize": ["linearize"],
     "sweep": ["sweep", "--param", "alpha", "--values", "40,50", "--serial", "--no-progress"],
     "optimize": ["optimize", "jump", "--popsize", "2", "--maxiter", "1", "--serial", "--no-progress"],
-    "calibrate": ["calibrate", "--max-evaluations", "20"],
+    "calibrate": ["calibrate", "--csv", "{curve}", "--fit", "kM_hat", "--max-evaluations", "20"],
 }
+GOOD_CURVE = "u_mm,F_N\n10,0.9\n30,2.3\n50,3.0\n70,3.5\n90,4.1\n110,4.7\n"
+"""A plausible measured force curve (the nonlinear prototype's shape) for the calibrate runs."""
 EXPERIMENT_COMMANDS = ("jump", "linearize", "sweep", "optimize", "calibrate")
 
 
@@ -99,7 +101,7 @@ def size_runs() -> list[tuple[str, list[str]]]:
     for v in ("0", "-1", "1000000000000"):
         runs.append(("optimize", ["optimize", "linear-equivalent", "--max-evaluations", v]))
         runs.append(("optimize", ["optimize", "linear-equivalent", "--points", v]))
-        runs.append(("calibrate", ["calibrate", "--max-evaluations", v]))
+        runs.append(("calibrate", ["calibrate", "--target", "analytical", "--max-evaluations", v]))
     for v in ("0", "-1", "nan", "1e308"):
         runs.append(("linearize", ["linearize", "--mode", "flight", "--at-time", v]))
     return runs
@@ -128,7 +130,10 @@ def csv_runs(folder: Path) -> list[tuple[str, list[str]]]:
 def matrix(folder: Path, commands: set[str]) -> list[tuple[str, list[str]]]:
     """Every run, in a fixed order."""
     runs: list[tuple[str, list[str]]] = []
-    for command, base in COMMANDS.items():
+    curve = folder / "curve.csv"
+    curve.write_text(GOOD_CURVE)
+    for command, template in COMMANDS.items():
+        base = [a.replace("{curve}", str(curve)) for a in template]
         flags = DESIGN_FLOATS + (EXPERIMENT_FLOATS if command in EXPERIMENT_COMMANDS else ("--compression-mm",))
         for flag in flags:
             for value in EXTREME_FLOATS:
