@@ -612,7 +612,9 @@ def test_fold_limit_is_a_discard_in_co_simulation(unzipped, key, fold_limit_refe
         assert inst.fmu.getRealStatus(2) == pytest.approx(t_limit, rel=1e-9)  # fmi2LastSuccessfulTime
         assert inst.fmu.getBooleanStatus(3)  # fmi2Terminated
     assert finite_outputs(inst)  # the state at the limit, never NaN
-    assert call_status(inst.step, t_limit, 0.01) == DISCARD  # the model has ended
+    # after a discarded step only getters, FMU states, terminate and reset (FMI 2 "stepFailed")
+    assert call_status(inst.step, t_limit, 0.01) == ERROR
+    assert "not allowed in state Step Discarded" in inst.messages[-1][2]
     inst.free()
 
 

@@ -7,8 +7,14 @@
  * - a model failure (invalid parameters at the end of initialisation, a fold limit in Model
  *   Exchange) is an Error that moves the instance to its error state, where only getters,
  *   reset and freeInstance are allowed;
- * - inputs must be finite: a NaN or inf input is rejected (not stored) with Error in Model
- *   Exchange and Discard in Co-Simulation, so no output is ever computed from it;
+ * - inputs must be finite and inside their declared min/max: any other input is rejected (not
+ *   stored) with Error in Model Exchange and Discard in Co-Simulation, so no output is ever
+ *   computed from it;
+ * - no status OK with a NaN or inf: after every model update every computed Real is checked,
+ *   a non-finite one is an Error (Model Exchange) or a Discard of the step (Co-Simulation);
+ * - after a Co-Simulation doStep answered Discard the instance is in Step Discarded (FMI 2
+ *   "stepFailed"): getters, FMU states, terminate, reset and freeInstance only;
+ * - a deserialized FMU state is checked field by field (tmp_deserialize) before it can be set;
  * - messages with a status above OK are always sent to the logger; logEvents and logCalls
  *   only when enabled through setDebugLogging.
  */
@@ -20,9 +26,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define ALL_STATES 0xff
+#define ALL_STATES 0x1ff
 #define GET_STATES (TMP_STATE_INITIALIZATION | TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP \
-                    | TMP_STATE_TERMINATED | TMP_STATE_ERROR | TMP_STATE_INTERMEDIATE_UPDATE)
+                    | TMP_STATE_STEP_DISCARDED | TMP_STATE_TERMINATED | TMP_STATE_ERROR | TMP_STATE_INTERMEDIATE_UPDATE)
 #define RUN_STATES (TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP)
 
 static const char *const CATEGORY_OF_STATUS[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
@@ -62,6 +68,8 @@ const char *tmp_state_name(int state) {
         case TMP_STATE_TERMINATED: return "Terminated";
         case TMP_STATE_ERROR: return "Error (after an earlier error: only getters, reset and freeInstance)";
         case TMP_STATE_INTERMEDIATE_UPDATE: return "Intermediate Update Mode (only getters)";
+        case TMP_STATE_STEP_DISCARDED:
+            return "Step Discarded (doStep returned Discard: only getters, FMU states, terminate, reset and freeInstance)";
         default: return "unknown";
     }
 }
@@ -130,14 +138,37 @@ static tmp_fmi_status ensure_prepared(tmp_instance *inst) {
     return TMP_FMI_OK;
 }
 
-/* Bring outputs, derivatives and event indicators up to date. */
+/* The first computed Real (calculated parameter, output, local) that is NaN or inf, or NULL.
+ * Parameters and inputs are checked when they are accepted. */
+static const tmp_variable *first_non_finite(const tmp_instance *inst) {
+    for (size_t i = 0; i < inst->model->n_variables; i++) {
+        const tmp_variable *v = &inst->model->variables[i];
+        if (v->type != TMP_TYPE_REAL || v->causality == TMP_CAUSALITY_PARAMETER ||
+            v->causality == TMP_CAUSALITY_INPUT || v->causality == TMP_CAUSALITY_INDEPENDENT)
+            continue;
+        if (!isfinite(*(const double *)(inst->data + v->offset))) return v;
+    }
+    return NULL;
+}
+
+/* Bring outputs, derivatives and event indicators up to date; a non-finite result is an
+ * Error (the values stay dirty, so every later read reports it again). */
 static tmp_fmi_status ensure_values(tmp_instance *inst) {
+    const tmp_variable *bad;
     tmp_fmi_status st = ensure_prepared(inst);
     if (st != TMP_FMI_OK) return st;
     if (!inst->core.values_dirty) return TMP_FMI_OK;
     st = model_update(inst);
-    if (st == TMP_FMI_OK) inst->core.values_dirty = 0;
-    return st;
+    if (st != TMP_FMI_OK) return st;
+    if ((bad = first_non_finite(inst)) != NULL) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s = %g at t = %.17g s: the model gives a non-finite value here (parameters, states or inputs "
+                "beyond what its equations can represent)",
+                bad->name, *(const double *)(inst->data + bad->offset), inst->core.time);
+        return TMP_FMI_ERROR;
+    }
+    inst->core.values_dirty = 0;
+    return TMP_FMI_OK;
 }
 
 /* Parameters and inputs are read as stored; everything else needs the model up to date. */
@@ -196,6 +227,14 @@ static tmp_fmi_status accept_value(tmp_instance *inst, const char *function, con
         tmp_log(inst, st, st == TMP_FMI_DISCARD ? TMP_LOG_STATUS_DISCARD : TMP_LOG_STATUS_ERROR,
                 "%s: input %s = %g rejected: inputs must be finite (the previous value is kept)", function,
                 v->name, value);
+        return st;
+    }
+    if ((v->has_min && value < v->min) || (v->has_max && value > v->max)) {
+        const tmp_fmi_status st = inst->interface == TMP_CO_SIMULATION ? TMP_FMI_DISCARD : TMP_FMI_ERROR;
+        tmp_log(inst, st, st == TMP_FMI_DISCARD ? TMP_LOG_STATUS_DISCARD : TMP_LOG_STATUS_ERROR,
+                "%s: input %s = %g rejected: allowed %.17g <= %s <= %.17g, the bounds of the modelDescription "
+                "(the previous value is kept)",
+                function, v->name, value, v->has_min ? v->min : -INFINITY, v->name, v->has_max ? v->max : INFINITY);
         return st;
     }
     if (inst->core.prepared && !inst->core.parameters_dirty) return model_check_input(inst, v->vr, value);
@@ -442,7 +481,8 @@ tmp_fmi_status tmp_enter_initialization(tmp_instance *inst, const char *function
     inst->core.state = TMP_STATE_INITIALIZATION;
     inst->core.time = inst->core.start_time;
     inst->core.values_dirty = 1;
-    tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
+    /* FMI 3 has no setupExperiment: tmp_setup_experiment already logged this call with its arguments */
+    if (inst->fmi_version == 2) tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
     return TMP_FMI_OK;
 }
 
@@ -506,7 +546,8 @@ tmp_fmi_status tmp_exit_initialization(tmp_instance *inst, const char *function)
 }
 
 tmp_fmi_status tmp_terminate(tmp_instance *inst, const char *function) {
-    if (!tmp_allowed(inst, function, TMP_STATE_INITIALIZATION | RUN_STATES, -1)) return TMP_FMI_ERROR;
+    if (!tmp_allowed(inst, function, TMP_STATE_INITIALIZATION | RUN_STATES | TMP_STATE_STEP_DISCARDED, -1))
+        return TMP_FMI_ERROR;
     inst->core.state = TMP_STATE_TERMINATED;
     tmp_log(inst, TMP_FMI_OK, TMP_LOG_CALLS, "%s()", function);
     return TMP_FMI_OK;
@@ -734,10 +775,22 @@ tmp_fmi_status tmp_do_step(tmp_instance *inst, const char *function, double t, d
     }
     inst->core.last_successful_time = inst->core.time;
     inst->core.values_dirty = 1;
-    if (last_time) *last_time = inst->core.time;
-    if (st == TMP_FMI_DISCARD) {
+    /* The outputs at the end of the step, checked now: a step that ends in NaN or inf is
+     * discarded rather than reported as OK (a master reads them next anyway). */
+    if (st == TMP_FMI_OK && ensure_values(inst) != TMP_FMI_OK) {
+        tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
+                "%s: step from t = %.17g s discarded: its end state gives non-finite values (see the previous message)",
+                function, t);
+        inst->core.last_successful_time = t;
         inst->core.terminated_by_model = 1;
-        if (terminate) *terminate = 1;
+        st = TMP_FMI_DISCARD;
+    }
+    if (last_time) *last_time = inst->core.last_successful_time;
+    if (st == TMP_FMI_DISCARD) {
+        /* A model that ended (fold limit, chatter, non-finite values) cannot go on; one that
+         * ran out of its work budget stopped at a valid state (model_do_step says which). */
+        if (inst->core.terminated_by_model && terminate) *terminate = 1;
+        inst->core.state = TMP_STATE_STEP_DISCARDED;
     }
     if (st >= TMP_FMI_ERROR) return fail(inst, st);
     return st;
@@ -800,7 +853,9 @@ tmp_fmi_status tmp_adjoint_derivative(tmp_instance *inst, const char *function, 
 /* ---- FMU state ------------------------------------------------------------------------------ */
 
 #define SNAPSHOT_MAGIC 0x544d5046u /* "TMPF" */
-#define SERIAL_VERSION 1u
+/* Layout of the serialized bytes; version 2 added the model tag and the field-by-field checks. */
+#define SERIAL_VERSION 2u
+#define SERIAL_IDENTIFIER_SIZE 32
 
 typedef struct tmp_snapshot {
     unsigned magic;
@@ -809,19 +864,59 @@ typedef struct tmp_snapshot {
     unsigned char data[]; /* model->data_size bytes */
 } tmp_snapshot;
 
-/* Header of a serialized state: magic, version, a hash of the token, and the sizes. */
+/* Header of a serialized state: what it is (format version), whose it is (model identifier,
+ * FMI version, interface, a hash of the instantiation token and one of the variable table,
+ * which changes with any bound, offset or start value) and the sizes of the two blocks. Every
+ * field is written explicitly into a zeroed header, so the bytes are deterministic. */
 typedef struct tmp_serial_header {
     char magic[8];
     unsigned version;
+    unsigned fmi_version;
+    unsigned interface;
     unsigned token_hash;
+    unsigned table_hash;
     unsigned core_size;
     unsigned data_size;
+    char identifier[SERIAL_IDENTIFIER_SIZE];
 } tmp_serial_header;
 
-static unsigned token_hash(const char *s) {
-    unsigned h = 2166136261u; /* FNV-1a */
-    for (; *s; s++) h = (h ^ (unsigned char)*s) * 16777619u;
+static unsigned fnv1a(unsigned h, const void *bytes, size_t n) {
+    const unsigned char *p = (const unsigned char *)bytes;
+    for (size_t i = 0; i < n; i++) h = (h ^ p[i]) * 16777619u;
     return h;
+}
+
+static unsigned token_hash(const char *s) {
+    return fnv1a(2166136261u, s, strlen(s));
+}
+
+/* A hash of the variable table: names, types, causalities, offsets, start values and bounds. */
+static unsigned table_hash(const tmp_model_info *m) {
+    unsigned h = 2166136261u;
+    for (size_t i = 0; i < m->n_variables; i++) {
+        const tmp_variable *v = &m->variables[i];
+        const double numbers[3] = {v->start, v->min, v->max};
+        const int flags[6] = {v->type, v->causality, v->variability, v->has_start, v->has_min, v->has_max};
+        const unsigned long long offset = (unsigned long long)v->offset;
+        h = fnv1a(h, v->name, strlen(v->name) + 1);
+        h = fnv1a(h, flags, sizeof flags);
+        h = fnv1a(h, &offset, sizeof offset);
+        h = fnv1a(h, numbers, sizeof numbers);
+    }
+    return fnv1a(h, &m->data_size, sizeof m->data_size);
+}
+
+static void make_header(const tmp_instance *inst, tmp_serial_header *h) {
+    memset(h, 0, sizeof *h);
+    memcpy(h->magic, "TMPJUMP", 8);
+    h->version = SERIAL_VERSION;
+    h->fmi_version = (unsigned)inst->fmi_version;
+    h->interface = (unsigned)inst->interface;
+    h->token_hash = token_hash(inst->model->instantiation_token);
+    h->table_hash = table_hash(inst->model);
+    h->core_size = (unsigned)sizeof(tmp_core);
+    h->data_size = (unsigned)inst->model->data_size;
+    strncpy(h->identifier, inst->model->identifier, SERIAL_IDENTIFIER_SIZE - 1);
 }
 
 static const tmp_snapshot *valid_snapshot(tmp_instance *inst, const char *function, const void *state) {
@@ -831,6 +926,94 @@ static const tmp_snapshot *valid_snapshot(tmp_instance *inst, const char *functi
         return NULL;
     }
     return s;
+}
+
+static int is_flag(int x) { return x == 0 || x == 1; }
+
+/* The states an instance of this interface can be in. */
+static int state_allowed_for(int state, int interface) {
+    const int common = TMP_STATE_INSTANTIATED | TMP_STATE_INITIALIZATION | TMP_STATE_TERMINATED | TMP_STATE_ERROR;
+    /* Co-Simulation has Event Mode too (FMI 3 event mode); Intermediate Update Mode exists only
+     * inside the master's callback, never in a state to restore */
+    const int own = interface == TMP_MODEL_EXCHANGE ? (TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME)
+                                                    : (TMP_STATE_EVENT | TMP_STATE_STEP | TMP_STATE_STEP_DISCARDED);
+    /* exactly one bit, and one of this interface's */
+    return state != 0 && (state & (state - 1)) == 0 && (state & (common | own)) != 0;
+}
+
+/* The core block of a deserialized state, field by field; 0 with the reason in why. */
+static int check_core(const tmp_instance *inst, const tmp_core *c, char *why, size_t n) {
+    if (!state_allowed_for(c->state, inst->interface)) {
+        snprintf(why, n, "core.state = %d is not a state of a %s instance", c->state,
+                 inst->interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation");
+        return 0;
+    }
+    {
+        const char *names[5] = {"time", "start_time", "stop_time", "tolerance", "last_successful_time"};
+        const double values[5] = {c->time, c->start_time, c->stop_time, c->tolerance, c->last_successful_time};
+        for (int i = 0; i < 5; i++) {
+            if (!isfinite(values[i])) {
+                snprintf(why, n, "core.%s = %g is not finite", names[i], values[i]);
+                return 0;
+            }
+        }
+    }
+    {
+        const char *names[7] = {"stop_time_defined", "tolerance_defined", "parameters_dirty", "values_dirty",
+                                "prepared", "terminated_by_model", "event_pending"};
+        const int values[7] = {c->stop_time_defined, c->tolerance_defined, c->parameters_dirty, c->values_dirty,
+                               c->prepared, c->terminated_by_model, c->event_pending};
+        for (int i = 0; i < 7; i++) {
+            if (!is_flag(values[i])) {
+                snprintf(why, n, "core.%s = %d is not 0 or 1", names[i], values[i]);
+                return 0;
+            }
+        }
+    }
+    if (c->tolerance_defined && !(c->tolerance > 0.0)) {
+        snprintf(why, n, "core.tolerance = %g is not > 0", c->tolerance);
+        return 0;
+    }
+    if (c->stop_time_defined && c->stop_time < c->start_time) {
+        snprintf(why, n, "core.stop_time = %g is before start_time = %g", c->stop_time, c->start_time);
+        return 0;
+    }
+    /* after initialisation the model must have been prepared from its current parameters */
+    if ((c->state & (TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP | TMP_STATE_STEP_DISCARDED)) &&
+        !(c->prepared && !c->parameters_dirty)) {
+        snprintf(why, n, "core.prepared = %d, parameters_dirty = %d in state %s", c->prepared, c->parameters_dirty,
+                 tmp_state_name(c->state));
+        return 0;
+    }
+    return 1;
+}
+
+/* The values struct of a deserialized state against the variable table: booleans 0 or 1, every
+ * computed Real and every input finite and inside its bounds; parameters as well after
+ * initialisation (before its end any value may be stored: exitInitializationMode checks them). */
+static int check_values(const tmp_instance *inst, const tmp_core *c, const unsigned char *data, char *why, size_t n) {
+    const int parameters_in_use = (c->state & (RUN_STATES | TMP_STATE_STEP_DISCARDED)) != 0;
+    for (size_t i = 0; i < inst->model->n_variables; i++) {
+        const tmp_variable *v = &inst->model->variables[i];
+        double value;
+        if (v->causality == TMP_CAUSALITY_PARAMETER && !parameters_in_use) continue;
+        if (v->type == TMP_TYPE_REAL) {
+            memcpy(&value, data + v->offset, sizeof value);
+        } else {
+            int k;
+            memcpy(&k, data + v->offset, sizeof k);
+            if (v->type == TMP_TYPE_BOOLEAN && !is_flag(k)) {
+                snprintf(why, n, "%s = %d is not a Boolean", v->name, k);
+                return 0;
+            }
+            value = (double)k;
+        }
+        if (!isfinite(value) || (v->has_min && value < v->min) || (v->has_max && value > v->max)) {
+            snprintf(why, n, "%s = %.17g is outside its bounds or not finite", v->name, value);
+            return 0;
+        }
+    }
+    return 1;
 }
 
 tmp_fmi_status tmp_get_fmu_state(tmp_instance *inst, const char *function, void **state) {
@@ -852,7 +1035,7 @@ tmp_fmi_status tmp_get_fmu_state(tmp_instance *inst, const char *function, void 
         s->model = inst->model;
         *state = s;
     }
-    s->core = inst->core;
+    memcpy(&s->core, &inst->core, sizeof s->core); /* memcpy: padding bytes too, so serializing is deterministic */
     memcpy(s->data, inst->data, inst->model->data_size);
     return TMP_FMI_OK;
 }
@@ -861,7 +1044,7 @@ tmp_fmi_status tmp_set_fmu_state(tmp_instance *inst, const char *function, const
     const tmp_snapshot *s;
     if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
     if (!(s = valid_snapshot(inst, function, state))) return TMP_FMI_ERROR;
-    inst->core = s->core;
+    memcpy(&inst->core, &s->core, sizeof inst->core);
     memcpy(inst->data, s->data, inst->model->data_size);
     return TMP_FMI_OK;
 }
@@ -878,6 +1061,10 @@ tmp_fmi_status tmp_free_fmu_state(tmp_instance *inst, const char *function, void
 tmp_fmi_status tmp_serialized_size(tmp_instance *inst, const char *function, const void *state, size_t *size) {
     if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
     if (!valid_snapshot(inst, function, state)) return TMP_FMI_ERROR;
+    if (!size) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: the size argument is NULL", function);
+        return TMP_FMI_ERROR;
+    }
     *size = sizeof(tmp_serial_header) + sizeof(tmp_core) + inst->model->data_size;
     return TMP_FMI_OK;
 }
@@ -893,22 +1080,19 @@ tmp_fmi_status tmp_serialize(tmp_instance *inst, const char *function, const voi
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: buffer of %zu bytes, %zu needed", function, size, need);
         return TMP_FMI_ERROR;
     }
-    memset(&h, 0, sizeof h);
-    memcpy(h.magic, "TMPJUMP", 8);
-    h.version = SERIAL_VERSION;
-    h.token_hash = token_hash(inst->model->instantiation_token);
-    h.core_size = (unsigned)sizeof(tmp_core);
-    h.data_size = (unsigned)inst->model->data_size;
+    make_header(inst, &h);
     memcpy(bytes, &h, sizeof h);
     memcpy(bytes + sizeof h, &s->core, sizeof(tmp_core));
     memcpy(bytes + sizeof h + sizeof(tmp_core), s->data, inst->model->data_size);
+    if (size > need) memset(bytes + need, 0, size - need);
     return TMP_FMI_OK;
 }
 
 tmp_fmi_status tmp_deserialize(tmp_instance *inst, const char *function, const unsigned char *bytes, size_t size,
                                void **state) {
-    tmp_serial_header h;
-    tmp_snapshot *s;
+    tmp_serial_header h, ours;
+    tmp_snapshot *s, *target = NULL;
+    char why[300];
     const size_t need = sizeof h + sizeof(tmp_core) + inst->model->data_size;
     if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
     if (!bytes || !state || size != need) {
@@ -917,23 +1101,41 @@ tmp_fmi_status tmp_deserialize(tmp_instance *inst, const char *function, const u
         return TMP_FMI_ERROR;
     }
     memcpy(&h, bytes, sizeof h);
-    if (memcmp(h.magic, "TMPJUMP", 8) != 0 || h.version != SERIAL_VERSION ||
-        h.token_hash != token_hash(inst->model->instantiation_token) || h.core_size != sizeof(tmp_core) ||
-        h.data_size != inst->model->data_size) {
+    make_header(inst, &ours);
+    if (memcmp(&h, &ours, sizeof h) != 0) {
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
-                "%s: these bytes are not a serialized state of this build of %s", function, inst->model->identifier);
+                "%s: these bytes are not a serialized state of this build of %s (FMI %d, %s): the header "
+                "(format version, model, FMI version, interface, variable table) does not match",
+                function, inst->model->identifier, inst->fmi_version,
+                inst->interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation");
         return TMP_FMI_ERROR;
     }
-    if (*state) {
-        if (!(s = (tmp_snapshot *)valid_snapshot(inst, function, *state))) return TMP_FMI_ERROR;
-    } else {
-        s = (tmp_snapshot *)calloc(1, sizeof(tmp_snapshot) + inst->model->data_size);
-        if (!s) return TMP_FMI_ERROR;
-        s->magic = SNAPSHOT_MAGIC;
-        s->model = inst->model;
-        *state = s;
+    if (*state && !(target = (tmp_snapshot *)valid_snapshot(inst, function, *state))) return TMP_FMI_ERROR;
+    /* Checked in an aligned copy (the importer's bytes need not be aligned for doubles); only a
+     * valid state reaches the target. */
+    s = (tmp_snapshot *)calloc(1, sizeof(tmp_snapshot) + inst->model->data_size);
+    if (!s) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: out of memory", function);
+        return TMP_FMI_ERROR;
     }
+    s->magic = SNAPSHOT_MAGIC;
+    s->model = inst->model;
     memcpy(&s->core, bytes + sizeof h, sizeof(tmp_core));
     memcpy(s->data, bytes + sizeof h + sizeof(tmp_core), inst->model->data_size);
+    if (!check_core(inst, &s->core, why, sizeof why) || !check_values(inst, &s->core, s->data, why, sizeof why) ||
+        !model_check_data(inst, &s->core, s->data, why, sizeof why)) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: refused: the serialized state is not one %s can be in: %s (nothing was changed)", function,
+                inst->model->identifier, why);
+        free(s);
+        return TMP_FMI_ERROR;
+    }
+    if (target) {
+        memcpy(&target->core, &s->core, sizeof s->core);
+        memcpy(target->data, s->data, inst->model->data_size);
+        free(s);
+    } else {
+        *state = s;
+    }
     return TMP_FMI_OK;
 }

@@ -93,7 +93,10 @@ enum {
     TMP_STATE_STEP = 1 << 4,
     TMP_STATE_TERMINATED = 1 << 5,
     TMP_STATE_ERROR = 1 << 6,
-    TMP_STATE_INTERMEDIATE_UPDATE = 1 << 7  /* FMI 3 CS: inside the master's intermediate-update callback */
+    TMP_STATE_INTERMEDIATE_UPDATE = 1 << 7, /* FMI 3 CS: inside the master's intermediate-update callback */
+    /* Co-Simulation after doStep returned Discard (FMI 2 "stepFailed"): only getters, FMU
+     * state get/set/serialize, terminate, reset and freeInstance are allowed. */
+    TMP_STATE_STEP_DISCARDED = 1 << 8
 };
 
 /* The part of an instance that an FMU state snapshot holds besides the model data block. */
@@ -190,6 +193,13 @@ tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *
  * may stop early when inst->cs allows it: *early = 1 with *t_reached < t_end, and *event_pending = 1
  * when it stopped at an event whose update model_event_update applies (CS event mode). */
 tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached, int *early, int *event_pending);
+
+/* Check the model data block of a deserialized FMU state before it is used (core: its
+ * validated core part): every field in range (enumerations, sizes, finite doubles, invariants
+ * such as y1 = 0 on the ground), derived constants equal to those of its parameters. Returns 1
+ * if the block is one this build of the model could have made, else 0 with the reason, naming
+ * the field, in why. Reads only. */
+int model_check_data(const tmp_instance *inst, const tmp_core *core, const void *data, char *why, size_t why_size);
 
 /* Partial derivative d(unknown)/d(known) at the current point (after model_update). Returns
  * TMP_FMI_OK, or TMP_FMI_ERROR for a pair that is not an unknown and a known of the model. */

@@ -16,6 +16,8 @@
  * early return.
  */
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "TMPJumper_variables.h"
@@ -98,17 +100,37 @@ void model_reset(tmp_instance *inst) {
     d->quick_switches = 0;
 }
 
-tmp_fmi_status model_prepare(tmp_instance *inst) {
-    model_data *d = DATA(inst);
-    model_values *v = &d->v;
+/* The validated jumper of the parameters in v. Both structs are zeroed first, padding included,
+ * so that the data block (and a serialized FMU state) holds no bytes from the stack and the same
+ * parameters always give the same bytes (model_check_data compares them). */
+static int derive_jumper(const model_values *v, tmp_jumper *j, char *message, size_t message_size) {
     tmp_jumper_params p;
-    char message[300];
-    double x[4];
+    memset(&p, 0, sizeof p);
+    memset(j, 0, sizeof *j);
     TMP_PARAMS_FROM_VALUES(p, v);
     p.g = v->g;
     p.liftoff = v->liftoff;
     p.spring = TMP_SPRING_BELLOW;
-    if (tmp_jumper_init(&d->jumper, &p, message, sizeof message) != TMP_OK) {
+    return tmp_jumper_init(j, &p, message, message_size);
+}
+
+/* The CS integrator's options for the master's tolerance (if it gave one). */
+static tmp_ode_options ode_options(const tmp_core *core) {
+    tmp_ode_options o = tmp_ode_default_options();
+    if (core->tolerance_defined) {
+        /* The master's relative tolerance, kept within what the engine handles well. */
+        o.rtol = fmin(fmax(core->tolerance, 1e-13), 1e-3);
+        o.atol = 1e-2 * o.rtol;
+    }
+    return o;
+}
+
+tmp_fmi_status model_prepare(tmp_instance *inst) {
+    model_data *d = DATA(inst);
+    model_values *v = &d->v;
+    char message[300];
+    double x[4];
+    if (derive_jumper(v, &d->jumper, message, sizeof message) != TMP_OK) {
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "parameters rejected: %s", message);
         return TMP_FMI_ERROR;
     }
@@ -129,12 +151,7 @@ tmp_fmi_status model_prepare(tmp_instance *inst) {
     d->sim.step_past_end = 1; /* CS: steps may pass the communication point (tmp_simulate.h) */
     memcpy(x, d->sim.ode.x, sizeof x);
     put_state(v, x);
-    d->ode = tmp_ode_default_options();
-    if (inst->core.tolerance_defined) {
-        /* The master's relative tolerance, kept within what the engine handles well. */
-        d->ode.rtol = fmin(fmax(inst->core.tolerance, 1e-13), 1e-3);
-        d->ode.atol = 1e-2 * d->ode.rtol;
-    }
+    d->ode = ode_options(&inst->core);
     model_reset(inst);
     tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS,
             "initialised: H0 = %.9g m, F(u_max) = %.9g N, k_eq = %.9g N/m, C = %.9g N s/m, u0 = %.9g m",
@@ -288,10 +305,70 @@ static const char *event_name(int indicator) {
     }
 }
 
+/* Work bound of one doStep, in integrator steps (accepted and rejected; about a microsecond
+ * each): a step that needs more (a stiff design, a very long communication step with the jumper
+ * still moving) stops at the time reached -- Discard, or an early return in FMI 3 when the
+ * master allows it -- instead of running for minutes. */
+#define WORK_BUDGET_STEPS 100000L
+/* Integrator steps between two checks for a jumper at rest (see at_rest). */
+#define REST_CHECK_STEPS 2000L
+
+/* Does the jumper rest? On the ground, with the ground pushing (no lift-off ahead), a stable
+ * spring (k_t > 0, damped) and m2 within the integrator's position tolerance of its static
+ * equilibrium, F(u) = m2 g + F_ext, with the amplitude sqrt(offset^2 + (v2/omega)^2) of what is
+ * left of its oscillation. Then the rest of a doStep is that equilibrium: a long quiet interval
+ * costs O(1) instead of stability-limited explicit steps, at an error below the tolerance. */
+static int at_rest(const model_data *d, double F_ext, double *y2_rest) {
+    const tmp_jumper *j = &d->jumper;
+    const double *x = d->sim.ode.x;
+    double u, F, k_t, offset, omega2, amplitude2, tol;
+    if (d->sim.disc.mode != TMP_GROUND || !(d->jumper.C > 0.0) || d->sim.event_pending) return 0;
+    if (!(tmp_jumper_liftoff_indicator(j, x) > 0.0)) return 0;
+    u = tmp_jumper_compression(j, x);
+    F = tmp_jumper_spring_force(j, u);
+    k_t = tmp_jumper_spring_stiffness(j, u);
+    if (!(k_t > 0.0)) return 0;
+    offset = (F - j->p.m2 * j->p.g - F_ext) / k_t; /* m2 rests this much higher */
+    omega2 = k_t / j->p.m2;
+    amplitude2 = offset * offset + x[3] * x[3] / omega2;
+    tol = d->ode.atol + d->ode.rtol * fabs(x[2]);
+    if (!(amplitude2 <= tol * tol)) return 0;
+    *y2_rest = x[2] + offset;
+    return 1;
+}
+
+/* tmp_sim_advance under the work bound: in pieces of REST_CHECK_STEPS integrator steps, with a
+ * check for rest between them; TMP_ERR_WORK_BUDGET once *work (this doStep's steps so far)
+ * reaches WORK_BUDGET_STEPS. */
+static int advance_bounded(tmp_instance *inst, double t_stop, int stop, tmp_sim_outcome *out, long *work) {
+    model_data *d = DATA(inst);
+    int st;
+    d->sim.max_steps = REST_CHECK_STEPS;
+    for (;;) {
+        const long before = d->sim.ode.n_steps + d->sim.ode.n_rejected;
+        double y2_rest;
+        st = tmp_sim_advance(&d->sim, &d->jumper, t_stop, d->v.F_ext, &d->ode, stop, out, observe, inst);
+        *work += d->sim.ode.n_steps + d->sim.ode.n_rejected - before;
+        if (st != TMP_ERR_WORK_BUDGET) return st;
+        if (at_rest(d, d->v.F_ext, &y2_rest)) {
+            const double x[4] = {0.0, 0.0, y2_rest, 0.0};
+            tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "at rest on the ground from t = %.12g s (y2 = %.12g m) to %.12g s",
+                    d->sim.ode.t, y2_rest, t_stop);
+            tmp_ode_restart(&d->sim.ode, t_stop, x);
+            out->t_stop = t_stop;
+            out->pending = 0;
+            out->status = TMP_OK;
+            return TMP_OK;
+        }
+        if (*work >= WORK_BUDGET_STEPS) return st;
+    }
+}
+
 /* Advance to t_end, stopping at the events when the master asked for event mode (with early
  * return) or for intermediate updates. Returns a TMP_* status; *early and *event_pending as in
- * model_do_step. */
-static int advance_cs(tmp_instance *inst, double t_end, tmp_sim_outcome *out, int *early, int *event_pending) {
+ * model_do_step; *work counts the integrator steps taken. */
+static int advance_cs(tmp_instance *inst, double t_end, tmp_sim_outcome *out, int *early, int *event_pending,
+                      long *work) {
     model_data *d = DATA(inst);
     const tmp_cs_options *cs = &inst->cs;
     const int event_mode = cs->event_mode_used && cs->early_return_allowed;
@@ -300,7 +377,7 @@ static int advance_cs(tmp_instance *inst, double t_end, tmp_sim_outcome *out, in
     int st;
     for (;;) {
         double t_event, t_return;
-        st = tmp_sim_advance(&d->sim, &d->jumper, t_stop, d->v.F_ext, &d->ode, stop, out, observe, inst);
+        st = advance_bounded(inst, t_stop, stop, out, work);
         put_state(&d->v, d->sim.ode.x);
         if (st != TMP_OK || !out->pending) break;
         t_event = out->t_stop;
@@ -328,14 +405,32 @@ static int advance_cs(tmp_instance *inst, double t_end, tmp_sim_outcome *out, in
 
 tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached, int *early, int *event_pending) {
     tmp_sim_outcome out;
+    long work = 0;
     int st;
     *early = 0;
     *event_pending = 0;
-    st = advance_cs(inst, t_end, &out, early, event_pending);
+    st = advance_cs(inst, t_end, &out, early, event_pending, &work);
+    if (st == TMP_ERR_WORK_BUDGET && inst->cs.early_return_allowed) {
+        /* FMI 3: an early return at the time reached; the master goes on from there */
+        tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS,
+                "work bound of one doStep reached: early return at t = %.17g s of the requested %.17g s", out.t_stop,
+                t_end);
+        *t_reached = out.t_stop;
+        *early = 1;
+        return TMP_FMI_OK;
+    }
     *t_reached = out.t_stop;
+    if (st != TMP_OK && st != TMP_ERR_WORK_BUDGET) inst->core.terminated_by_model = 1; /* the model ended */
     switch (st) {
         case TMP_OK:
             return TMP_FMI_OK;
+        case TMP_ERR_WORK_BUDGET:
+            tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
+                    "work bound of one doStep reached: %ld integrator steps took the jumper to t = %.17g s of the "
+                    "requested %.17g s (the state there is valid: lastSuccessfulTime); use shorter communication "
+                    "steps, or restore an FMU state and retry with them",
+                    work, out.t_stop, t_end);
+            return TMP_FMI_DISCARD;
         case TMP_ERR_FOLD_LIMIT:
             tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
                     "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
@@ -404,4 +499,142 @@ tmp_fmi_status model_partial_derivative(tmp_instance *inst, unsigned unknown, un
         case VR_best_airtime: *value = 0.0; return TMP_FMI_OK;
         default: return TMP_FMI_ERROR;
     }
+}
+
+/* ---- checking a deserialized state ------------------------------------------------------------ */
+
+static int is_flag_(int x) { return x == 0 || x == 1; }
+
+static int invalid(char *why, size_t n, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static int invalid(char *why, size_t n, const char *format, ...) {
+    va_list args;
+    va_start(args, format);
+    vsnprintf(why, n, format, args);
+    va_end(args);
+    return 0;
+}
+
+/* The first of n doubles that is not finite, or -1. */
+static int first_not_finite(const double *x, size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i])) return (int)i;
+    }
+    return -1;
+}
+
+/* Time of the last mode switch: -inf before the first one, else finite. */
+static int switch_time_ok(double t) {
+    return !isnan(t) && t != INFINITY;
+}
+
+/* The integrator's state (the public fields of tmp_ode.h): its dimension, finite numbers where
+ * they are live, flags. (The stage scratch K is not checked: a rejected trial may leave any value
+ * there, and the next step overwrites it.) */
+static int check_integrator(const tmp_ode *o, char *why, size_t n) {
+    int k;
+    if (o->n != TMP_NUMBER_OF_STATES) return invalid(why, n, "sim.ode.n = %d, the jumper has %d states", o->n, TMP_NUMBER_OF_STATES);
+    if (!(isfinite(o->t) && isfinite(o->h) && o->h >= 0.0 && isfinite(o->err_accepted) && o->err_accepted >= 0.0 &&
+          isfinite(o->h_accepted) && o->h_accepted >= 0.0))
+        return invalid(why, n, "sim.ode: t = %g, h = %g, err_accepted = %g, h_accepted = %g (finite, h >= 0)", o->t,
+                       o->h, o->err_accepted, o->h_accepted);
+    if ((k = first_not_finite(o->x, TMP_ODE_MAX_DIM)) >= 0) return invalid(why, n, "sim.ode.x[%d] = %g", k, o->x[k]);
+    if (!(is_flag_(o->have_f) && is_flag_(o->have_step) && is_flag_(o->have_dense) && is_flag_(o->rejected_last)) ||
+        (o->have_dense && !o->have_step))
+        return invalid(why, n, "sim.ode flags have_f = %d, have_step = %d, have_dense = %d, rejected_last = %d (0 or 1)",
+                       o->have_f, o->have_step, o->have_dense, o->rejected_last);
+    if (o->have_f && (k = first_not_finite(o->f0, TMP_ODE_MAX_DIM)) >= 0)
+        return invalid(why, n, "sim.ode.f0[%d] = %g", k, o->f0[k]);
+    if (o->have_step && (!(isfinite(o->t_old) && isfinite(o->h_last)) || first_not_finite(o->x_old, TMP_ODE_MAX_DIM) >= 0))
+        return invalid(why, n, "sim.ode: the last step (t_old = %g, h_last = %g, x_old) is not finite", o->t_old, o->h_last);
+    if (o->have_dense && (k = first_not_finite(&o->dense[0][0], sizeof o->dense / sizeof(double))) >= 0)
+        return invalid(why, n, "sim.ode.dense[%d] is not finite", k);
+    if (o->n_steps < 0 || o->n_rejected < 0 || o->n_rhs < 0)
+        return invalid(why, n, "sim.ode counters %ld, %ld, %ld (>= 0)", o->n_steps, o->n_rejected, o->n_rhs);
+    return 1;
+}
+
+/* The mode and the flight record. */
+static int check_discrete(const tmp_jumper_discrete *disc, char *why, size_t n) {
+    if (disc->mode != TMP_GROUND && disc->mode != TMP_FLIGHT)
+        return invalid(why, n, "sim.disc.mode = %d is neither 0 (ground) nor 1 (flight)", disc->mode);
+    if (disc->jumps < 0 || disc->landings < 0 || disc->landings > disc->jumps ||
+        disc->jumps > disc->landings + 1 || (disc->mode == TMP_FLIGHT && disc->jumps != disc->landings + 1) ||
+        (disc->mode == TMP_GROUND && disc->jumps != disc->landings))
+        return invalid(why, n, "sim.disc: %d jumps, %d landings in mode %d", disc->jumps, disc->landings, disc->mode);
+    {
+        const double x[5] = {disc->t_liftoff, disc->t_landing, disc->airtime, disc->clearance, disc->landed_clearance};
+        const int k = first_not_finite(x, 5);
+        if (k >= 0) return invalid(why, n, "sim.disc: a time or height is not finite (%g)", x[k]);
+        if (disc->airtime < 0.0 || disc->clearance < 0.0 || disc->landed_clearance < 0.0)
+            return invalid(why, n, "sim.disc: airtime %g s, clearances %g m, %g m (>= 0)", disc->airtime,
+                           disc->clearance, disc->landed_clearance);
+    }
+    return 1;
+}
+
+int model_check_data(const tmp_instance *inst, const tmp_core *core, const void *block, char *why, size_t n) {
+    const model_data *d = (const model_data *)block;
+    const model_values *v = &d->v;
+    const tmp_jumper_sim *s = &d->sim;
+    const int cs = inst->interface == TMP_CO_SIMULATION;
+    tmp_jumper j;
+    tmp_ode_options o;
+    char message[300];
+    double x[4];
+    int k;
+
+    /* every field, whether or not the model is prepared */
+    if (!check_discrete(&s->disc, why, n) || !check_integrator(&s->ode, why, n)) return 0;
+    if (!switch_time_ok(s->t_last_switch) || !switch_time_ok(d->t_last_switch))
+        return invalid(why, n, "time of the last mode switch %g / %g (-inf or finite)", s->t_last_switch, d->t_last_switch);
+    if (s->quick_switches < 0 || s->quick_switches > TMP_CHATTER_SWITCHES + 1 || d->quick_switches < 0 ||
+        d->quick_switches > TMP_CHATTER_SWITCHES + 1)
+        return invalid(why, n, "chatter counters %d / %d (0 to %d)", s->quick_switches, d->quick_switches,
+                       TMP_CHATTER_SWITCHES + 1);
+    if (s->event_pending < 0 || s->event_pending > TMP_NUMBER_OF_EVENT_INDICATORS)
+        return invalid(why, n, "sim.event_pending = %d (0 to %d)", s->event_pending, TMP_NUMBER_OF_EVENT_INDICATORS);
+    if (!is_flag_(s->ended) || s->which_limit < 0 || s->which_limit > 2 || (s->ended != (s->which_limit != 0)))
+        return invalid(why, n, "sim.ended = %d with which_limit = %d", s->ended, s->which_limit);
+    if ((k = first_not_finite(&d->A[0][0], 16)) >= 0) return invalid(why, n, "Jacobian entry A[%d] is not finite", k);
+    if ((k = first_not_finite(d->B, 4)) >= 0 || !isfinite(d->k_t))
+        return invalid(why, n, "Jacobian B or spring stiffness k_t is not finite");
+    o = ode_options(core);
+    if (memcmp(&o, &d->ode, sizeof o) != 0)
+        return invalid(why, n, "integrator options rtol = %g, atol = %g, h_max = %g, max_steps = %ld differ from "
+                       "those of the tolerance", d->ode.rtol, d->ode.atol, d->ode.h_max, d->ode.max_steps);
+    if (!core->prepared || core->parameters_dirty) return 1; /* the derived part is rebuilt before use */
+
+    /* derived constants: exactly those of the parameters */
+    if (derive_jumper(v, &j, message, sizeof message) != TMP_OK) return invalid(why, n, "parameters: %s", message);
+    if (memcmp(&j, &d->jumper, sizeof j) != 0 || v->H0 != j.H0 || v->k_eq != j.k_eq || v->C != j.C)
+        return invalid(why, n, "the derived constants (H0, k_eq, C, the crease constants) are not those of the parameters");
+    if (!(v->u0 > j.bellow.u_lower && v->u0 < j.bellow.u_upper))
+        return invalid(why, n, "u0 = %g m is outside the reachable range", v->u0);
+
+    /* the continuous state: where this interface keeps it, consistent with the mode */
+    if (cs) {
+        memcpy(x, s->ode.x, sizeof x);
+        if (fabs(s->ode.t - core->time) > 1e-9 * fmax(1.0, fabs(core->time)))
+            return invalid(why, n, "integrator time %.17g s differs from the FMU's time %.17g s", s->ode.t, core->time);
+        if (v->y1 != x[0] || v->v1 != x[1] || v->y2 != x[2] || v->v2 != x[3])
+            return invalid(why, n, "the state outputs differ from the integrator's state");
+        if (s->disc.mode == TMP_GROUND && (x[0] != 0.0 || x[1] != 0.0))
+            return invalid(why, n, "on the ground with y1 = %g m, v1 = %g m/s (both 0 there)", x[0], x[1]);
+        {
+            const double u = tmp_jumper_compression(&j, x);
+            if (!(u >= j.bellow.u_lower && u <= j.bellow.u_upper))
+                return invalid(why, n, "compression u = %g m outside the reachable range [%g, %g] m", u, j.bellow.u_lower,
+                               j.bellow.u_upper);
+        }
+    } else {
+        get_state(v, x);
+        if (s->disc.mode == TMP_GROUND && x[0] < 0.0)
+            return invalid(why, n, "on the ground with y1 = %g m (below the ground)", x[0]);
+    }
+    return 1;
 }

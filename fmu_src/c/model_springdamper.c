@@ -8,6 +8,7 @@
  * Exchange, Discard in Co-Simulation), so the outputs are always those of a valid u.
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "TMPSpringDamper_variables.h"
@@ -46,16 +47,24 @@ void model_reset(tmp_instance *inst) {
     (void)inst;
 }
 
-tmp_fmi_status model_prepare(tmp_instance *inst) {
-    model_data *d = DATA(inst);
-    model_values *v = &d->v;
+/* The validated bellow and damping of the parameters in v. Both structs are zeroed first,
+ * padding included: no stack bytes in the data block, the same bytes for the same parameters. */
+static int derive_jumper(const model_values *v, tmp_jumper *j, char *message, size_t message_size) {
     tmp_jumper_params p;
-    char message[300];
+    memset(&p, 0, sizeof p);
+    memset(j, 0, sizeof *j);
     TMP_PARAMS_FROM_VALUES(p, v);
     p.g = UNUSED_GRAVITY;
     p.liftoff = TMP_LIFTOFF_CONTACT_FORCE;
     p.spring = TMP_SPRING_BELLOW;
-    if (tmp_jumper_init(&d->jumper, &p, message, sizeof message) != TMP_OK) {
+    return tmp_jumper_init(j, &p, message, message_size);
+}
+
+tmp_fmi_status model_prepare(tmp_instance *inst) {
+    model_data *d = DATA(inst);
+    model_values *v = &d->v;
+    char message[300];
+    if (derive_jumper(v, &d->jumper, message, sizeof message) != TMP_OK) {
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "parameters rejected: %s", message);
         return TMP_FMI_ERROR;
     }
@@ -133,4 +142,33 @@ tmp_fmi_status model_partial_derivative(tmp_instance *inst, unsigned unknown, un
         case VR_energy: *value = by_u ? d->v.F_spring : 0.0; return TMP_FMI_OK;
         default: return TMP_FMI_ERROR;
     }
+}
+
+int model_check_data(const tmp_instance *inst, const tmp_core *core, const void *block, char *why, size_t n) {
+    const model_data *d = (const model_data *)block;
+    const model_values *v = &d->v;
+    tmp_jumper j;
+    char message[300];
+    double theta;
+    (void)inst;
+    if (!isfinite(d->k_t) || !isfinite(d->dtheta_M_du)) {
+        snprintf(why, n, "k_t = %g, dtheta_M_du = %g (finite)", d->k_t, d->dtheta_M_du);
+        return 0;
+    }
+    if (!core->prepared || core->parameters_dirty) return 1; /* the derived part is rebuilt before use */
+    if (derive_jumper(v, &j, message, sizeof message) != TMP_OK) {
+        snprintf(why, n, "parameters: %s", message);
+        return 0;
+    }
+    if (memcmp(&j, &d->jumper, sizeof j) != 0 || v->H0 != j.H0 || v->k_eq != j.k_eq || v->C != j.C) {
+        snprintf(why, n, "the derived constants (H0, k_eq, C, the crease constants) are not those of the parameters");
+        return 0;
+    }
+    /* u is checked against the design when the run starts (exitInitializationMode) */
+    if ((core->state & (TMP_STATE_EVENT | TMP_STATE_CONTINUOUS_TIME | TMP_STATE_STEP | TMP_STATE_STEP_DISCARDED)) &&
+        tmp_bellow_theta_M(&j.bellow, v->u, &theta) != TMP_OK) {
+        snprintf(why, n, "input u = %g m is outside the reachable range of the design", v->u);
+        return 0;
+    }
+    return 1;
 }

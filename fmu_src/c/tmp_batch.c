@@ -28,6 +28,7 @@ TMP_API const char *tmp_status_text(int status) {
         case TMP_ERR_SOLVER: return "the integrator failed";
         case TMP_ERR_NO_LIFTOFF: return "no lift-off within the time limit";
         case TMP_ERR_NO_LANDING: return "no landing within the time limit";
+        case TMP_ERR_WORK_BUDGET: return "the work bound (integrator steps per call) was reached";
         default: return "unknown status";
     }
 }

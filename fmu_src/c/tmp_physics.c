@@ -396,6 +396,25 @@ int tmp_jumper_init(tmp_jumper *j, const tmp_jumper_params *p, char *msg, size_t
     j->k_eq = j->F_max / p->u_max;
     j->C = tmp_damping_coefficient(p->eta, j->k_eq, p->m1, p->m2);
     j->R_n = j->U_max / (0.5 * j->F_max * p->u_max);
+    {
+        /* Each parameter may be valid and their combination still overflow or underflow (a huge
+         * stiffness on a tiny mass): no derived constant may be NaN or inf. */
+        const char *names[10] = {"H0", "F(u_max)", "U(u_max)", "k_eq", "C", "R_n", "kM0", "kS0",
+                                 "theta_S0", "N d"};
+        const double values[10] = {j->H0, j->F_max, j->U_max, j->k_eq, j->C, j->R_n, j->bellow.main_crease.k0,
+                                   j->bellow.sub_crease.k0, j->bellow.sub_crease.theta0, j->bellow.Nd};
+        for (int i = 0; i < 10; i++) {
+            if (!isfinite(values[i])) {
+                if (msg && n) {
+                    snprintf(msg, n,
+                             "the parameters give a non-finite %s = %g (their combination is beyond what the model's "
+                             "equations represent in double precision)",
+                             names[i], values[i]);
+                }
+                return TMP_ERR_NOT_FINITE;
+            }
+        }
+    }
     return TMP_OK;
 }
 

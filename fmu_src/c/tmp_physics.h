@@ -31,7 +31,8 @@ typedef enum tmp_status {
     TMP_ERR_CHATTER = 5,     /* too many mode switches (the contact chatters) */
     TMP_ERR_SOLVER = 6,      /* the integrator failed (step size underflow, too many steps) */
     TMP_ERR_NO_LIFTOFF = 7,  /* the release jump never left the ground within the time limit */
-    TMP_ERR_NO_LANDING = 8   /* the release jump lifted off but did not land within the time limit */
+    TMP_ERR_NO_LANDING = 8,  /* the release jump lifted off but did not land within the time limit */
+    TMP_ERR_WORK_BUDGET = 9  /* a simulation call took the integrator steps it was allowed (tmp_jumper_sim.max_steps) */
 } tmp_status;
 
 /* Crease moment law (MODEL.md "Crease law"). */

@@ -181,11 +181,14 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
     s->ahead_valid = 0;
 
     ctx.mode = s->disc.mode;
+    const long work_at_start = s->ode.n_steps + s->ode.n_rejected;
     for (;;) {
         double t_event;
         int which, restarted = 0;
         if (!resumed) {
             if (!(s->ode.t < t_end)) break;
+            if (s->max_steps > 0 && s->ode.n_steps + s->ode.n_rejected - work_at_start >= s->max_steps)
+                return finish(s, j, out, TMP_ERR_WORK_BUDGET);
             /* z at the start of the step: the end of the previous one unless an event intervened. */
             if (!have_z0) {
                 ctx.mode = s->disc.mode;

@@ -49,6 +49,9 @@ typedef struct tmp_jumper_sim {
     double ahead_F_ext;          /* the input it was taken with */
     double ahead_t_out, ahead_x_out[4]; /* the point presented in ode at t_end */
     int ahead_mode;
+    long max_steps;              /* work bound of one tmp_sim_advance: integrator steps (accepted and
+                                  * rejected) it may take before returning TMP_ERR_WORK_BUDGET at the
+                                  * time reached, from where a next call goes on; 0: no bound */
 } tmp_jumper_sim;
 
 /* Where tmp_sim_advance stops before t_end. */
@@ -80,7 +83,8 @@ void tmp_sim_start(tmp_jumper_sim *s, const tmp_jumper *j, double t0, const doub
 /* Advance to t_end under the constant external force F_ext (N, downward on m2). Events inside
  * the interval are located on the dense output and handled by tmp_jumper_event_update; `stop`
  * (TMP_SIM_*) says where the call may return before t_end (t_stop = the event time). A pending
- * event (TMP_SIM_STOP_AT_EVENT) is updated first. */
+ * event (TMP_SIM_STOP_AT_EVENT) is updated first.
+ * With s->max_steps > 0 the call returns TMP_ERR_WORK_BUDGET after that many integrator steps. */
 int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
                     const tmp_ode_options *options, int stop, tmp_sim_outcome *out,
                     tmp_sim_event_observer observer, void *observer_context);
