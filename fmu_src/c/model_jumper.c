@@ -598,6 +598,8 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
                        TMP_CHATTER_SWITCHES + 1);
     if (s->event_pending < 0 || s->event_pending > TMP_NUMBER_OF_EVENT_INDICATORS)
         return invalid(why, n, "sim.event_pending = %d (0 to %d)", s->event_pending, TMP_NUMBER_OF_EVENT_INDICATORS);
+    if (s->max_steps < 0 || s->max_steps > REST_CHECK_STEPS)
+        return invalid(why, n, "sim.max_steps = %ld (0 to %ld)", s->max_steps, REST_CHECK_STEPS);
     if (!is_flag_(s->ended) || s->which_limit < 0 || s->which_limit > 2 || (s->ended != (s->which_limit != 0)))
         return invalid(why, n, "sim.ended = %d with which_limit = %d", s->ended, s->which_limit);
     if ((k = first_not_finite(&d->A[0][0], 16)) >= 0) return invalid(why, n, "Jacobian entry A[%d] is not finite", k);

@@ -1,0 +1,41 @@
+/*
+ * state_layout.c -- where the fields of a serialized TMPJumper FMU state are: prints
+ * "<field> <byte offset>" for the fields tests/test_native_fmu_hardening.py edits, so that the
+ * test crafts states the way an attacker with the sources would, without hard-coding a layout.
+ *
+ * Built from an FMU's own sources/ (the glue and the model are included: their structs are
+ * private to them):
+ *   gcc -std=c99 -I<sources> state_layout.c <sources>/tmp_physics.c <sources>/tmp_ode.c
+ *       <sources>/tmp_simulate.c -lm
+ */
+#include <stdio.h>
+
+#include "fmu_instance.c"
+#include "model_jumper.c"
+
+#define FIELD(name, offset) printf("%s %zu\n", name, (size_t)(offset))
+
+int main(void) {
+    const size_t core = sizeof(tmp_serial_header);
+    const size_t data = core + sizeof(tmp_core);
+    FIELD("header.version", offsetof(tmp_serial_header, version));
+    FIELD("header.identifier", offsetof(tmp_serial_header, identifier));
+    FIELD("core.state", core + offsetof(tmp_core, state));
+    FIELD("core.time", core + offsetof(tmp_core, time));
+    FIELD("v.y1", data + offsetof(model_data, v.y1));
+    FIELD("v.crease_law", data + offsetof(model_data, v.crease_law));
+    FIELD("v.C", data + offsetof(model_data, v.C));
+    FIELD("jumper.C", data + offsetof(model_data, jumper.C));
+    FIELD("sim.ode.n", data + offsetof(model_data, sim.ode.n));
+    FIELD("sim.ode.t", data + offsetof(model_data, sim.ode.t));
+    FIELD("sim.ode.x1", data + offsetof(model_data, sim.ode.x[1]));
+    FIELD("sim.ode.h", data + offsetof(model_data, sim.ode.h));
+    FIELD("sim.ode.have_f", data + offsetof(model_data, sim.ode.have_f));
+    FIELD("sim.ode.n_steps", data + offsetof(model_data, sim.ode.n_steps));
+    FIELD("sim.disc.mode", data + offsetof(model_data, sim.disc.mode));
+    FIELD("sim.disc.jumps", data + offsetof(model_data, sim.disc.jumps));
+    FIELD("sim.max_steps", data + offsetof(model_data, sim.max_steps));
+    FIELD("ode.max_steps", data + offsetof(model_data, ode.max_steps));
+    FIELD("size", data + sizeof(model_data));
+    return 0;
+}

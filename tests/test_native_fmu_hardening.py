@@ -1,0 +1,261 @@
+"""The native FMUs under hostile use (issue 14): crafted FMU states, deterministic state bytes,
+non-finite results, the work bound of doStep, the state machine after a discarded step, logging.
+
+Driven through fmpy's FMU classes (the ``Instance`` wrapper of test_native_fmu_behaviour). The
+crafted states edit fields at the offsets that ``tests/c_host/state_layout.c`` prints from the
+FMU's own sources, as an attacker with the sources would.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from fmpy import extract
+
+from test_native_fmu_behaviour import DISCARD, ERROR, Instance, call_status, finite_outputs
+
+LAYOUT_SOURCE = Path(__file__).parent / "c_host" / "state_layout.c"
+JUMPERS = ["fmi2/TMPJumper", "fmi3/TMPJumper"]
+ALL_FMUS = ["fmi2/TMPSpringDamper", "fmi2/TMPJumper", "fmi3/TMPSpringDamper", "fmi3/TMPJumper"]
+
+
+@pytest.fixture(scope="module")
+def unzipped(native_fmus, tmp_path_factory) -> dict[str, str]:
+    root = tmp_path_factory.mktemp("hardening-unzipped")
+    return {key: extract(str(path), str(root / key.replace("/", "-"))) for key, path in native_fmus.items()}
+
+
+@pytest.fixture(scope="module")
+def layout(unzipped, tmp_path_factory) -> dict[str, dict[str, int]]:
+    """Byte offsets of fields in a serialized TMPJumper state, per FMI version."""
+    out = {}
+    for key in JUMPERS:
+        sources = Path(unzipped[key]) / "sources"
+        program = tmp_path_factory.mktemp("layout") / "state_layout"
+        subprocess.run([os.environ.get("CC", "gcc"), "-std=c99", f"-I{sources}", "-o", str(program),
+                        str(LAYOUT_SOURCE), *(str(sources / f) for f in ("tmp_physics.c", "tmp_ode.c",
+                                                                          "tmp_simulate.c")), "-lm"],
+                       check=True, capture_output=True, text=True)
+        text = subprocess.run([str(program)], check=True, capture_output=True, text=True).stdout
+        out[key] = {name: int(value) for name, value in (line.split() for line in text.splitlines())}
+    return out
+
+
+def running(directory: str, kind: str = "CS", t_end: float = 0.1, **parameters) -> Instance:
+    """An initialised instance, in Co-Simulation advanced to t_end (in flight for the jumper)."""
+    inst = Instance(directory, kind)
+    inst.initialize(**parameters)
+    if kind == "CS":
+        inst.run(t_end, 0.01)
+    return inst
+
+
+# ---- serialized states ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("key", ALL_FMUS)
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_serialized_states_are_deterministic_bytes(unzipped, key, kind) -> None:
+    """The same state serializes to the same bytes: twice from one instance, and from a second
+    instance that did the same (no padding or stack bytes in the snapshot)."""
+    blobs = []
+    for name in ("first", "second"):
+        inst = Instance(unzipped[key], kind, name=name)
+        inst.initialize()
+        if kind == "CS":
+            inst.run(0.05, 0.01)
+        state = inst.fmu.getFMUState()
+        blobs += [bytes(inst.fmu.serializeFMUState(state)), bytes(inst.fmu.serializeFMUState(state))]
+        inst.fmu.freeFMUState(state)
+        inst.free()
+    assert blobs[0] == blobs[1] == blobs[2] == blobs[3]
+
+
+def _edit(blob: bytes, offset: int, fmt: str, value) -> bytes:
+    data = bytearray(blob)
+    struct.pack_into(fmt, data, offset, value)
+    return bytes(data)
+
+
+# (field, struct format, value, a word of the expected message) -- the edits of issue 14 and more
+CRAFTED = [
+    ("sim.ode.n", "i", 8, "sim.ode.n = 8"),
+    ("sim.ode.n", "i", -5, "sim.ode.n = -5"),
+    ("sim.ode.h", "d", float("nan"), "sim.ode"),
+    ("sim.ode.have_f", "i", 7, "have_f = 7"),
+    ("sim.ode.x1", "d", float("inf"), "sim.ode.x[1]"),
+    ("sim.ode.n_steps", "q", -3, "counters"),
+    ("core.state", "i", 0, "core.state = 0"),
+    ("core.state", "i", 1 << 3, "not a state of a Co-Simulation"),  # Continuous-Time Mode: Model Exchange only
+    ("core.time", "d", float("nan"), "core.time = nan"),
+    ("sim.disc.mode", "i", 12345, "sim.disc.mode = 12345"),
+    ("sim.disc.jumps", "i", -1, "jumps"),
+    ("v.y1", "d", -0.5, "state outputs differ"),
+    ("v.crease_law", "i", 3, "parameters"),
+    ("v.C", "d", 1.0, "derived constants"),
+    ("jumper.C", "d", 1e-300, "derived constants"),
+    ("ode.max_steps", "q", 10**15, "integrator options"),
+    ("sim.max_steps", "q", -1, "sim.max_steps"),
+    ("header.version", "I", 1, "header"),
+    ("header.identifier", "8s", b"TMPSprin", "header"),
+]
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+@pytest.mark.parametrize("field, fmt, value, words", CRAFTED)
+def test_crafted_states_are_refused_and_the_instance_stays_usable(unzipped, layout, key, field, fmt, value,
+                                                                   words) -> None:
+    inst = running(unzipped[key])
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    assert len(blob) == layout[key]["size"]
+    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key][field], fmt, value)) == ERROR
+    status, category, message = inst.messages[-1]
+    assert category == "logStatusError" and words in message, message
+    # nothing changed: the instance goes on from where it was, and the unedited bytes restore
+    before = inst.get("y1", "y2", "v2")
+    inst.step(0.1, 0.01)
+    assert finite_outputs(inst)
+    restored = inst.fmu.deserializeFMUState(blob)
+    inst.fmu.setFMUState(restored)
+    assert inst.get("y1", "y2", "v2") == before
+    inst.fmu.freeFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+def test_states_of_another_fmu_version_or_interface_are_refused(unzipped) -> None:
+    """The header names the model, the FMI version and the interface."""
+    blobs = {}
+    for key in ("fmi2/TMPJumper", "fmi3/TMPJumper", "fmi2/TMPSpringDamper"):
+        for kind in ("ME", "CS"):
+            inst = Instance(unzipped[key], kind)
+            inst.initialize()
+            state = inst.fmu.getFMUState()
+            blobs[key, kind] = bytes(inst.fmu.serializeFMUState(state))
+            inst.fmu.freeFMUState(state)
+            inst.free()
+    target = Instance(unzipped["fmi2/TMPJumper"], "CS")
+    target.initialize()
+    for source in [("fmi3/TMPJumper", "CS"), ("fmi2/TMPJumper", "ME"), ("fmi2/TMPSpringDamper", "CS")]:
+        assert call_status(target.fmu.deserializeFMUState, blobs[source]) == ERROR, source
+        assert "serialized state" in target.messages[-1][2]
+    assert finite_outputs(target)
+    target.free()
+
+
+# ---- non-finite values ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_a_huge_external_force_is_never_ok_with_inf(unzipped, key) -> None:
+    """F_ext = 1e308 gave der(v2) = -inf under OK; now it is refused (or the step discarded)."""
+    me = Instance(unzipped[key], "ME")
+    me.initialize()
+    status = call_status(me.set, F_ext=1e308)
+    if status == 0:  # accepted: then reading the derivatives must not be OK with -inf
+        assert call_status(me.derivatives) == ERROR
+    else:
+        assert status == ERROR
+    assert "F_ext" in me.messages[-1][2]
+    me.free()
+    cs = Instance(unzipped[key], "CS")
+    cs.initialize()
+    status = call_status(cs.set, F_ext=1e308)
+    if status == 0:
+        assert call_status(cs.step, 0.0, 0.01) == DISCARD
+    else:
+        assert status == DISCARD
+        cs.step(0.0, 0.01)
+        assert finite_outputs(cs)
+    cs.free()
+
+
+# ---- the work bound of doStep ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_a_long_quiet_interval_costs_little(unzipped, key) -> None:
+    """The released jumper comes to rest on the ground (at about 39 s); a step of 1e6 s and one
+    of 1e300 s after it end at the static equilibrium, F(u) = m2 g, with v2 = 0."""
+    inst = running(unzipped[key], t_end=0.0)
+    inst.step(0.0, 1e6)
+    y2, v2, airborne = inst.get("y2", "v2", "airborne")
+    inst.step(1e6, 1e300)
+    assert inst.get("y2", "v2") == [y2, v2] and v2 == 0.0 and not airborne
+    # the equilibrium: the spring carries m2 (independently: the Python force at that compression)
+    from tmpjump.force import force
+    from tmpjump.presets import preset_jumper
+
+    jumper = preset_jumper("nonlinear")
+    u = jumper.H0 - y2
+    assert float(force(jumper.design, u)) == pytest.approx(jumper.m2 * jumper.g, rel=1e-9)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_the_work_bound_answers_discard_with_the_time_reached(unzipped, key) -> None:
+    """Undamped (eta = 1) the jumper never rests: a step of 1e6 s spends the work bound and
+    stops at a valid state, reported as lastSuccessfulTime; the call returns within seconds."""
+    inst = running(unzipped[key], t_end=0.0, eta=1.0)
+    start = time.perf_counter()
+    if inst.fmi == 2:
+        assert call_status(inst.step, 0.0, 1e6) == DISCARD
+        last = inst.fmu.getRealStatus(2)  # fmi2LastSuccessfulTime
+        assert not inst.fmu.getBooleanStatus(3)  # fmi2Terminated: the model did not end
+    else:
+        do_step = inst.fmu.dll.fmi3DoStep
+        flags = [ctypes.c_bool() for _ in range(3)]
+        last_time = ctypes.c_double(-1.0)
+        do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + \
+            [ctypes.c_void_p] * 4
+        status = do_step(ctypes.c_void_p(inst.fmu.component), 0.0, 1e6, False,
+                         *(ctypes.byref(f) for f in flags), ctypes.byref(last_time))
+        assert status == DISCARD and not flags[1].value  # terminateSimulation false
+        last = last_time.value
+    assert time.perf_counter() - start < 120  # bounded (about a second here); it ran for minutes before
+    message = inst.texts("logStatusDiscard")[-1]
+    assert message.startswith("work bound of one doStep reached") and "shorter communication steps" in message
+    assert 0.0 < last < 1e6
+    assert inst.get("time")[0] == pytest.approx(last) if "time" in inst.vars else True
+    assert finite_outputs(inst)
+    inst.free()
+
+
+# ---- after a discarded step ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_after_a_discarded_step_only_getters_states_terminate_and_reset(unzipped, key) -> None:
+    inst = running(unzipped[key], t_end=0.0, theta_M0=math.radians(75))  # released into full stretch
+    start = inst.fmu.getFMUState()
+    t, status = 0.0, 0
+    while status == 0:
+        status = call_status(inst.step, t, 0.01)
+        t += 0.01
+    assert status == DISCARD
+    assert call_status(inst.set, F_ext=1.0) == ERROR  # was OK before issue 14
+    assert "Step Discarded" in inst.messages[-1][2]
+    assert call_status(inst.step, t, 0.01) == ERROR
+    assert finite_outputs(inst)  # getters are allowed
+    inst.fmu.setFMUState(start)  # so is restoring a state: the master may retry
+    inst.set(F_ext=0.0)
+    inst.step(0.0, 0.01)
+    inst.fmu.freeFMUState(start)
+    inst.fmu.terminate()
+    inst.fmu.reset()
+    inst.initialize()
+    inst.step(0.0, 0.01)
+    assert finite_outputs(inst)
+    inst.free()
+
+
+def test_log_calls_names_fmi3_enter_initialization_mode_once(unzipped) -> None:
+    inst = Instance(unzipped["fmi3/TMPJumper"], "CS", logging_on=True)
+    inst.initialize()
+    calls = [m for m in inst.texts("logCalls") if m.startswith("fmi3EnterInitializationMode")]
+    assert len(calls) == 1 and "startTime=0" in calls[0]
+    inst.free()
