@@ -543,7 +543,7 @@ def test_wrong_token_is_refused_at_instantiation(unzipped, key) -> None:
     ("theta_2", 0.5, "ME", "fmi2/TMPJumper"),
     ("u_max", 0.3, "CS", "fmi3/TMPJumper"),
     ("u0", -0.1, "ME", "fmi2/TMPJumper"),
-    ("eta", float("nan"), "CS", "fmi2/TMPSpringDamper"),
+    ("eta", 1.5, "CS", "fmi2/TMPSpringDamper"),
     ("m2", -1.0, "ME", "fmi3/TMPSpringDamper"),
     ("crease_law", 5, "CS", "fmi2/TMPJumper"),
 ])

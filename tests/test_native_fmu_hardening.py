@@ -153,27 +153,70 @@ def test_states_of_another_fmu_version_or_interface_are_refused(unzipped) -> Non
 # ---- non-finite values ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("key", JUMPERS)
-def test_a_huge_external_force_is_never_ok_with_inf(unzipped, key) -> None:
-    """F_ext = 1e308 gave der(v2) = -inf under OK; now it is refused (or the step discarded)."""
-    me = Instance(unzipped[key], "ME")
-    me.initialize()
-    status = call_status(me.set, F_ext=1e308)
-    if status == 0:  # accepted: then reading the derivatives must not be OK with -inf
-        assert call_status(me.derivatives) == ERROR
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_a_huge_external_force_is_refused_at_its_bound(unzipped, key, kind) -> None:
+    """F_ext = 1e308 gave der(v2) = -inf under OK; now it is outside the input's bounds (10 kN)."""
+    inst = Instance(unzipped[key], kind)
+    inst.initialize(F_ext=1.0)
+    assert float(inst.vars["F_ext"].max) == 1e4 and float(inst.vars["F_ext"].min) == -1e4  # modelDescription
+    assert call_status(inst.set, F_ext=1e308) == (DISCARD if kind == "CS" else ERROR)
+    assert "input F_ext = 1e+308 rejected: allowed -10000 <= F_ext <= 10000" in inst.messages[-1][2]
+    assert inst.get("F_ext") == [1.0]
+    inst.set(F_ext=1e4)  # the largest allowed push: finite, or a fold limit -- never OK with NaN
+    if kind == "CS":
+        status = call_status(inst.step, 0.0, 0.01)
+        assert status in (0, DISCARD)
+        assert finite_outputs(inst)
     else:
-        assert status == ERROR
-    assert "F_ext" in me.messages[-1][2]
-    me.free()
-    cs = Instance(unzipped[key], "CS")
-    cs.initialize()
-    status = call_status(cs.set, F_ext=1e308)
-    if status == 0:
-        assert call_status(cs.step, 0.0, 0.01) == DISCARD
+        assert all(math.isfinite(x) for x in inst.derivatives())
+    inst.free()
+
+
+# (parameter, value): inside the old open intervals, each gave NaN or inf under OK (issue 14)
+EXTREMES = [("m1", 5e-324), ("m2", 1e308), ("kM_hat", 1e308), ("kS_hat", 1e308), ("alpha", 1e-310),
+            ("c", 1e308), ("d", 1e308), ("main_fold_coefficient", 1e308), ("m1", 1e-310)]
+
+
+@pytest.mark.parametrize("key", ALL_FMUS)
+@pytest.mark.parametrize("name, value", EXTREMES)
+def test_extreme_parameters_are_an_error_at_the_end_of_initialisation(unzipped, key, name, value) -> None:
+    kind = "ME" if "fmi3" in key else "CS"
+    inst = Instance(unzipped[key], kind)
+    if inst.fmi == 2:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
     else:
-        assert status == DISCARD
-        cs.step(0.0, 0.01)
-        assert finite_outputs(cs)
-    cs.free()
+        inst.fmu.enterInitializationMode(startTime=0.0)
+    inst.set(**{name: value})
+    assert call_status(inst.fmu.exitInitializationMode) == ERROR
+    assert f"invalid parameter {name} = " in inst.messages[-1][2] and "allowed" in inst.messages[-1][2]
+    inst.free()
+
+
+def test_non_finite_parameters_are_refused_when_set(unzipped) -> None:
+    inst = Instance(unzipped["fmi2/TMPJumper"], "CS")
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    assert call_status(inst.set, eta=float("nan")) == ERROR
+    assert "parameter eta = nan rejected" in inst.messages[-1][2]
+    assert math.isfinite(inst.get("eta")[0])  # never read back as NaN under OK
+    inst.free()
+
+
+def test_the_physics_refuses_non_finite_derived_constants(native_physics_library) -> None:
+    """Defence in depth below the bounds: the C physics (no bound table there) checks that C,
+    k_eq, F(u_max) ... are finite. m1 = 5e-324 kg: C = 2 (m1 + m2) zeta omega_n with omega_n^2 =
+    k_eq (m1 + m2) / (m1 m2) = inf."""
+    from tmpjump.model.presets import preset_jumper
+
+    lib = native_physics_library
+    names = lib.tmp_param_names().decode().split(",")
+    values = dict(preset_jumper("nonlinear").to_dict(), crease_law=0, liftoff=0)
+    values["m1"] = 5e-324
+    params = (ctypes.c_double * len(names))(*[float(values[n]) for n in names])
+    message = ctypes.create_string_buffer(300)
+    assert lib.tmp_params_check(params, message, 300) == 4  # TMP_ERR_NOT_FINITE
+    assert b"non-finite C = inf" in message.value
 
 
 # ---- the work bound of doStep ------------------------------------------------------------------------
@@ -186,10 +229,12 @@ def test_a_long_quiet_interval_costs_little(unzipped, key) -> None:
     inst.step(0.0, 1e6)
     y2, v2, airborne = inst.get("y2", "v2", "airborne")
     inst.step(1e6, 1e300)
-    assert inst.get("y2", "v2") == [y2, v2] and v2 == 0.0 and not airborne
+    # still there (the equilibrium is derived again at the next rest check: round-off only)
+    assert v2 == 0.0 and not airborne
+    assert inst.get("y2")[0] == pytest.approx(y2, abs=1e-15) and inst.get("v2") == [0.0]
     # the equilibrium: the spring carries m2 (independently: the Python force at that compression)
-    from tmpjump.force import force
-    from tmpjump.presets import preset_jumper
+    from tmpjump.model.bellow_force import force
+    from tmpjump.model.presets import preset_jumper
 
     jumper = preset_jumper("nonlinear")
     u = jumper.H0 - y2
@@ -259,3 +304,37 @@ def test_log_calls_names_fmi3_enter_initialization_mode_once(unzipped) -> None:
     calls = [m for m in inst.texts("logCalls") if m.startswith("fmi3EnterInitializationMode")]
     assert len(calls) == 1 and "startTime=0" in calls[0]
     inst.free()
+
+
+# ---- naive importers: explicit Euler at the DefaultExperiment stepSize ----------------------------
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_explicit_euler_at_the_default_experiment_step_runs_the_jump(native_fmus, native_jump_references,
+                                                                     key) -> None:
+    """fmusim, the FMU Compliance Checker, OMSimulator and PyFMI run Model Exchange with explicit
+    Euler at the DefaultExperiment stepSize; fmpy's Euler at that step stands in for them."""
+    from fmpy import read_model_description, simulate_fmu
+
+    experiment = read_model_description(str(native_fmus[key])).defaultExperiment
+    h, stop = float(experiment.stepSize), float(experiment.stopTime)
+    result = simulate_fmu(str(native_fmus[key]), fmi_type="ModelExchange", solver="Euler", step_size=h,
+                          output_interval=h, stop_time=stop, output=["airtime", "jumps"])
+    ref = native_jump_references["nonlinear"]
+    assert result["jumps"][-1] == 1
+    # Euler is first order: 0.64 % at 1e-4 s, 0.31 % at 5e-5 s (measured); 1.5 % bounds it
+    assert result["airtime"][-1] == pytest.approx(ref.airtime, rel=0.015)
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_the_fold_limit_error_of_a_too_large_euler_step_says_what_to_change(native_fmus, key) -> None:
+    from fmpy import simulate_fmu
+    from fmpy.fmi1 import FMICallException
+
+    messages: list[str] = []
+    with pytest.raises(FMICallException):
+        simulate_fmu(str(native_fmus[key]), fmi_type="ModelExchange", solver="Euler", step_size=1e-3,
+                     output_interval=1e-3, stop_time=0.63, logger=lambda *args: messages.append(args[-1].decode()))
+    message = messages[-1]
+    assert message.startswith("fold limit reached at t = 0.04")
+    assert "its last step here: 0.001 s" in message and "variable-step solver" in message
+    assert "h <= 2.3e-4 s" in message and "C/k_eq = 0.001 s" in message

@@ -168,7 +168,7 @@ def write_spec(unzipped: Path, path: Path) -> Path:
     causalities = {"parameter": "p", "calculatedParameter": "c", "input": "i", "output": "o", "local": "l",
                    "independent": "t"}
     lines = [f"token {md.guid}", f"states {len(md.modelExchange and md.derivatives or [])}",
-             f"indicators {len(md.eventIndicators or [])}"]
+             f"indicators {md.numberOfEventIndicators or 0}"]
 
     def number(x) -> str:
         return "nan" if x is None else repr(float(x))

@@ -221,6 +221,13 @@ static int settable(tmp_instance *inst, const char *function, const tmp_variable
 
 /* Check a new value of v: bounds of parameters are checked later, inputs now. */
 static tmp_fmi_status accept_value(tmp_instance *inst, const char *function, const tmp_variable *v, double value) {
+    if (v->causality == TMP_CAUSALITY_PARAMETER && !isfinite(value)) {
+        /* stored, a NaN would be read back under OK until initialisation ends */
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: parameter %s = %g rejected: parameters must be finite (the previous value is kept)", function,
+                v->name, value);
+        return TMP_FMI_ERROR;
+    }
     if (v->causality != TMP_CAUSALITY_INPUT) return TMP_FMI_OK;
     if (!isfinite(value)) {
         const tmp_fmi_status st = inst->interface == TMP_CO_SIMULATION ? TMP_FMI_DISCARD : TMP_FMI_ERROR;

@@ -47,6 +47,7 @@ typedef struct model_data {
     double t_last_switch;    /* ME chatter guard */
     int quick_switches;
     flight_records flights;  /* launch and best flight (both interfaces) */
+    double t_seen, h_seen;   /* ME: the latest time of an update and the importer's last step to it, s */
 } model_data;
 
 #define DATA(inst) ((model_data *)(inst)->data)
@@ -153,6 +154,8 @@ tmp_fmi_status model_prepare(tmp_instance *inst) {
     put_state(v, x);
     d->ode = ode_options(&inst->core);
     model_reset(inst);
+    d->t_seen = inst->core.time;
+    d->h_seen = 0.0;
     tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS,
             "initialised: H0 = %.9g m, F(u_max) = %.9g N, k_eq = %.9g N/m, C = %.9g N s/m, u0 = %.9g m",
             d->jumper.H0, d->jumper.F_max, d->jumper.k_eq, d->jumper.C, v->u0);
@@ -173,6 +176,10 @@ tmp_fmi_status model_update(tmp_instance *inst) {
     const tmp_jumper_discrete *disc = &d->sim.disc;
     double x[4], dx[4], z[TMP_NUMBER_OF_EVENT_INDICATORS];
     get_state(v, x);
+    if (inst->core.time > d->t_seen) { /* the importer's step, for the fold-limit message */
+        d->h_seen = inst->core.time - d->t_seen;
+        d->t_seen = inst->core.time;
+    }
     v->time = inst->core.time;
     v->u = tmp_jumper_compression(j, x);
     v->F_spring = tmp_jumper_spring_force(j, v->u);
@@ -272,9 +279,17 @@ tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *
     *again = 0;
     st = tmp_jumper_event_update(&d->jumper, t, x, &d->sim.disc, &events, &changed, &limit);
     if (st == TMP_ERR_FOLD_LIMIT) {
+        /* Often not the physics but a naive importer: explicit Euler at a fixed step gains energy
+         * on this lightly damped contact each step; measured with fmpy's Euler, the start-value
+         * design runs up to 2.3e-4 s = 0.23 C/k_eq (docs/MODEL.md, fmu_src/c/README.md). */
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
-                "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
-                t, limit_name(limit), tmp_jumper_compression(&d->jumper, x) * 1e3);
+                "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there. "
+                "If the importer integrates with fixed steps (its last step here: %.3g s), an explicit method such "
+                "as Euler can cause this: use a variable-step solver (e.g. CVode) or a smaller step, well below "
+                "C/k_eq = %.3g s (the start values need h <= 2.3e-4 s with explicit Euler; the DefaultExperiment "
+                "stepSize 1e-4 s works)",
+                t, limit_name(limit), tmp_jumper_compression(&d->jumper, x) * 1e3, d->h_seen,
+                d->jumper.C / d->jumper.k_eq);
         return TMP_FMI_ERROR;
     }
     if (changed) put_state(&d->v, x);
@@ -603,6 +618,8 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
     if (!is_flag_(s->ended) || s->which_limit < 0 || s->which_limit > 2 || (s->ended != (s->which_limit != 0)))
         return invalid(why, n, "sim.ended = %d with which_limit = %d", s->ended, s->which_limit);
     if ((k = first_not_finite(&d->A[0][0], 16)) >= 0) return invalid(why, n, "Jacobian entry A[%d] is not finite", k);
+    if (!(isfinite(d->t_seen) && isfinite(d->h_seen) && d->h_seen >= 0.0))
+        return invalid(why, n, "t_seen = %g, h_seen = %g (finite, h_seen >= 0)", d->t_seen, d->h_seen);
     if ((k = first_not_finite(d->B, 4)) >= 0 || !isfinite(d->k_t))
         return invalid(why, n, "Jacobian B or spring stiffness k_t is not finite");
     o = ode_options(core);

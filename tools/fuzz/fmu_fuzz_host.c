@@ -181,6 +181,11 @@ static void check_finite(int status, const char *what, const unsigned *vr, const
         if (!isfinite(x[i])) nonfinite(what, vr ? vr[i] : (unsigned)i, x[i]);
 }
 
+static int check_finite_status(int status, const char *what, const unsigned *vr, const double *x, size_t n) {
+    check_finite(status, what, vr, x, n);
+    return status;
+}
+
 static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                     fmi2String message, ...) {
     (void)env, (void)name, (void)status, (void)category, (void)message; /* messages are not the subject here */
@@ -223,12 +228,15 @@ static int set_reals(session *s, const unsigned *vr, size_t n, const double *x) 
 }
 
 static void all_reals(session *s) {
-    unsigned vr[MAX_VARS];
-    double x[MAX_VARS];
+    unsigned vr[MAX_VARS] = {0};
+    double x[MAX_VARS] = {0.0};
     size_t n = 0;
     for (int i = 0; i < n_vars; i++)
         if (vars[i].type == 'R') vr[n++] = vars[i].vr;
-    check_finite(count(get_reals(s, vr, n, x)), "getReal(all)", vr, x, n);
+    if (check_finite_status(count(get_reals(s, vr, n, x)), "getReal(all)", vr, x, n) <= 1) return;
+    /* refused as a whole (e.g. the outputs cannot be computed): every variable alone, so that a
+     * NaN among those that can be read is not hidden behind the error of another */
+    for (size_t i = 0; i < n; i++) check_finite(count(get_reals(s, &vr[i], 1, &x[i])), "getReal", &vr[i], &x[i], 1);
 }
 
 /* ---- one call of each kind ------------------------------------------------------------------ */

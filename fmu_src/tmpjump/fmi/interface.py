@@ -43,10 +43,10 @@ Conventions of the rows
   (``tmpjump.model.presets.preset_jumper("nonlinear").to_dict()``), ``start="preset:u_max"`` the
   preset's value of another name; :func:`start_value` resolves both (an Enumeration's to the value
   of its item). ``start=None`` with ``initial="calculated"`` means the FMU computes the value.
-* ``min``/``max`` are the validity limits of MODEL.md ("Limits") that a fixed bound can express;
-  open intervals (``0 < alpha < 90 deg``) are written as the closed FMI bounds of the interval
-  and relations (``u_max < N d sin theta_M0``) are checked by the model at the end of
-  initialisation, with a message naming the parameter.
+* ``min``/``max`` of parameters and inputs are the physical bounds of :mod:`tmpjump.model.bounds`
+  (the same table validates the design classes and the CLI; the rows here are filled from it);
+  relations (``u_max < N d sin theta_M0``) are checked by the model at the end of
+  initialisation, with a message naming the parameter. Outputs keep the ranges of MODEL.md.
 * ``models`` lists the FMUs that have the variable; a name may appear once per model (``u`` is
   an input of the force element and an output of the jumper).
 * ``depends`` are the names an output, a derivative or an event indicator depends on
@@ -56,12 +56,14 @@ Conventions of the rows
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Union
 
+from tmpjump.model.bounds import PARAMETER_BOUNDS
 from tmpjump.model.design import CREASE_LAWS, LIFTOFF_CRITERIA
 
 SPRING = "TMPSpringDamper"
@@ -280,7 +282,11 @@ MODELS: dict[str, ModelInfo] = {
                     "flight and landing (MODEL.md eqs. 10-15); in Co-Simulation an adaptive integrator "
                     "locates lift-off and landing inside doStep. The release jump: launch_airtime, "
                     "launch_clearance (the first flight); later hops: airtime, clearance, jumps",
-        start_time=0.0, stop_time=0.63, step_size=1e-3, tolerance=1e-10),
+        # stepSize: importers that run Model Exchange with explicit Euler at the DefaultExperiment
+        # stepSize (fmusim, the FMU Compliance Checker, OMSimulator, PyFMI) need h <= 2.3e-4 s for
+        # the start values (measured with fmpy's Euler; 1e-3 s ends at a fold limit at 0.04 s);
+        # 1e-4 s runs with 0.6 % airtime error. Co-Simulation accuracy does not depend on it.
+        start_time=0.0, stop_time=0.63, step_size=1e-4, tolerance=1e-10),
 }
 
 _STATES = ("y1", "v1", "y2", "v2")
@@ -450,6 +456,19 @@ VARIABLES: list[Variable] = [
              unit="m", initial="calculated", event_indicator=True, depends=("y1", "y2")),
 ]
 """Every variable of every model, in value-reference order within each model."""
+
+
+def _with_physical_bounds(v: Variable) -> Variable:
+    """A parameter or input row with its min/max from the one bounds table (tmpjump.model.bounds)."""
+    bound = PARAMETER_BOUNDS.get(v.name)
+    if bound is None or v.causality not in ("parameter", "input"):
+        return v
+    if v.type == "Integer":
+        return dataclasses.replace(v, min=int(bound.min), max=int(bound.max))
+    return dataclasses.replace(v, min=bound.min, max=bound.max)
+
+
+VARIABLES = [_with_physical_bounds(v) for v in VARIABLES]
 
 
 def model_variables(model: str) -> list[Variable]:

@@ -10,15 +10,13 @@ edge of the package (CLI, scripts).
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any, Literal
 
 from tmpjump.model import elementwise as ew
 from tmpjump.errors import InvalidParameterError
-from tmpjump.model.parameter_checks import cell_count, choice, finite, open_interval, positive, show
+from tmpjump.model.bounds import check_bound
+from tmpjump.model.parameter_checks import cell_count, choice, finite, show
 from tmpjump.units import DEG, MM
 
 CreaseLaw = Literal["secant", "tangent"]
@@ -76,22 +74,15 @@ class TMPDesign:
     crease_law: CreaseLaw = "secant"
 
     def __post_init__(self) -> None:
-        half_pi = math.pi / 2
         set_ = object.__setattr__  # frozen: normalise the validated values once
-        set_(self, "N", cell_count(self.N))
-        set_(self, "alpha", open_interval("alpha", self.alpha, 0.0, half_pi, "deg", "0 deg < alpha < 90 deg"))
-        for name in ("c", "d", "l", "m"):
-            set_(self, name, positive(name, getattr(self, name), "mm"))
-        for name in ("kM_hat", "kS_hat"):
-            set_(self, name, positive(name, getattr(self, name), "N/rad"))
-        set_(self, "theta_M0", open_interval(
-            "theta_M0", self.theta_M0, 0.0, half_pi, "deg", "0 deg < theta_M0 < 90 deg"))
-        set_(self, "theta_1", open_interval(
-            "theta_1", self.theta_1, 0.0, half_pi, "deg", "0 deg < theta_1 < theta_2 < 90 deg"))
-        set_(self, "theta_2", open_interval(
-            "theta_2", self.theta_2, self.theta_1, half_pi, "deg",
-            f"theta_1 ({self.theta_1 / DEG:.6g} deg) < theta_2 < 90 deg"))
-        set_(self, "main_fold_coefficient", positive("main_fold_coefficient", self.main_fold_coefficient))
+        # each value inside its physical bounds (tmpjump.model.bounds), then the relations
+        set_(self, "N", int(check_bound("N", cell_count(self.N))))
+        for name in ("alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1", "theta_2",
+                     "main_fold_coefficient"):
+            set_(self, name, check_bound(name, getattr(self, name)))
+        if not self.theta_2 > self.theta_1:
+            raise InvalidParameterError("theta_2", show(self.theta_2, "deg"),
+                                        f"theta_1 ({self.theta_1 / DEG:.6g} deg) < theta_2 < 90 deg")
         set_(self, "crease_law", choice("crease_law", self.crease_law, CREASE_LAWS))
 
     # -- construction at the edge ------------------------------------------------------------

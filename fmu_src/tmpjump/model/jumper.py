@@ -17,7 +17,8 @@ from tmpjump.model import kinematics
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 from tmpjump.model.damping import damping_coefficient
 from tmpjump.model.design import LIFTOFF_CRITERIA, STANDARD_GRAVITY, LiftoffCriterion, TMPDesign
-from tmpjump.model.parameter_checks import choice, finite, open_interval, positive
+from tmpjump.model.bounds import check_bound
+from tmpjump.model.parameter_checks import choice, finite, open_interval
 from tmpjump.units import GRAM, MM
 
 
@@ -54,13 +55,9 @@ class Jumper:
         set_ = object.__setattr__
         if not isinstance(self.design, TMPDesign):
             raise InvalidParameterError("design", self.design, "a TMPDesign")
-        eta = finite("eta", self.eta)
-        if not 0.0 < eta <= 1.0:
-            raise InvalidParameterError("eta", eta, "0 < eta <= 1")
-        set_(self, "eta", eta)
-        set_(self, "m1", positive("m1", self.m1, "g"))
-        set_(self, "m2", positive("m2", self.m2, "g"))
-        set_(self, "g", positive("g", self.g, "m/s^2"))
+        # each value inside its physical bounds (tmpjump.model.bounds), then u_max < N d sin(theta_M0)
+        for name in ("eta", "m1", "m2", "g", "u_max"):
+            set_(self, name, check_bound(name, getattr(self, name)))
         top = self.design.full_fold_compression
         set_(self, "u_max", open_interval(
             "u_max", self.u_max, 0.0, top, "mm",
