@@ -9,6 +9,8 @@ sources.
 
 from __future__ import annotations
 
+import math
+
 import shutil
 import subprocess
 import zipfile
@@ -133,7 +135,9 @@ def test_interface_follows_the_architecture(native_fmus, fmi) -> None:
         assert by_name["alpha"].unit == "rad" and by_name["alpha"].displayUnit == "deg"
         assert by_name["d"].unit == "m" and by_name["d"].displayUnit == "mm"
         assert by_name["m1"].unit == "kg" and by_name["m1"].displayUnit == "g"
-        assert float(by_name["eta"].max) == 1.0 and float(by_name["alpha"].min) == 0.0
+        # min/max: the physical bounds (MODEL.md "Limits"; 1 deg keeps the unit cell from degenerating)
+        assert float(by_name["eta"].max) == 1.0 and float(by_name["alpha"].min) == pytest.approx(math.radians(1))
+        assert float(by_name["m1"].min) == 1e-4 and float(by_name["m1"].max) == 100.0
         if model == "TMPJumper":
             assert md.numberOfContinuousStates == 4 and md.numberOfEventIndicators == 5
             assert [d.variable.derivative.name for d in md.derivatives] == ["y1", "v1", "y2", "v2"]
