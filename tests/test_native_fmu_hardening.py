@@ -102,6 +102,8 @@ CRAFTED = [
     ("jumper.C", "d", 1e-300, "derived constants"),
     ("ode.max_steps", "q", 10**15, "integrator options"),
     ("sim.max_steps", "q", -1, "sim.max_steps"),
+    ("sim.ahead_valid", "i", 2, "ahead_valid = 2"),
+    ("sim.ahead.n", "i", 8, "sim.ode.n = 8"),  # the step kept past the communication point
     ("header.version", "I", 1, "header"),
     ("header.identifier", "8s", b"TMPSprin", "header"),
 ]

@@ -370,6 +370,7 @@ static int advance_bounded(tmp_instance *inst, double t_stop, int stop, tmp_sim_
             tmp_log(inst, TMP_FMI_OK, TMP_LOG_EVENTS, "at rest on the ground from t = %.12g s (y2 = %.12g m) to %.12g s",
                     d->sim.ode.t, y2_rest, t_stop);
             tmp_ode_restart(&d->sim.ode, t_stop, x);
+            d->sim.ahead_valid = 0;
             out->t_stop = t_stop;
             out->pending = 0;
             out->status = TMP_OK;
@@ -615,6 +616,25 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         return invalid(why, n, "sim.event_pending = %d (0 to %d)", s->event_pending, TMP_NUMBER_OF_EVENT_INDICATORS);
     if (s->max_steps < 0 || s->max_steps > REST_CHECK_STEPS)
         return invalid(why, n, "sim.max_steps = %ld (0 to %ld)", s->max_steps, REST_CHECK_STEPS);
+    if (!is_flag_(s->step_past_end) || !is_flag_(s->ahead_valid))
+        return invalid(why, n, "sim.step_past_end = %d, sim.ahead_valid = %d (0 or 1)", s->step_past_end, s->ahead_valid);
+    if (s->ahead_valid) {
+        /* the step taken past the last communication point, resumed by the next doStep */
+        double numbers[3 + 4 + 2 * TMP_NUMBER_OF_EVENT_INDICATORS];
+        numbers[0] = s->ahead_t_from;
+        numbers[1] = s->ahead_F_ext;
+        numbers[2] = s->ahead_t_out;
+        memcpy(numbers + 3, s->ahead_x_out, sizeof s->ahead_x_out);
+        memcpy(numbers + 7, s->ahead_z_from, sizeof s->ahead_z_from);
+        memcpy(numbers + 7 + TMP_NUMBER_OF_EVENT_INDICATORS, s->ahead_z1, sizeof s->ahead_z1);
+        if (!check_integrator(&s->ahead, why, n)) return 0;
+        if ((k = first_not_finite(numbers, sizeof numbers / sizeof numbers[0])) >= 0)
+            return invalid(why, n, "sim.ahead: a time, state or indicator is not finite (%g)", numbers[k]);
+        if ((s->ahead_mode != TMP_GROUND && s->ahead_mode != TMP_FLIGHT) || !s->ahead.have_dense ||
+            !(s->ahead_t_from <= s->ahead_t_out && s->ahead_t_out <= s->ahead.t))
+            return invalid(why, n, "sim.ahead: mode %d, dense output %d, times %g <= %g <= %g", s->ahead_mode,
+                           s->ahead.have_dense, s->ahead_t_from, s->ahead_t_out, s->ahead.t);
+    }
     if (!is_flag_(s->ended) || s->which_limit < 0 || s->which_limit > 2 || (s->ended != (s->which_limit != 0)))
         return invalid(why, n, "sim.ended = %d with which_limit = %d", s->ended, s->which_limit);
     if ((k = first_not_finite(&d->A[0][0], 16)) >= 0) return invalid(why, n, "Jacobian entry A[%d] is not finite", k);

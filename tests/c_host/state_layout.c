@@ -35,6 +35,8 @@ int main(void) {
     FIELD("sim.disc.mode", data + offsetof(model_data, sim.disc.mode));
     FIELD("sim.disc.jumps", data + offsetof(model_data, sim.disc.jumps));
     FIELD("sim.max_steps", data + offsetof(model_data, sim.max_steps));
+    FIELD("sim.ahead_valid", data + offsetof(model_data, sim.ahead_valid));
+    FIELD("sim.ahead.n", data + offsetof(model_data, sim.ahead.n));
     FIELD("ode.max_steps", data + offsetof(model_data, ode.max_steps));
     FIELD("size", data + sizeof(model_data));
     return 0;
