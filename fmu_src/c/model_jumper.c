@@ -638,6 +638,14 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
     if (!is_flag_(s->ended) || s->which_limit < 0 || s->which_limit > 2 || (s->ended != (s->which_limit != 0)))
         return invalid(why, n, "sim.ended = %d with which_limit = %d", s->ended, s->which_limit);
     if ((k = first_not_finite(&d->A[0][0], 16)) >= 0) return invalid(why, n, "Jacobian entry A[%d] is not finite", k);
+    {
+        const flight_records *r = &d->flights;
+        const double x[6] = {r->launch_t_liftoff, r->launch_t_landing, r->launch_airtime, r->launch_clearance,
+                             r->best_airtime, r->best_clearance};
+        if ((k = first_not_finite(x, 6)) >= 0 || r->launch_airtime < 0.0 || r->launch_clearance < 0.0 ||
+            r->best_airtime < 0.0 || r->best_clearance < 0.0)
+            return invalid(why, n, "flight records: a time or height is not finite or negative");
+    }
     if (!(isfinite(d->t_seen) && isfinite(d->h_seen) && d->h_seen >= 0.0))
         return invalid(why, n, "t_seen = %g, h_seen = %g (finite, h_seen >= 0)", d->t_seen, d->h_seen);
     if ((k = first_not_finite(d->B, 4)) >= 0 || !isfinite(d->k_t))
