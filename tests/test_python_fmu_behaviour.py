@@ -182,7 +182,7 @@ def test_default_simulate_fmu_raises_and_logs_for_a_bad_parameter(python_fmus: d
     with pytest.raises(FMICallException, match=r"fmi2ExitInitializationMode failed with status 3 \(error\)"):
         simulate_fmu(str(python_fmus["TMPJumper"]), start_values={"alpha": 52})
     out = capfd.readouterr().out
-    assert out.count("invalid alpha = 52 rad (2979.38 deg): allowed 0 deg < alpha < 90 deg") == 1, out
+    assert out.count("invalid alpha = 52 rad (2979.38 deg): allowed 1 deg <= alpha <= 89 deg") == 1, out
 
 
 def test_initial_compression_outside_the_reachable_range_is_an_error(slave: Any) -> None:
