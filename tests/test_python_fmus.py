@@ -239,14 +239,15 @@ def test_model_description_declares_the_interface(python_fmus: dict[str, Path], 
     assert (v["crease_law"].type, v["crease_law"].min, v["crease_law"].max) == ("Integer", "0", "1")
     if jumper:  # an Enumeration in the native FMUs; pythonfmu has none
         assert (v["liftoff"].type, v["liftoff"].min, v["liftoff"].max, v["liftoff"].start) == ("Integer", "0", "1", "0")
-    # SI units, display units where natural, limits of MODEL.md
+    # SI units, display units where natural, the physical bounds of MODEL.md ("Limits")
     for p in ("c", "d", "l", "m", "u_max", "H0"):
         assert (v[p].unit, v[p].displayUnit) == ("m", "mm"), p
     for p in ("alpha", "theta_M0", "theta_1", "theta_2"):
-        assert (v[p].unit, v[p].displayUnit, float(v[p].min), float(v[p].max)) == ("rad", "deg", 0.0, math.pi / 2)
+        assert (v[p].unit, v[p].displayUnit) == ("rad", "deg")
+        assert (float(v[p].min), float(v[p].max)) == pytest.approx((math.radians(1), math.radians(89)))
     for p in ("m1", "m2"):
         assert (v[p].unit, v[p].displayUnit) == ("kg", "g")
-    assert (float(v["eta"].min), float(v["eta"].max)) == (0.0, 1.0)
+    assert (float(v["eta"].min), float(v["eta"].max)) == (0.01, 1.0)
     assert (v["k_eq"].unit, v["C"].unit, v["kM_hat"].unit) == ("N/m", "N.s/m", "N/rad")
     units = {u.name: {d.name: d.factor for d in u.displayUnits} for u in md.unitDefinitions}
     assert units["m"]["mm"] == 1000.0 and units["kg"]["g"] == 1000.0

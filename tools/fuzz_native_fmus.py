@@ -245,7 +245,7 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
 
 
 def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls: int, builds: tuple[str, ...],
-              hang_timeout: float = 60.0) -> list[FuzzReport]:
+              hang_timeout: float = 60.0, progress: bool = False) -> list[FuzzReport]:
     """Fuzz every FMU in every build; returns one report per FMU and build."""
     work.mkdir(parents=True, exist_ok=True)
     hosts = {b: build_host(work, sanitize=(b == "sanitized")) for b in builds}
@@ -260,6 +260,8 @@ def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls:
                         hang_timeout=hang_timeout * (3 if b == "sanitized" else 1), sanitized=(b == "sanitized"),
                         report=report)
             reports.append(report)
+            if progress:
+                print(report.line(), flush=True)
     return reports
 
 
@@ -284,9 +286,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     builds = tuple(b.strip() for b in args.builds.split(",") if b.strip())
     reports = fuzz_fmus(fmus, args.work, seed=args.seed, sequences=args.sequences, calls=args.calls, builds=builds,
-                        hang_timeout=args.hang_timeout)
-    for r in reports:
-        print(r.line())
+                        hang_timeout=args.hang_timeout, progress=True)
     total = {k: sum(getattr(r, k) if isinstance(getattr(r, k), int) else len(getattr(r, k)) for r in reports)
              for k in ("sequences", "calls", "crashes", "hangs", "nonfinite", "nondeterministic")}
     print("total " + " ".join(f"{k}={v}" for k, v in total.items()))
