@@ -102,6 +102,8 @@ BAD_OUTPUTS = [
     ("sweep --param alpha --values 30,40 --csv {ro}/a.csv", "cannot write", SWEEP),
     ("sweep --param alpha --values 30,40 --plot-dir {file}", "is a file, not a folder", SWEEP),
     ("sweep --param alpha --values 30,40 --plot-dir {ro}/figs", "cannot write", SWEEP),
+    ("sweep --param alpha --values 30,40 --checkpoint {dir}", "is a folder", SWEEP),
+    ("sweep --param alpha --values 30,40 --checkpoint {ro}/sweep.ckpt", "cannot write", SWEEP),
     ("optimize linear-equivalent --out {dir}", "is a folder", OPT_LINEAR),
     ("optimize linear-equivalent --out {ro}/opt.json", "cannot write", OPT_LINEAR),
     ("optimize jump --out {dir}", "is a folder", OPT_JUMP),

@@ -139,6 +139,8 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.csv, "--csv")
     if args.plot_dir is not None:
         check_output_folder(args.plot_dir, "--plot-dir")
+    if args.checkpoint is not None:
+        check_output_file(args.checkpoint, "--checkpoint")
     base_jumper = jumper_from_args(args)
     base = StudyBase.from_jumper(base_jumper, release_from_args(args))
     kind, names, points = study_points(args, base)
