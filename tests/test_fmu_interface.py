@@ -170,8 +170,8 @@ def test_pythonfmu_jumper_has_the_liftoff_criterion(python_fmus: dict[str, Path]
         assert times[value] == pytest.approx(expected, rel=1e-6), criterion
     # the spring alone pulls later than spring plus damper: about 1 % here, far above the tolerance
     assert times[1] > 1.005 * times[0]
-    from fmpy.fmi1 import FMICallException
+    from test_python_fmu_behaviour import refused_simulation
 
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # invalid: Error, logged
-        simulate_fmu(str(python_fmus["TMPJumper"]), stop_time=0.02, step_size=0.01, output_interval=0.01,
-                     start_values={"liftoff": 2}, output=["jumps", "k_eq"])
+    done = refused_simulation(python_fmus["TMPJumper"], {"liftoff": 2})  # invalid: Error, logged
+    assert "RAISED FMICallException fmi2ExitInitializationMode failed with status 3" in done.stdout, done.stdout
+    assert "invalid liftoff = 2" in done.stdout

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import struct
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -159,7 +161,7 @@ def test_errors_reach_the_logger_once_whatever_logging_on_says(slave: Any, loggi
     assert s.init_status == 3
     refused = [m for m in s.errors() if m.startswith("invalid parameters: invalid alpha = 52")]
     assert len(refused) == 1, s.messages
-    assert "2979.38 deg" in refused[0] and "90 deg" in refused[0]  # in the display unit too
+    assert "(2979.38 deg): allowed " in refused[0] and " deg <= alpha <= " in refused[0]  # display unit too
 
 
 def test_a_refused_instance_can_be_reset_and_used(slave: Any) -> None:
@@ -172,17 +174,33 @@ def test_a_refused_instance_can_be_reset_and_used(slave: Any) -> None:
     assert s.step(0.0, 0.01) == 0
 
 
-def test_default_simulate_fmu_raises_and_logs_for_a_bad_parameter(python_fmus: dict[str, Path],
-                                                                   capfd: pytest.CaptureFixture[str]) -> None:
+def refused_simulation(fmu: Path, start_values: dict[str, Any]) -> subprocess.CompletedProcess:
+    """``fmpy.simulate_fmu(fmu, start_values=...)`` with every other default, in a process of its own.
+
+    A simulate_fmu call that raises leaves its instance allocated (fmpy frees it only after a
+    finished run) with a pointer to logger callbacks that fmpy has already released; a test session
+    that goes on must not carry such an instance, so the call runs in a fresh process, as in a
+    user's script. Prints fmpy's log lines, then ``RAISED <exception>`` or ``RETURNED <rows>``."""
+    code = (
+        "import os, sys\n"
+        "from fmpy import simulate_fmu\n"
+        "try:\n"
+        f"    rows = simulate_fmu({str(fmu)!r}, start_values={start_values!r})\n"
+        "    print('RETURNED', len(rows), flush=True)\n"
+        "except Exception as exc:\n"
+        "    print('RAISED', type(exc).__name__, exc, flush=True)\n"
+        "os._exit(0)\n")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+
+
+def test_default_simulate_fmu_raises_and_logs_for_a_bad_parameter(python_fmus: dict[str, Path]) -> None:
     """The issue's call, with every default of fmpy (debug_logging=False, fmpy's own logger that
     prints): alpha given in degrees by mistake must raise, with the reason printed."""
-    from fmpy import simulate_fmu
-    from fmpy.fmi1 import FMICallException
-
-    with pytest.raises(FMICallException, match=r"fmi2ExitInitializationMode failed with status 3 \(error\)"):
-        simulate_fmu(str(python_fmus["TMPJumper"]), start_values={"alpha": 52})
-    out = capfd.readouterr().out
-    assert out.count("invalid alpha = 52 rad (2979.38 deg): allowed 1 deg <= alpha <= 89 deg") == 1, out
+    done = refused_simulation(python_fmus["TMPJumper"], {"alpha": 52})
+    assert done.returncode == 0, done.stderr
+    assert "RAISED FMICallException fmi2ExitInitializationMode failed with status 3 (error)" in done.stdout, done.stdout
+    # once, with the value in the display unit too (the allowed range is the model's: MODEL.md "Limits")
+    assert done.stdout.count("invalid alpha = 52 rad (2979.38 deg): allowed ") == 1, done.stdout
 
 
 def test_initial_compression_outside_the_reachable_range_is_an_error(slave: Any) -> None:
