@@ -340,3 +340,26 @@ def test_the_fold_limit_error_of_a_too_large_euler_step_says_what_to_change(nati
     assert message.startswith("fold limit reached at t = 0.04")
     assert "its last step here: 0.001 s" in message and "variable-step solver" in message
     assert "h <= 2.3e-4 s" in message and "C/k_eq = 0.001 s" in message
+
+
+def test_the_work_bound_is_an_early_return_when_the_fmi3_master_allows_it(unzipped) -> None:
+    """FMI 3 with earlyReturnAllowed: the spent budget returns OK with earlyReturn at the time reached,
+    and the master goes on from there."""
+    from fmpy import read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    directory = unzipped["fmi3/TMPJumper"]
+    md = read_model_description(directory)
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=directory, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="early")
+    fmu.instantiate(earlyReturnAllowed=True)
+    eta = next(v.valueReference for v in md.modelVariables if v.name == "eta")
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([eta], [1.0])  # undamped: never rests
+    fmu.exitInitializationMode()
+    _, terminate, early, last = fmu.doStep(0.0, 1e6)
+    assert early and not terminate and 0.0 < last < 1e6
+    _, terminate, early2, last2 = fmu.doStep(last, 1e6 - last)  # goes on from the time reached
+    assert early2 and last2 > last
+    fmu.terminate()
+    fmu.freeInstance()

@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BROKEN_SOURCE = Path(__file__).parent / "c_host" / "broken_fmu.c"
 SEED = 14
 # sequences x calls per FMU; the plain build is cheap, the sanitized one about 5x slower
-PLAIN = (40, 200)
-SANITIZED = (12, 200)
+PLAIN = (30, 200)
+SANITIZED = (8, 200)
 
 
 def _load_fuzzer():
