@@ -132,6 +132,21 @@ def test_crafted_states_are_refused_and_the_instance_stays_usable(unzipped, layo
     inst.free()
 
 
+@pytest.mark.parametrize("key", JUMPERS)
+def test_a_state_before_initialisation_with_a_nan_parameter_is_refused(unzipped, layout, key) -> None:
+    """Found by the long fuzz run: before initialisation parameters may be out of bounds (checked
+    when it ends) but never NaN, which getReal would return under OK."""
+    inst = Instance(unzipped[key], "CS")
+    state = inst.fmu.getFMUState()  # Instantiated
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key]["v.alpha"], "d", float("nan"))) == ERROR
+    assert "parameter alpha = nan is not finite" in inst.messages[-1][2]
+    restored = inst.fmu.deserializeFMUState(_edit(blob, layout[key]["v.alpha"], "d", 2.0))  # out of bounds: later
+    inst.fmu.freeFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
 def test_states_of_another_fmu_version_or_interface_are_refused(unzipped) -> None:
     """The header names the model, the FMI version and the interface."""
     blobs = {}

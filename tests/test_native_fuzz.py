@@ -7,7 +7,8 @@ that differ. The long runs are the same script with more sequences (see its docs
 
 That the fuzzer finds what it claims to find is shown on a binary with planted faults
 (tests/c_host/broken_fmu.c): a NaN under OK, a segfault, a hang, a heap overflow that only the
-sanitizer sees, and state bytes that differ between two serializations.
+sanitizer sees, state bytes that differ between two serializations, and an FMU that refuses its
+own serialized states.
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def test_random_call_sequences_find_nothing(native_fmus, work, hosts, key, build
     print(report.line())
     assert report.sequences == sequences
     assert report.crashes == [] and report.hangs == []
-    assert report.nonfinite == [] and report.nondeterministic == []
+    assert report.nonfinite == [] and report.nondeterministic == [] and report.refused_valid == []
     # the sequences reach deep: many calls succeed, many are refused, some steps are discarded
     assert report.statuses["ok"] > 0.2 * report.calls and report.statuses["error"] > 0.1 * report.calls
 
@@ -91,6 +92,7 @@ def broken(work, native_fmus) -> tuple[Path, Path, Path]:
     ("hang", "plain", "hangs"),
     ("heap", "sanitized", "crashes"),
     ("random", "plain", "nondeterministic"),
+    ("refuse", "plain", "refused_valid"),
 ])
 def test_the_fuzzer_finds_planted_faults(broken, hosts, monkeypatch, fault, build, finding) -> None:
     plain, sanitized, spec = broken
@@ -102,5 +104,5 @@ def test_the_fuzzer_finds_planted_faults(broken, hosts, monkeypatch, fault, buil
     assert report.sequences == 2  # the run goes on after a crash or a hang
     if fault == "heap":
         assert "heap-buffer-overflow" in report.crashes[0]["stderr"]
-    others = {"nonfinite", "crashes", "hangs", "nondeterministic"} - {finding}
+    others = {"nonfinite", "crashes", "hangs", "nondeterministic", "refused_valid"} - {finding}
     assert not any(getattr(report, name) for name in others), report.line()

@@ -62,19 +62,20 @@ class FuzzReport:
     statuses: dict[str, int] = field(default_factory=dict)
     nonfinite: list[str] = field(default_factory=list)
     nondeterministic: list[str] = field(default_factory=list)
+    refused_valid: list[str] = field(default_factory=list)
     crashes: list[dict] = field(default_factory=list)
     hangs: list[int] = field(default_factory=list)
     seconds: float = 0.0
 
     @property
     def clean(self) -> bool:
-        """No crash, no hang, no NaN/inf under OK, deterministic state bytes."""
-        return not (self.crashes or self.hangs or self.nonfinite or self.nondeterministic)
+        """No crash, no hang, no NaN/inf under OK, deterministic state bytes that the FMU takes back."""
+        return not (self.crashes or self.hangs or self.nonfinite or self.nondeterministic or self.refused_valid)
 
     def line(self) -> str:
         return (f"{self.fmu:22s} {self.build:9s} sequences={self.sequences} calls={self.calls} "
                 f"crashes={len(self.crashes)} hangs={len(self.hangs)} nonfinite_under_ok={len(self.nonfinite)} "
-                f"nondeterministic_states={len(self.nondeterministic)} "
+                f"nondeterministic_states={len(self.nondeterministic)} refused_own_states={len(self.refused_valid)} "
                 + " ".join(f"{k}={v}" for k, v in self.statuses.items()) + f" ({self.seconds:.1f} s)")
 
 
@@ -216,6 +217,8 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
                 report.nonfinite.append(line.strip())
             elif line.startswith("NONDETERMINISTIC"):
                 report.nondeterministic.append(line.strip())
+            elif line.startswith("REFUSEDVALID"):
+                report.refused_valid.append(line.strip())
             elif line.startswith("summary"):
                 summary = dict(item.split("=") for item in line.split()[1:])
         status = child.wait()
@@ -245,7 +248,7 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
 
 
 def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls: int, builds: tuple[str, ...],
-              hang_timeout: float = 60.0, progress: bool = False) -> list[FuzzReport]:
+              hang_timeout: float = 60.0, progress: bool = False, first: int = 0) -> list[FuzzReport]:
     """Fuzz every FMU in every build; returns one report per FMU and build."""
     work.mkdir(parents=True, exist_ok=True)
     hosts = {b: build_host(work, sanitize=(b == "sanitized")) for b in builds}
@@ -258,7 +261,7 @@ def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls:
             report = FuzzReport(fmu=f"{fmu.parent.name}/{fmu.stem}", build=b)
             fuzz_binary(hosts[b], binary, fmi_version(unzipped), spec, seed=seed, sequences=sequences, calls=calls,
                         hang_timeout=hang_timeout * (3 if b == "sanitized" else 1), sanitized=(b == "sanitized"),
-                        report=report)
+                        report=report, first=first)
             reports.append(report)
             if progress:
                 print(report.line(), flush=True)
@@ -272,13 +275,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sequences", type=int, default=500, help="random call sequences per FMU and build")
     parser.add_argument("--calls", type=int, default=250, help="calls per sequence")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--first", type=int, default=0, help="number of the first sequence (to replay one)")
+    parser.add_argument("--only", help="fuzz only this FMU, e.g. fmi2/TMPJumper")
     parser.add_argument("--builds", default="plain,sanitized", help="plain, sanitized or both (comma separated)")
     parser.add_argument("--work", type=Path, default=Path("build/fuzz"), help="scratch folder")
     parser.add_argument("--hang-timeout", type=float, default=60.0,
                         help="seconds without a new sequence that count as a hang (x3 for the sanitized build)")
     parser.add_argument("--json", type=Path, help="write the reports here")
     args = parser.parse_args(argv)
-    fmus = [args.fmus / f"fmi{v}" / f"{m}.fmu" for v in (2, 3) for m in MODELS]
+    fmus = [args.fmus / f"fmi{v}" / f"{m}.fmu" for v in (2, 3) for m in MODELS
+            if args.only in (None, f"fmi{v}/{m}")]
     missing = [str(p) for p in fmus if not p.is_file()]
     if missing:
         print(f"fuzz_native_fmus: missing FMUs: {', '.join(missing)} (run: tmpjump build --target native "
@@ -286,9 +292,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     builds = tuple(b.strip() for b in args.builds.split(",") if b.strip())
     reports = fuzz_fmus(fmus, args.work, seed=args.seed, sequences=args.sequences, calls=args.calls, builds=builds,
-                        hang_timeout=args.hang_timeout, progress=True)
+                        hang_timeout=args.hang_timeout, progress=True, first=args.first)
     total = {k: sum(getattr(r, k) if isinstance(getattr(r, k), int) else len(getattr(r, k)) for r in reports)
-             for k in ("sequences", "calls", "crashes", "hangs", "nonfinite", "nondeterministic")}
+             for k in ("sequences", "calls", "crashes", "hangs", "nonfinite", "nondeterministic", "refused_valid")}
     print("total " + " ".join(f"{k}={v}" for k, v in total.items()))
     if args.json:
         args.json.write_text(json.dumps([asdict(r) for r in reports], indent=2))

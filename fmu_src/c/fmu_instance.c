@@ -1003,11 +1003,18 @@ static int check_values(const tmp_instance *inst, const tmp_core *c, const unsig
     for (size_t i = 0; i < inst->model->n_variables; i++) {
         const tmp_variable *v = &inst->model->variables[i];
         double value;
-        if (v->causality == TMP_CAUSALITY_PARAMETER && !parameters_in_use) continue;
         if (v->type == TMP_TYPE_REAL) {
             memcpy(&value, data + v->offset, sizeof value);
+            /* parameters may be out of bounds before initialisation ends, never non-finite
+             * (setReal refuses that): a NaN would be read back under OK */
+            if (v->causality == TMP_CAUSALITY_PARAMETER && !parameters_in_use) {
+                if (isfinite(value)) continue;
+                snprintf(why, n, "parameter %s = %g is not finite", v->name, value);
+                return 0;
+            }
         } else {
             int k;
+            if (v->causality == TMP_CAUSALITY_PARAMETER && !parameters_in_use) continue;
             memcpy(&k, data + v->offset, sizeof k);
             if (v->type == TMP_TYPE_BOOLEAN && !is_flag(k)) {
                 snprintf(why, n, "%s = %d is not a Boolean", v->name, k);

@@ -604,7 +604,9 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
     double x[4];
     int k;
 
-    /* every field, whether or not the model is prepared */
+    /* Until the model is prepared from its current parameters, model_prepare rebuilds everything
+     * here before any of it is used (and before initialisation ends it must be: check_core). */
+    if (!core->prepared || core->parameters_dirty) return 1;
     if (!check_discrete(&s->disc, why, n) || !check_integrator(&s->ode, why, n)) return 0;
     if (!switch_time_ok(s->t_last_switch) || !switch_time_ok(d->t_last_switch))
         return invalid(why, n, "time of the last mode switch %g / %g (-inf or finite)", s->t_last_switch, d->t_last_switch);
@@ -654,8 +656,6 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
     if (memcmp(&o, &d->ode, sizeof o) != 0)
         return invalid(why, n, "integrator options rtol = %g, atol = %g, h_max = %g, max_steps = %ld differ from "
                        "those of the tolerance", d->ode.rtol, d->ode.atol, d->ode.h_max, d->ode.max_steps);
-    if (!core->prepared || core->parameters_dirty) return 1; /* the derived part is rebuilt before use */
-
     /* derived constants: exactly those of the parameters */
     if (derive_jumper(v, &j, message, sizeof message) != TMP_OK) return invalid(why, n, "parameters: %s", message);
     if (memcmp(&j, &d->jumper, sizeof j) != 0 || v->H0 != j.H0 || v->k_eq != j.k_eq || v->C != j.C)

@@ -6,6 +6,7 @@
  *   hang    fmi2DoStep never returns
  *   heap    fmi2DoStep writes one double past a heap block (only a sanitizer sees it)
  *   random  fmi2SerializeFMUstate leaves a byte unwritten (the state bytes differ between calls)
+ *   refuse  fmi2DeSerializeFMUstate refuses every state, its own too
  * Every other function answers OK and does nothing.
  */
 #include <stdlib.h>
@@ -85,7 +86,6 @@ OK_FUNCTION(fmi2SetInteger, fmi2Component c, const fmi2ValueReference vr[], size
 OK_FUNCTION(fmi2GetBoolean, fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
 OK_FUNCTION(fmi2SetBoolean, fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
 OK_FUNCTION(fmi2SetFMUstate, fmi2Component c, fmi2FMUstate s)
-OK_FUNCTION(fmi2DeSerializeFMUstate, fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s)
 OK_FUNCTION(fmi2EnterEventMode, fmi2Component c)
 OK_FUNCTION(fmi2NewDiscreteStates, fmi2Component c, fmi2EventInfo *e)
 OK_FUNCTION(fmi2EnterContinuousTimeMode, fmi2Component c)
@@ -118,5 +118,11 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2ValueReference k[], size_t nk, const fmi2Real dk[], fmi2Real du[]) {
     (void)c, (void)u, (void)k, (void)nk, (void)dk;
     memset(du, 0, nu * sizeof *du);
+    return fmi2OK;
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
+    (void)c, (void)b, (void)n;
+    if (strcmp(fault(), "refuse") == 0) return fmi2Error;
+    *s = &state_object;
     return fmi2OK;
 }

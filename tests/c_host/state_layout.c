@@ -23,6 +23,7 @@ int main(void) {
     FIELD("core.state", core + offsetof(tmp_core, state));
     FIELD("core.time", core + offsetof(tmp_core, time));
     FIELD("v.y1", data + offsetof(model_data, v.y1));
+    FIELD("v.alpha", data + offsetof(model_data, v.alpha));
     FIELD("v.crease_law", data + offsetof(model_data, v.crease_law));
     FIELD("v.C", data + offsetof(model_data, v.C));
     FIELD("jumper.C", data + offsetof(model_data, jumper.C));

@@ -9,9 +9,10 @@
  * by running it in a child process with a time limit):
  *   NONFINITE seq=<i> call=<k> <what>   a call returned OK (or Warning) with a NaN or inf value
  *   NONDETERMINISTIC seq=<i> call=<k>   serializing the same FMU state twice gave different bytes
+ *   REFUSEDVALID seq=<i> call=<k>       the FMU refused to deserialize bytes it had serialized itself
  *   seq <i>                             printed (and flushed) before sequence i starts
  *   summary sequences=<n> calls=<n> ok=<n> warning=<n> discard=<n> error=<n> fatal=<n> nonfinite=<n>
- *           nondeterministic=<n>
+ *           nondeterministic=<n> refused_valid=<n>
  *
  *   usage: fmu_fuzz_host <binary> <2|3> <spec file> <seed> <first sequence> <sequences> <calls per sequence>
  *
@@ -159,7 +160,7 @@ static const var *find_var(unsigned vr) {
 
 /* ---- bookkeeping ---------------------------------------------------------------------------- */
 
-static long n_calls, n_status[5], n_nonfinite, n_nondeterministic;
+static long n_calls, n_status[5], n_nonfinite, n_nondeterministic, n_refused_valid;
 static long sequence_index;
 
 static int count(int status) {
@@ -546,6 +547,16 @@ static void call_fmu_state(session *s) {
                 printf("NONDETERMINISTIC seq=%ld call=%ld\n", sequence_index, n_calls);
                 fflush(stdout);
             }
+            /* the unedited bytes are a state this FMU made: it must take them back */
+            st = count(s->fmi == 2 ? F2(DeSerializeFMUstate)(s->c, (fmi2Byte *)b, size, &restored)
+                                   : F3(DeserializeFMUState)(s->c, b, size, &restored));
+            if (st > 1) {
+                n_refused_valid++;
+                printf("REFUSEDVALID seq=%ld call=%ld\n", sequence_index, n_calls);
+                fflush(stdout);
+            } else if (restored) {
+                count(s->fmi == 2 ? F2(FreeFMUstate)(s->c, &restored) : F3(FreeFMUState)(s->c, &restored));
+            }
             /* edit the bytes: a byte, a double, an int, or nothing */
             if (chance(0.8)) {
                 const size_t at = (size_t)below((int)size);
@@ -692,9 +703,9 @@ int main(int argc, char **argv) {
         run_sequence(fmi, calls);
     }
     printf("summary sequences=%ld calls=%ld ok=%ld warning=%ld discard=%ld error=%ld fatal=%ld nonfinite=%ld "
-           "nondeterministic=%ld\n",
+           "nondeterministic=%ld refused_valid=%ld\n",
            sequences, n_calls, n_status[0], n_status[1], n_status[2], n_status[3], n_status[4], n_nonfinite,
-           n_nondeterministic);
+           n_nondeterministic, n_refused_valid);
     dlclose(lib);
     return 0;
 }
