@@ -780,9 +780,9 @@ def free_run(p: dict, u0: float | None = None, t_end: float = 3.0, linear: bool 
         ts = np.atleast_1d(np.asarray(times, dtype=float))
         x = np.full((4, ts.size), np.nan)
         for seg_mode, a, b, dense, yc0, vc0 in segments:
-            inside = (ts >= a) & (ts <= b)
+            inside = (ts >= a) & (ts <= b + 1e-12)  # (1e-12 s: a sample time rounded past the end)
             for i in np.flatnonzero(inside):
-                u, w = (float(v) for v in dense(ts[i]))
+                u, w = (float(v) for v in dense(min(ts[i], b)))
                 if seg_mode == "ground":
                     x[:, i] = (0.0, 0.0, H0 - u, -w)
                 else:

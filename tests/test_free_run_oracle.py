@@ -47,7 +47,7 @@ from tmpjump.model.jumper import Jumper
 from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers
 from tmpjump.simulation.solver import simulate
 
-T_END = 2.0  # s: every case's last flight has landed by 1.3 s; the rest is a ground phase
+T_END = 1.4  # s: every case's last flight has landed by 1.13 s; the rest (2 or more ground periods) rests
 G = 9.81
 
 CASES: dict[str, dict] = {
