@@ -344,14 +344,23 @@ def test_explicit_euler_at_the_default_experiment_step_runs_the_jump(native_fmus
 
 @pytest.mark.parametrize("key", JUMPERS)
 def test_the_fold_limit_error_of_a_too_large_euler_step_says_what_to_change(native_fmus, key) -> None:
-    from fmpy import simulate_fmu
-    from fmpy.fmi1 import FMICallException
+    # In a process of its own: a simulate_fmu call that raises leaves its instance allocated with
+    # logger callbacks fmpy has released (tests/test_python_fmu_behaviour.py, refused_simulation).
+    import sys
 
-    messages: list[str] = []
-    with pytest.raises(FMICallException):
-        simulate_fmu(str(native_fmus[key]), fmi_type="ModelExchange", solver="Euler", step_size=1e-3,
-                     output_interval=1e-3, stop_time=0.63, logger=lambda *args: messages.append(args[-1].decode()))
-    message = messages[-1]
+    code = ("import os\n"
+            "from fmpy import simulate_fmu\n"
+            "try:\n"
+            f"    simulate_fmu({str(native_fmus[key])!r}, fmi_type='ModelExchange', solver='Euler', step_size=1e-3,\n"
+            "                 output_interval=1e-3, stop_time=0.63,\n"
+            "                 logger=lambda *args: print('LOG', args[-1].decode(), flush=True))\n"
+            "    print('RETURNED', flush=True)\n"
+            "except Exception as exc:\n"
+            "    print('RAISED', type(exc).__name__, flush=True)\n"
+            "os._exit(0)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert "RAISED FMICallException" in done.stdout, done.stdout + done.stderr
+    message = [line[4:] for line in done.stdout.splitlines() if line.startswith("LOG fold limit")][-1]
     assert message.startswith("fold limit reached at t = 0.04")
     assert "its last step here: 0.001 s" in message and "variable-step solver" in message
     assert "h <= 2.3e-4 s" in message and "C/k_eq = 0.001 s" in message
