@@ -53,7 +53,8 @@ def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
 def check_count(flag: str, value: int, low: int, high: int, what: str = "") -> int:
     """``value`` if ``low <= value <= high``, else InvalidParameterError naming the flag and the range."""
     if not low <= value <= high:
-        raise InvalidParameterError(flag, value, f"an integer from {low:,} to {high:,}" + (f" ({what})" if what else ""))
+        raise InvalidParameterError(flag, value, f"an integer, at least {low:,} and at most {high:,}"
+                                    + (f" ({what})" if what else ""))
     return value
 
 
