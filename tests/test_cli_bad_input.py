@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib.util
 import warnings
 from pathlib import Path
 
@@ -26,18 +25,13 @@ from tmpjump.errors import InvalidParameterError
 SWEEP = ["sweep", "--serial", "--no-progress"]
 
 # (command line, a piece of the error line that says what was wrong)
-# Until the physical bounds table (tmpjump.model.bounds, issue 14) is in, these are refused by the
-# finiteness checks, whose line does not name the parameter yet.
-NEEDS_BOUNDS = pytest.mark.xfail(importlib.util.find_spec("tmpjump.model.bounds") is None, strict=False,
-                                 reason="the parameter is named once the physical bounds table is in")
-
-MATRIX: list = [
-    # results that came out inf / NaN with exit 0, or ZeroDivisionError
-    pytest.param(["curve", "--kM-hat", "1e308"], "kM_hat", marks=NEEDS_BOUNDS),
+MATRIX: list[tuple[list[str], str]] = [
+    # results that came out inf / NaN with exit 0, or ZeroDivisionError (now outside the physical bounds)
+    (["curve", "--kM-hat", "1e308"], "kM_hat"),
     (["curve", "--d-mm", "1e308"], "d"),
-    pytest.param(["curve", "--alpha-deg", "1e-320"], "alpha", marks=NEEDS_BOUNDS),
+    (["curve", "--alpha-deg", "1e-320"], "alpha"),
     (["curve", "--compression-mm", "0"], "compression"),
-    pytest.param(["linearize", "--kM-hat", "1e308"], "kM_hat", marks=NEEDS_BOUNDS),
+    (["linearize", "--kM-hat", "1e308"], "kM_hat"),
     # sizes: MemoryError, or a list of 4e10 values
     (["curve", "--points", "1000000000000"], "--points"),
     (["curve", "--points", "1"], "--points"),
@@ -55,9 +49,13 @@ MATRIX: list = [
     ([*SWEEP, "--samples", "3", "--seed", "-1"], "--seed"),
     (["optimize", "jump", "--serial", "--no-progress", "--popsize", "2", "--maxiter", "1", "--seed", "-1"], "--seed"),
     (["jump", "--atol", "1e-320"], "atol"),
+    # the reference solver's hangs and divisions by zero: refused by the physical bounds
+    (["jump", "--g", "1e308"], "g"),
+    (["jump", "--kM-hat", "1e300"], "kM_hat"),
+    (["jump", "--m1-g", "1e-320"], "m1"),
     (["jump", "--rtol", "0"], "rtol"),
     # OverflowError, and the TypeError of an error message that formatted an array
-    pytest.param([*SWEEP, "--param", "N", "--values", "1e308:1e308:1"], "N", marks=NEEDS_BOUNDS),
+    ([*SWEEP, "--param", "N", "--values", "1e308:1e308:1"], "N"),
     ([*SWEEP, "--param", "alpha", "--values", "30:70:20", "--c-mm", "1e308"], "c"),
 ]
 
