@@ -387,3 +387,18 @@ def test_the_work_bound_is_an_early_return_when_the_fmi3_master_allows_it(unzipp
     assert early2 and last2 > last
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_a_state_with_an_undefined_nan_tolerance_is_taken_back(unzipped) -> None:
+    """Found by the fuzzer's own-state check: a tolerance (or stop time) that the importer passed
+    as NaN but marked undefined is ignored, so the state that holds it is a valid one."""
+    inst = Instance(unzipped["fmi2/TMPJumper"], "CS")
+    setup = inst.fmu.dll.fmi2SetupExperiment
+    setup.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_int, ctypes.c_double]
+    assert setup(ctypes.c_void_p(inst.fmu.component), 0, float("nan"), 0.0, 0, float("nan")) == 0
+    state = inst.fmu.getFMUState()
+    restored = inst.fmu.deserializeFMUState(inst.fmu.serializeFMUState(state))
+    inst.fmu.setFMUState(restored)
+    inst.fmu.freeFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.free()

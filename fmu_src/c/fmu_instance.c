@@ -956,9 +956,10 @@ static int check_core(const tmp_instance *inst, const tmp_core *c, char *why, si
         return 0;
     }
     {
-        const char *names[5] = {"time", "start_time", "stop_time", "tolerance", "last_successful_time"};
-        const double values[5] = {c->time, c->start_time, c->stop_time, c->tolerance, c->last_successful_time};
-        for (int i = 0; i < 5; i++) {
+        /* the stop time and the tolerance as given matter only when defined (checked below) */
+        const char *names[3] = {"time", "start_time", "last_successful_time"};
+        const double values[3] = {c->time, c->start_time, c->last_successful_time};
+        for (int i = 0; i < 3; i++) {
             if (!isfinite(values[i])) {
                 snprintf(why, n, "core.%s = %g is not finite", names[i], values[i]);
                 return 0;
@@ -977,11 +978,11 @@ static int check_core(const tmp_instance *inst, const tmp_core *c, char *why, si
             }
         }
     }
-    if (c->tolerance_defined && !(c->tolerance > 0.0)) {
+    if (c->tolerance_defined && !(isfinite(c->tolerance) && c->tolerance > 0.0)) {
         snprintf(why, n, "core.tolerance = %g is not > 0", c->tolerance);
         return 0;
     }
-    if (c->stop_time_defined && c->stop_time < c->start_time) {
+    if (c->stop_time_defined && !(isfinite(c->stop_time) && c->stop_time >= c->start_time)) {
         snprintf(why, n, "core.stop_time = %g is before start_time = %g", c->stop_time, c->start_time);
         return 0;
     }

@@ -193,7 +193,8 @@ static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status st
 }
 
 static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
-    (void)env, (void)status, (void)category, (void)message;
+    (void)env, (void)status, (void)category;
+    if (getenv("FUZZ_LOG") && strstr(message, "refused: ")) fprintf(stderr, "%s\n", message);
 }
 
 /* ---- the FMI API of the binary -------------------------------------------------------------- */
