@@ -256,8 +256,9 @@ MUTATIONS: list[Mutation] = [
       r"const double scale = o->atol \+ o->rtol \* fmax", "const double scale = o->atol + 1e4 * o->rtol * fmax",
       C_ODE, "the step control tolerates 1e4 times the requested error"),
     m("c2-step-safety", "C integrator", "tmp_ode.c",
-      r"#define SAFETY 0\.9", "#define SAFETY 0.5", C_ODE, "step-size safety factor 0.9 -> 0.5",
-      equivalent="only the step sizes change; every result stays within the integrator tolerance"),
+      r"#define SAFETY 0\.9", "#define SAFETY 0.5", C_ODE,
+      "step-size safety factor 0.9 -> 0.5 (only the steps change; test_native_physics.py's convergence "
+      "test notices)"),
     # ---------------- Python, the code after the speed work ----------------
     m("py2-lever", "Python physics", ("bellow_force.py", "force.py"),
       r"lever = -1\.0 / \(design\.d \* st\.cos_theta_M\)", "lever = -1.01 / (design.d * st.cos_theta_M)",
