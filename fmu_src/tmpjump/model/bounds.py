@@ -100,7 +100,7 @@ PARAMETER_BOUNDS: dict[str, Bound] = {b.name: b for b in (
     Bound("u_max", 1e-6, 100.0, "m",
           "at least 1 um (k_eq = F(u_max)/u_max), at most N d of the largest bellow; also u_max < N d sin theta_M0"),
     Bound("u0", -100.0, 100.0, "m", "within N d of the largest bellow; also inside the reachable range"),
-    Bound("g", 0.1, 100.0, "m/s^2", "from a small moon to 10 g"),
+    Bound("g", 1e-3, 100.0, "m/s^2", "from a small asteroid to 10 g"),
     # inputs of the FMUs
     Bound("F_ext", -1e4, 1e4, "N", "10 kN, far beyond what an origami bellow carries"),
     Bound("u", -100.0, 100.0, "m", "within N d of the largest bellow; also inside the reachable range"),
