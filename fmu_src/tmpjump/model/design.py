@@ -117,7 +117,7 @@ class TMPDesign:
         ...                           kM_hat=0.0146, kS_hat=0.0083)
         Traceback (most recent call last):
         ...
-        tmpjump.errors.InvalidParameterError: invalid alpha = 1.74533 rad (100 deg): allowed 0 deg < alpha < 90 deg
+        tmpjump.errors.InvalidParameterError: invalid alpha = 1.74533 rad (100 deg): allowed 1 deg <= alpha <= 89 deg ...
         """
         return cls(
             N=N,

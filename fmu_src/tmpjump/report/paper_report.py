@@ -228,8 +228,9 @@ def baseline_figure(reading: Reading, path: Path) -> Path:
     from tmpjump.report.plotting import parts_figure
 
     design = preset_design("baseline").replace(**reading.overrides)
-    # theta_1 -> 0 and theta_2 -> 90 deg switch the sec^2 stiffening off over the whole range.
-    plain = design.replace(theta_1=1e-9, theta_2=0.5 * math.pi - 1e-9)
+    # theta_1 and theta_2 at their bounds (1 deg, 89 deg) switch the sec^2 stiffening off over the
+    # plotted range (theta_M from 22.5 deg at R_F = 0.75 to 77 deg at 0.8 of full stretch).
+    plain = design.replace(theta_1=math.radians(1.0), theta_2=math.radians(89.0))
     u = np.linspace(0.8 * design.full_stretch_compression, compression_for_folding_ratio(design, 0.75), 400)
     main, sub = force_parts(design, u)
     return parts_figure(u, {"total": main + sub, "main folds": main, "sub-folds": sub,
