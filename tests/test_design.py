@@ -60,7 +60,7 @@ def test_design_is_immutable_and_hashable() -> None:
         (dict(kM_hat=0.0), "kM_hat", "1e-06 N/rad <= kM_hat <= 1000 N/rad"),
         (dict(kS_hat=-1.0), "kS_hat", "kS_hat <= 1000 N/rad"),
         (dict(theta_M0=math.pi / 2), "theta_M0", "theta_M0 <= 89 deg"),
-        (dict(theta_1=0.0), "theta_1", "1 deg <= theta_1"),
+        (dict(theta_1=0.0), "theta_1", "theta_1 <= 90 deg"),
         (dict(theta_2=30 * DEG), "theta_2", "theta_1"),
         (dict(main_fold_coefficient=0.0), "main_fold_coefficient", "0.01 <= main_fold_coefficient"),
         (dict(crease_law="cubic"), "crease_law", "'secant', 'tangent'"),

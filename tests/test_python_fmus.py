@@ -244,7 +244,8 @@ def test_model_description_declares_the_interface(python_fmus: dict[str, Path], 
         assert (v[p].unit, v[p].displayUnit) == ("m", "mm"), p
     for p in ("alpha", "theta_M0", "theta_1", "theta_2"):
         assert (v[p].unit, v[p].displayUnit) == ("rad", "deg")
-        assert (float(v[p].min), float(v[p].max)) == pytest.approx((math.radians(1), math.radians(89)))
+        lo, hi = (math.radians(1), math.radians(89)) if p in ("alpha", "theta_M0") else (1e-9, math.pi / 2 - 1e-9)
+        assert (float(v[p].min), float(v[p].max)) == pytest.approx((lo, hi), rel=1e-12)
     for p in ("m1", "m2"):
         assert (v[p].unit, v[p].displayUnit) == ("kg", "g")
     assert (float(v["eta"].min), float(v["eta"].max)) == (0.01, 1.0)

@@ -75,6 +75,7 @@ class Bound:
 
 
 _ANGLE_REASON = "at least 1 deg from the fully folded (0 deg) and flat (90 deg) ends of the fold range"
+_CREASE_RANGE_REASON = "inside the fold range (0, 90 deg); near its ends the stiffening is switched off"
 _LENGTH_REASON = "creases from a tenth of a millimetre (folded film) to a metre"
 _STIFFNESS_REASON = "from thin paper to stiff hinges; the paper's creases are 0.0186 and 0.0946 N/rad"
 _MASS_REASON = "from a 0.1 g end cap to a 100 kg payload"
@@ -90,8 +91,10 @@ PARAMETER_BOUNDS: dict[str, Bound] = {b.name: b for b in (
     Bound("kM_hat", 1e-6, 1e3, "N/rad", _STIFFNESS_REASON),
     Bound("kS_hat", 1e-6, 1e3, "N/rad", _STIFFNESS_REASON),
     Bound("theta_M0", 1.0 * DEG, 89.0 * DEG, "rad", _ANGLE_REASON),
-    Bound("theta_1", 1.0 * DEG, 89.0 * DEG, "rad", _ANGLE_REASON),
-    Bound("theta_2", 1.0 * DEG, 89.0 * DEG, "rad", _ANGLE_REASON),
+    # the crease law's linear range may reach almost to 0 and 90 deg: that switches its stiffening off
+    # (the paper report's plain crease uses 1e-9 rad and 90 deg - 1e-9 rad); the sec^2 stays finite
+    Bound("theta_1", 1e-9, 0.5 * math.pi - 1e-9, "rad", _CREASE_RANGE_REASON),
+    Bound("theta_2", 1e-9, 0.5 * math.pi - 1e-9, "rad", _CREASE_RANGE_REASON),
     Bound("main_fold_coefficient", 0.01, 1e3, "",
           "a geometric factor: printed 32, the paper's appendix implies 8"),
     Bound("eta", 0.01, 1.0, "", "an energy ratio; below 1 % the bellow is no spring"),
