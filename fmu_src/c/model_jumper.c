@@ -653,7 +653,8 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
     if ((k = first_not_finite(d->B, 4)) >= 0 || !isfinite(d->k_t))
         return invalid(why, n, "Jacobian B or spring stiffness k_t is not finite");
     o = ode_options(core);
-    if (memcmp(&o, &d->ode, sizeof o) != 0)
+    /* field by field: the struct has padding where long is 4 bytes (Windows), which memcmp would read */
+    if (o.rtol != d->ode.rtol || o.atol != d->ode.atol || o.h_max != d->ode.h_max || o.max_steps != d->ode.max_steps)
         return invalid(why, n, "integrator options rtol = %g, atol = %g, h_max = %g, max_steps = %ld differ from "
                        "those of the tolerance", d->ode.rtol, d->ode.atol, d->ode.h_max, d->ode.max_steps);
     /* derived constants: exactly those of the parameters */
