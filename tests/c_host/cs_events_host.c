@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
+#include "model_description.h"
 
 typedef struct api {
     fmi3InstantiateCoSimulationTYPE *instantiate;
@@ -65,52 +66,6 @@ static void intermediate_update(fmi3InstanceEnvironment env, fmi3Float64 time, f
     m->last_callback_time = time;
     *early_return_requested = fmi3False; /* the FMU returns at its events anyway */
     *early_return_time = time;
-}
-
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "rb");
-    long n;
-    char *text;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    text = (char *)malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
-        free(text);
-        text = NULL;
-    }
-    if (text) text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-/* The value of attribute `attr` of the tag that starts at `from`. */
-static int attribute(const char *from, const char *attr, char *out, size_t size) {
-    char key[64];
-    const char *p, *end, *close = from ? strchr(from, '>') : NULL;
-    if (!from) return 0;
-    snprintf(key, sizeof key, " %s=\"", attr);
-    p = strstr(from, key);
-    if (!p || (close && p > close)) return 0;
-    p += strlen(key);
-    end = strchr(p, '"');
-    if (!end || (size_t)(end - p) >= size) return 0;
-    memcpy(out, p, (size_t)(end - p));
-    out[end - p] = '\0';
-    return 1;
-}
-
-/* The value reference of the FMI 3 variable called `name` (any type). */
-static int value_reference(const char *xml, const char *name, fmi3ValueReference *vr) {
-    char key[96], text[32];
-    const char *p;
-    snprintf(key, sizeof key, " name=\"%s\"", name);
-    p = strstr(xml, key);
-    while (p && p > xml && *p != '<') p--; /* back to the start of the tag */
-    if (!p || !attribute(p, "valueReference", text, sizeof text)) return 0;
-    *vr = (fmi3ValueReference)strtoul(text, NULL, 10);
-    return 1;
 }
 
 static void *symbol(void *lib, const char *name, int *missing) {

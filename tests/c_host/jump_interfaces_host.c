@@ -28,6 +28,7 @@
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
 #include "fmu_loader.h"
+#include "model_description.h"
 
 #define NX 4 /* continuous states of TMPJumper */
 #define NZ 5 /* event indicators of TMPJumper */
@@ -38,50 +39,6 @@ static int fail(const char *what) {
 }
 
 /* ---- the model description: token and value references ------------------------------------- */
-
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "rb");
-    long n;
-    char *text;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    text = (char *)malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
-        free(text);
-        text = NULL;
-    }
-    if (text) text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-/* Copy the value of attribute `attr` of the tag that contains `from` into out. */
-static int attribute(const char *from, const char *attr, char *out, size_t size) {
-    char key[64];
-    const char *p, *end, *close = strchr(from, '>');
-    snprintf(key, sizeof key, " %s=\"", attr);
-    p = strstr(from, key);
-    if (!p || (close && p > close)) return 0;
-    p += strlen(key);
-    end = strchr(p, '"');
-    if (!end || (size_t)(end - p) >= size) return 0;
-    memcpy(out, p, (size_t)(end - p));
-    out[end - p] = '\0';
-    return 1;
-}
-
-/* The value reference of the variable called `name` (FMI 2 ScalarVariable or FMI 3 element). */
-static int value_reference(const char *xml, const char *name, unsigned *vr) {
-    char key[96], text[32];
-    const char *p;
-    snprintf(key, sizeof key, " name=\"%s\"", name);
-    p = strstr(xml, key);
-    if (!p || !attribute(p, "valueReference", text, sizeof text)) return 0;
-    *vr = (unsigned)strtoul(text, NULL, 10);
-    return 1;
-}
 
 enum { AIRTIME, CLEARANCE, T_LIFTOFF, T_LANDING, U, R_GROUND, N_REAL_OUT };
 static const char *const real_names[N_REAL_OUT] = {"airtime", "clearance", "t_liftoff", "t_landing", "u", "R_ground"};

@@ -20,6 +20,7 @@
 
 #include "fmi2Functions.h"
 #include "fmu_loader.h"
+#include "model_description.h"
 
 typedef struct api {
     fmi2InstantiateTYPE *instantiate;
@@ -59,50 +60,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 }
 
 /* Read a whole file into a NUL-terminated buffer (caller frees). */
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "rb");
-    long n;
-    char *text;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    text = (char *)malloc((size_t)n + 1);
-    if (text && fread(text, 1, (size_t)n, f) != (size_t)n) {
-        free(text);
-        text = NULL;
-    }
-    if (text) text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-/* Copy the value of attribute `attr` of the first tag at or after `from` into out. */
-static int attribute(const char *from, const char *attr, char *out, size_t size) {
-    char key[64];
-    const char *p, *end, *close = strchr(from, '>');
-    snprintf(key, sizeof key, " %s=\"", attr);
-    p = strstr(from, key);
-    if (!p || (close && p > close)) return 0;
-    p += strlen(key);
-    end = strchr(p, '"');
-    if (!end || (size_t)(end - p) >= size) return 0;
-    memcpy(out, p, (size_t)(end - p));
-    out[end - p] = '\0';
-    return 1;
-}
-
-/* The value reference of the ScalarVariable called `name`. */
-static int value_reference(const char *xml, const char *name, fmi2ValueReference *vr) {
-    char key[96], text[32];
-    const char *p;
-    snprintf(key, sizeof key, "<ScalarVariable name=\"%s\"", name);
-    p = strstr(xml, key);
-    if (!p || !attribute(p, "valueReference", text, sizeof text)) return 0;
-    *vr = (fmi2ValueReference)strtoul(text, NULL, 10);
-    return 1;
-}
-
 static void *symbol(fmu_library lib, const char *name, int *missing) {
     void *s = fmu_library_symbol(lib, name);
     if (!s) {
