@@ -80,37 +80,146 @@ static int finish(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out, 
     return status;
 }
 
-/* Where an attempted step from (s->t, s->x) to x_new first crosses a kink of the bellow, as a
- * fraction of the step, estimated on the cubic Hermite interpolant of u (from u and du/dt =
- * v1 - v2 at both ends; no extra evaluation); 0 if it crosses none inside (1e-6, 1 - 1e-6) (a
- * step that starts or ends a hair away from its kink is kept as it is). A tmp_ode_cut. */
+/* A kink no further than KINK_END_FRACTION of a step from its end counts as one the step ends
+ * at: the step is kept although it runs a hair past the kink (the solution is C3 there, so the
+ * part beyond adds an error of order (1e-5 h)^4 h: nothing). A step redone to end at a kink is
+ * aimed KINK_OVERSHOOT (relative) beyond the estimated crossing, so that the estimate's error
+ * leaves it just past the kink rather than just short of it (which would cost another attempt,
+ * of a tiny step onto the kink). */
+#ifndef KINK_END_FRACTION
+#define KINK_END_FRACTION 1e-5
+#endif
+#ifndef KINK_OVERSHOOT
+#define KINK_OVERSHOOT 2e-6
+#endif
+#define KINK_START_FRACTION 1e-6
+
+/* The cubic Hermite interpolant of a(theta) = u(t + theta h) - u_kink on [0, 1] from the values
+ * a0, a1 and the scaled slopes hd0, hd1 = h du/dt at both ends. */
+typedef struct kink_cubic {
+    double a0, a1, hd0, hd1;
+} kink_cubic;
+
+static double cubic_value(const kink_cubic *q, double th) {
+    const double t2 = th * th, t3 = t2 * th;
+    return (2.0 * t3 - 3.0 * t2 + 1.0) * q->a0 + (t3 - 2.0 * t2 + th) * q->hd0 + (3.0 * t2 - 2.0 * t3) * q->a1
+           + (t3 - t2) * q->hd1;
+}
+
+static double cubic_slope(const kink_cubic *q, double th) {
+    const double t2 = th * th;
+    return (6.0 * t2 - 6.0 * th) * (q->a0 - q->a1) + (3.0 * t2 - 4.0 * th + 1.0) * q->hd0 + (3.0 * t2 - 2.0 * th) * q->hd1;
+}
+
+/* The root of the cubic in [lo, hi], where it is monotone and changes sign: safeguarded Newton. */
+static double cubic_root(const kink_cubic *q, double lo, double hi) {
+    double flo = cubic_value(q, lo), th = 0.5 * (lo + hi);
+    const double fhi = cubic_value(q, hi);
+    if (flo != fhi) th = lo + (hi - lo) * flo / (flo - fhi);
+    for (int it = 0; it < 8; it++) {
+        const double f = cubic_value(q, th), df = cubic_slope(q, th);
+        double next;
+        if (f == 0.0) break;
+        if ((f < 0.0) == (flo < 0.0)) { lo = th; flo = f; } else { hi = th; }
+        next = df != 0.0 ? th - f / df : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (fabs(next - th) < 1e-12) { th = next; break; }
+        th = next;
+    }
+    return th;
+}
+
+/* Newton on the quintic Hermite interpolant of a(theta), from the values, scaled slopes and
+ * scaled second derivatives hh0, hh1 = h^2 d2u/dt2 at both ends, from th (the cubic's root):
+ * its error is O(h^6) where the cubic's is O(h^4), which puts a redone step on the kink. */
+static double quintic_refine(const kink_cubic *q, double hh0, double hh1, double th) {
+    for (int it = 0; it < 3; it++) {
+        const double t2 = th * th, t3 = t2 * th, t4 = t3 * th, t5 = t4 * th;
+        const double p = q->a0 * (1.0 - 10.0 * t3 + 15.0 * t4 - 6.0 * t5)
+                         + q->hd0 * (th - 6.0 * t3 + 8.0 * t4 - 3.0 * t5)
+                         + hh0 * (0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5) + hh1 * (0.5 * t3 - t4 + 0.5 * t5)
+                         + q->hd1 * (-4.0 * t3 + 7.0 * t4 - 3.0 * t5) + q->a1 * (10.0 * t3 - 15.0 * t4 + 6.0 * t5);
+        const double dp = q->a0 * (-30.0 * t2 + 60.0 * t3 - 30.0 * t4)
+                          + q->hd0 * (1.0 - 18.0 * t2 + 32.0 * t3 - 15.0 * t4)
+                          + hh0 * (th - 4.5 * t2 + 6.0 * t3 - 2.5 * t4) + hh1 * (1.5 * t2 - 4.0 * t3 + 2.5 * t4)
+                          + q->hd1 * (-12.0 * t2 + 28.0 * t3 - 15.0 * t4) + q->a1 * (30.0 * t2 - 60.0 * t3 + 30.0 * t4);
+        if (dp == 0.0) break;
+        th -= p / dp;
+        if (!(th > 0.0 && th < 1.0)) return -1.0;
+    }
+    return th;
+}
+
+/* The first crossing of zero of the cubic in (0, 1], also one that goes in and out again within
+ * the step (a turn of u near the kink, which the ends alone do not show); 2 if none. */
+static double cubic_first_crossing(const kink_cubic *q) {
+    /* p'(theta) = 3 A theta^2 + 2 B theta + C: split [0, 1] at its roots into monotone pieces */
+    const double A = 2.0 * q->a0 + q->hd0 - 2.0 * q->a1 + q->hd1;
+    const double B = -3.0 * q->a0 - 2.0 * q->hd0 + 3.0 * q->a1 - q->hd1;
+    const double C = q->hd0;
+    double ends[4] = {0.0, 1.0, 1.0, 1.0};
+    int n = 1;
+    if (A != 0.0) {
+        const double disc = B * B - 3.0 * A * C;
+        if (disc > 0.0) {
+            const double r = sqrt(disc);
+            /* the two roots without cancellation */
+            const double qq = -(B + (B >= 0.0 ? r : -r));
+            double r1 = qq / (3.0 * A), r2 = qq != 0.0 ? C / qq : r1;
+            if (r1 > r2) { const double t = r1; r1 = r2; r2 = t; }
+            if (r1 > 0.0 && r1 < 1.0) ends[n++] = r1;
+            if (r2 > 0.0 && r2 < 1.0) ends[n++] = r2;
+        }
+    } else if (B != 0.0) {
+        const double r1 = -C / (2.0 * B);
+        if (r1 > 0.0 && r1 < 1.0) ends[n++] = r1;
+    }
+    ends[n++] = 1.0;
+    for (int k = 0; k + 1 < n; k++) {
+        const double lo = ends[k], hi = ends[k + 1];
+        const double flo = k == 0 ? q->a0 : cubic_value(q, lo), fhi = k + 2 == n ? q->a1 : cubic_value(q, hi);
+        if (flo == 0.0 && k > 0) return lo;
+        if ((flo < 0.0) != (fhi < 0.0) && fhi != 0.0) return cubic_root(q, lo, hi);
+        if (fhi == 0.0 && k + 2 == n) return 1.0;
+    }
+    return 2.0;
+}
+
+/* Where an attempted step from (s->t, s->x) to x_new should end instead so that it does not run
+ * across a kink of the bellow, as a fraction of the step; 0 to keep it. The crossing is found on
+ * the cubic Hermite interpolant of u (from u and du/dt = v1 - v2 at both ends; no extra
+ * evaluation), including a crossing and return within the step. A crossing within
+ * KINK_START_FRACTION of the start is the kink the previous step ended at; one within
+ * KINK_END_FRACTION of the end is one this step ends at. A tmp_ode_cut. */
 static double kink_fraction(void *context, const tmp_ode *o, double h, const double *x_new) {
     const tmp_jumper *j = ((const field_context *)context)->jumper;
     const tmp_bellow *b = &j->bellow;
     double first = 2.0;
+    kink_cubic q;
     if (j->p.spring != TMP_SPRING_BELLOW || b->n_kinks == 0) return 0.0;
     {
         const double u0 = tmp_jumper_compression(j, o->x), u1 = tmp_jumper_compression(j, x_new);
-        const double hd0 = h * (o->K[0][0] - o->K[0][2]);
-        const double hd1 = h * (o->K[12][0] - o->K[12][2]);
+        q.hd0 = h * (o->K[0][0] - o->K[0][2]);
+        q.hd1 = h * (o->K[12][0] - o->K[12][2]);
+        const double hh0 = h * h * (o->K[0][1] - o->K[0][3]), hh1 = h * h * (o->K[12][1] - o->K[12][3]);
+        /* |h10|, |h11| <= 4/27 on [0, 1]: a cubic whose ends lie on one side of the kink, further
+         * from it than this reach, cannot cross it */
+        const double reach = (4.0 / 27.0) * (fabs(q.hd0) + fabs(q.hd1));
         for (int k = 0; k < b->n_kinks; k++) {
-            const double a0 = u0 - b->kink_u[k], a1 = u1 - b->kink_u[k];
             double th;
-            if (!(a0 * a1 < 0.0)) continue;
-            th = a0 / (a0 - a1);
-            for (int it = 0; it < 4; it++) { /* Newton on the Hermite cubic p(theta) - u_kink */
-                const double t2 = th * th, t3 = t2 * th;
-                const double p = (2.0 * t3 - 3.0 * t2 + 1.0) * a0 + (t3 - 2.0 * t2 + th) * hd0
-                                 + (3.0 * t2 - 2.0 * t3) * a1 + (t3 - t2) * hd1;
-                const double dp = (6.0 * t2 - 6.0 * th) * (a0 - a1) + (3.0 * t2 - 4.0 * th + 1.0) * hd0
-                                  + (3.0 * t2 - 2.0 * th) * hd1;
-                if (dp != 0.0) th -= p / dp;
-                th = th < 0.0 ? 0.0 : (th > 1.0 ? 1.0 : th);
+            q.a0 = u0 - b->kink_u[k];
+            q.a1 = u1 - b->kink_u[k];
+            if (q.a0 * q.a1 > 0.0 && fmin(fabs(q.a0), fabs(q.a1)) > reach) continue;
+            th = cubic_first_crossing(&q);
+            if (th < 1.0) {
+                const double refined = quintic_refine(&q, hh0, hh1, th);
+                if (refined > 0.0) th = refined;
             }
-            /* A crossing at an end of the attempt is one the step already stops at. */
-            if (th > 1e-6 && th < 1.0 - 1e-6 && th < first) first = th;
+            if (th > KINK_START_FRACTION && th < first) first = th;
         }
     }
+    if (first >= 1.0 - KINK_END_FRACTION) return 0.0;
+    first *= 1.0 + KINK_OVERSHOOT;
     return first < 1.0 ? first : 0.0;
 }
 

@@ -5,10 +5,12 @@
  * the paper's release experiment).
  *
  * Kinks: where a crease enters or leaves its linear range the crease law, and so the force, is
- * only C1. An attempted step that crosses such a compression is redone so that it ends there
- * (before its error is judged: a step across a kink would be rejected again and again): every step
- * then integrates a smooth vector field, which keeps the 8th order of the method (and the
- * reliability of its error estimate). The dense output (three extra evaluations) is built only
+ * only C1. An attempted step that crosses such a compression (also one that crosses it and comes
+ * back within the step) is redone so that it ends there (before its error is judged: a step across
+ * a kink would be rejected again and again): every step then integrates a smooth vector field,
+ * which keeps the 8th order of the method (and the reliability of its error estimate). The
+ * crossing is estimated without extra evaluations, on the quintic Hermite interpolant of u from
+ * the step's ends (u, du/dt, d2u/dt2), close enough that one redo per kink suffices. The dense output (three extra evaluations) is built only
  * for a step in which an event indicator changes sign.
  *
  * The whole simulation state is one plain struct (no pointers): copying it is a snapshot.

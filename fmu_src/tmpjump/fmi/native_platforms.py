@@ -31,8 +31,12 @@ from tmpjump.errors import TMPJumpError
 # The flags of every C compile of the native model, for every platform and compiler (gcc for the
 # host's physics library, zig cc for the FMU binaries). -ffp-contract=off: no fused multiply-add,
 # so aarch64 and x86_64 evaluate the same IEEE operations (results differ only where libm does).
-C_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off",
-                            "-fvisibility=hidden")
+# -O3 without the vectoriser: gcc's -O3 peels and unrolls the integrator's 4-component loops (the C
+# release jump 1.23x faster than at -O2, same results to the bit), while its vectorised stage sums
+# cost more than they save (-O3 alone: 1.10x); zig's clang is the same at either level
+# (benchmarks/bench_native_fmu.py).
+C_FLAGS: tuple[str, ...] = ("-std=c99", "-O3", "-fno-tree-vectorize", "-Wall", "-Wextra", "-Werror",
+                            "-ffp-contract=off", "-fvisibility=hidden")
 LIBRARIES: tuple[str, ...] = ("-lm",)
 # macOS: the oldest release the binaries load on; older than zig's minimum is not possible.
 MACOS_MINIMUM = "11.0"
