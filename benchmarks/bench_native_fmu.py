@@ -2,7 +2,7 @@
 
 Run from a checkout (builds the FMUs into a temporary directory unless --fmu-dir holds them)::
 
-    python benchmarks/bench_native_fmu.py [--repeat 5] [--fmu-dir build/fmus] [--json]
+    python benchmarks/bench_native_fmu.py [--repeat 5] [--fmu-dir build/fmus] [--json] [--baseline REV] [--physics-only]
 
 Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter``):
 
@@ -11,8 +11,10 @@ Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter
   (``build/fmus/python/TMPJumper.fmu``, ``tmpjump build --target python``), and their ratio;
 * the native FMU through fmpy at 10 and 50 ms, in Model Exchange (fmpy's CVode, tolerance 1e-10),
   FMI 2 and FMI 3, and a bare FMU2Slave doStep loop at 1 ms (fmpy's recording left out);
-* the whole release jump inside C (``tmp_release_jump`` of the physics library, no FMI) and the
-  reference solver (``tmpjump.simulation.solver.release_jump``) for scale;
+* the whole release jump inside C (``tmp_release_jump`` of the physics library, no FMI) at rtol
+  1e-9 and 1e-10 with its force evaluations and airtime error (against rtol 1e-13), and with
+  ``--baseline REV`` the same jump of an earlier revision's library in the same run, taking turns
+  (benchmarks/baseline.py); the reference solver (``tmpjump.simulation.solver.release_jump``) for scale;
 * one force evaluation F(u) in C, and one F, dF/du and U(u) together, averaged over 10^6 points;
 * from a C host (benchmarks/c_host/fmu_step_timing.c, no Python in the loop): one Co-Simulation
   doStep at 1 ms communication steps, and one Model Exchange right-hand side (SetTime,
@@ -63,11 +65,32 @@ def force_cost(lib, repeat: int, full: bool) -> float:
     return elapsed / u.size
 
 
-def c_release_jump(lib) -> float:
+def c_release_jump(lib, rtol: float = 1e-9, atol: float = 1e-12) -> tuple[float, float]:
+    """The nonlinear preset's release jump in C: airtime (s) and force evaluations."""
     dp = ctypes.POINTER(ctypes.c_double)
-    p, out = jumper_params(lib), np.empty(12)
-    assert lib.tmp_release_jump(p.ctypes.data_as(dp), 0, 0.0, 0.0, 0.0, out.ctypes.data_as(dp), None, 0) == 0
-    return float(out[0])
+    names = lib.tmp_result_names().decode().split(",")
+    p, out = jumper_params(lib), np.empty(len(names))
+    assert lib.tmp_release_jump(p.ctypes.data_as(dp), 0, rtol, atol, 0.0, out.ctypes.data_as(dp), None, 0) == 0
+    return float(out[names.index("airtime")]), float(out[names.index("rhs_evaluations")])
+
+
+def release_jump_rows(libs: dict[str, object], repeat: int) -> list[dict]:
+    """The C release jump of each library at rtol 1e-9 and 1e-10: ms (best of ``repeat`` x 50
+    jumps, the libraries taking turns), force evaluations and airtime error against this
+    checkout's library at rtol 1e-13 (atol 1e-16)."""
+    reference, _ = c_release_jump(libs["this checkout"], 1e-13, 1e-16)
+    rows = []
+    for rtol in (1e-9, 1e-10):
+        best = {name: float("inf") for name in libs}
+        for _ in range(repeat):
+            for name, lib in libs.items():
+                seconds, _ = best_of(1, lambda: [c_release_jump(lib, rtol) for _ in range(50)])
+                best[name] = min(best[name], seconds / 50)
+        for name, lib in libs.items():
+            airtime, evaluations = c_release_jump(lib, rtol)
+            rows.append({"library": name, "rtol": rtol, "ms": best[name] * 1e3, "evaluations": evaluations,
+                         "airtime_error": abs(airtime - reference) / reference})
+    return rows
 
 
 def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False) -> dict[str, float]:
@@ -124,6 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="runs per measurement (best is kept)")
     parser.add_argument("--fmu-dir", type=Path, default=None, help="directory with fmi2/, fmi3/, python/ FMUs")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    parser.add_argument("--baseline", metavar="REV", default=None,
+                        help="also time the C release jump of git revision REV (built by its own code; benchmarks/baseline.py)")
+    parser.add_argument("--physics-only", action="store_true",
+                        help="only the C physics (release jump, force evaluation): no FMU builds")
     args = parser.parse_args(argv)
     from tmpjump.model.presets import preset_jumper
     from tmpjump.simulation.solver import release_jump
@@ -131,8 +158,18 @@ def main(argv: list[str] | None = None) -> int:
     rows: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="bench-native-") as tmp:
         work = Path(tmp)
-        fmus = fmu_paths(args.fmu_dir, work)
         lib = physics_library(work)
+        libs = {"this checkout": lib}
+        if args.baseline:
+            from baseline import baseline_library
+
+            libs[f"baseline {args.baseline}"] = baseline_library(args.baseline, work)
+        jumps = release_jump_rows(libs, args.repeat)
+        if args.physics_only:
+            rows["one force evaluation F(u) in C"] = force_cost(lib, args.repeat, full=False)
+            rows["one F, dF/du and U(u) in C"] = force_cost(lib, args.repeat, full=True)
+            return report_physics(jumps, rows, args.json)
+        fmus = fmu_paths(args.fmu_dir, work)
         native = fmus["fmi2"]
         rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, 1e-3, "CoSimulation"))
         if "python" in fmus:
@@ -144,7 +181,6 @@ def main(argv: list[str] | None = None) -> int:
         rows["native FMI2 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(native, 1e-3, "ModelExchange"))
         rows["native FMI3 ME (fmpy CVode, 1 ms output)"], _ = best_of(args.repeat, lambda: fmpy_jump(fmus["fmi3"], 1e-3, "ModelExchange"))
         rows["native FMI2 CS 1 ms, bare doStep loop"], _ = best_of(args.repeat, lambda: bare_do_steps(native, 1e-3)[1])
-        rows["release jump in C (tmp_release_jump)"], _ = best_of(args.repeat, lambda: c_release_jump(lib))
         rows["reference solver (tmpjump.simulation.solver.release_jump)"], _ = best_of(
             max(1, min(args.repeat, 2)), lambda: release_jump(preset_jumper("nonlinear")))
         rows["one force evaluation F(u) in C"] = force_cost(lib, args.repeat, full=False)
@@ -159,17 +195,44 @@ def main(argv: list[str] | None = None) -> int:
     python_key = "pythonfmu CS 1 ms (fmpy.simulate_fmu)"
     ratio = rows[python_key] / rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"] if python_key in rows else None
     if args.json:
-        print(json.dumps({"seconds": rows, "pythonfmu_over_native_cs_1ms": ratio,
+        print(json.dumps({"seconds": rows, "release_jumps": jumps, "pythonfmu_over_native_cs_1ms": ratio,
                           "me_allocations": allocations}, indent=2))
         return 0
-    width = max(len(k) for k in rows)
-    for key, value in rows.items():
-        shown = f"{value * 1e9:10.1f} ns" if value < 1e-5 else f"{value * 1e3:10.2f} ms"
-        print(f"{key:<{width}}  {shown}")
+    print_rows(rows)
+    print_release_jumps(jumps)
     print(f"\nheap allocations in {int(me['calls'])} Model Exchange right-hand sides: {allocations} (goal 0)")
     if ratio is not None:
         print(f"\nsame co-simulation (fmpy, CS, 1 ms): the native FMU is {ratio:.0f}x faster than the pythonfmu FMU"
               f" (goal >= 20x)")
+    return 0
+
+
+def print_rows(rows: dict[str, float]) -> None:
+    width = max(len(k) for k in rows)
+    for key, value in rows.items():
+        shown = f"{value * 1e9:10.1f} ns" if value < 1e-5 else f"{value * 1e3:10.2f} ms"
+        print(f"{key:<{width}}  {shown}")
+
+
+def print_release_jumps(jumps: list[dict]) -> None:
+    print("\nC release jump of the nonlinear preset (tmp_release_jump, no FMI):")
+    print("| library | rtol | ms per jump | force evaluations | airtime error |\n|---|---|---|---|---|")
+    for r in jumps:
+        print(f"| {r['library']} | {r['rtol']:g} | {r['ms']:.3f} | {r['evaluations']:.0f} | {r['airtime_error']:.1e} |")
+    names = list(dict.fromkeys(r["library"] for r in jumps))
+    for other in names[1:]:
+        for rtol in (1e-9, 1e-10):
+            this = next(r for r in jumps if r["library"] == names[0] and r["rtol"] == rtol)
+            old = next(r for r in jumps if r["library"] == other and r["rtol"] == rtol)
+            print(f"rtol {rtol:g}: this checkout {old['ms'] / this['ms']:.2f}x faster than {other}")
+
+
+def report_physics(jumps: list[dict], rows: dict[str, float], as_json: bool) -> int:
+    if as_json:
+        print(json.dumps({"seconds": rows, "release_jumps": jumps}, indent=2))
+    else:
+        print_rows(rows)
+        print_release_jumps(jumps)
     return 0
 
 

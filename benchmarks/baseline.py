@@ -1,0 +1,48 @@
+"""A previous revision's C physics library, to time side by side with this checkout's (the baseline).
+
+``--baseline REV`` of bench_batch.py and bench_native_fmu.py: the C sources and the build code of
+revision ``REV`` (any git revision of this repository, e.g. ``main`` or a commit) are taken with
+``git archive`` into a temporary folder and built there by that revision's own
+``build_physics_library`` (so with its own compiler flags), in a subprocess whose ``tmpjump`` is
+that revision's. The library is then loaded into this process with ctypes, so both libraries run
+in the same process on the same parameter vectors, one after the other: their ratio holds even
+on a loaded machine.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import io
+import os
+import subprocess
+import sys
+import tarfile
+from pathlib import Path
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+
+
+def checkout(revision: str, into: Path) -> Path:
+    """The files of ``revision`` (fmu_src and pyproject.toml: a source checkout to tmpjump) unpacked below ``into``; returns their root."""
+    try:
+        archive = subprocess.run(["git", "-C", str(REPOSITORY), "archive", revision, "fmu_src", "pyproject.toml"],
+                                 capture_output=True, check=True).stdout
+    except subprocess.CalledProcessError as exc:
+        raise SystemExit(f"baseline: git archive {revision!r} failed: {exc.stderr.decode().strip()}") from None
+    root = into / f"baseline-{revision.replace('/', '_')}"
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(root, filter="data")
+    return root
+
+
+def baseline_library(revision: str, work: Path) -> ctypes.CDLL:
+    """The physics library of ``revision``, built by that revision's code, loaded here."""
+    from tmpjump.fmi.native_fmus import load_physics_library
+
+    root = checkout(revision, work)
+    env = dict(os.environ, PYTHONPATH=str(root / "fmu_src"))
+    code = ("import sys; from pathlib import Path; from tmpjump.fmi.native_fmus import build_physics_library; "
+            "print(build_physics_library(Path(sys.argv[1])))")
+    out = subprocess.run([sys.executable, "-c", code, str(work / "baseline-build")], env=env, cwd=str(root),
+                         capture_output=True, text=True, check=True).stdout
+    return load_physics_library(Path(out.strip().splitlines()[-1]))
