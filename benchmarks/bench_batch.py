@@ -18,7 +18,11 @@ engine at rtol 1e-12 to about 1e-11: tests/test_batch_accuracy.py). ``--scaling`
 README's table (designs 10 to 10,000 for each engine). Every ratio comes from one run; on a loaded
 machine the absolute numbers move, the ratios much less.
 
-Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling]``.
+``--baseline REV`` adds the C library of an earlier git revision (built by its own code,
+benchmarks/baseline.py) on the same designs, next to this checkout's, taking the same path
+(``tmp_release_jump_batch``, one thread).
+
+Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling] [--baseline REV]``.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import os
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -101,6 +106,32 @@ def numba_run(jumpers, options: BatchOptions) -> tuple[float, np.ndarray] | str:
     def run() -> np.ndarray:
         return np.hstack([numba_jump.release_jumps(jumpers, linear=linear, rtol=options.rtol, atol=options.atol)
                           for linear in (False, True)])
+
+    return timed(run)
+
+
+def library_run(lib, jumpers, options: BatchOptions) -> tuple[float, np.ndarray]:
+    """TMP and linear jumps of ``jumpers`` through ``tmp_release_jump_batch`` of ``lib`` (a C library,
+    e.g. an earlier revision's: benchmarks/baseline.py), one thread."""
+    import ctypes
+
+    from tmpjump.simulation.batch_native import parameter_matrix
+
+    dp = ctypes.POINTER(ctypes.c_double)
+    P = parameter_matrix(JumperBatch.from_jumpers(jumpers), lib)
+    names = lib.tmp_result_names().decode().split(",")
+    cols = [names.index("airtime"), names.index("clearance")]
+
+    def run() -> np.ndarray:
+        out = []
+        for linear in (0, 1):
+            R = np.zeros((len(P), len(names)))
+            status = np.zeros(len(P), dtype=np.intc)
+            lib.tmp_release_jump_batch(len(P), P.ctypes.data_as(dp), linear, options.rtol, options.atol,
+                                       options.t_end, R.ctypes.data_as(dp), status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+            R[status != 0] = np.nan
+            out.append(R[:, cols])
+        return np.hstack(out)
 
     return timed(run)
 
@@ -183,6 +214,9 @@ def main() -> None:
     ap.add_argument("--dask", action="store_true", help="also the 4 chunks on 1 and 2 dask worker processes")
     ap.add_argument("--scaling", action="store_true", help="print the scaling table (10 to 10,000 designs)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--baseline", metavar="REV", default=None,
+                    help="also the C library of git revision REV on the large batch (benchmarks/baseline.py)")
+    ap.add_argument("--skip-numpy", action="store_true", help="leave out the NumPy engine rows (quick C runs)")
     args = ap.parse_args()
     if args.scaling:
         rows = scaling(args.seed)
@@ -211,22 +245,36 @@ def main() -> None:
                      "max_rel_airtime": err_a, "max_rel_clearance": err_c})
 
     add("reference release_jump loop (LSODA)", len(few), reference_loop(few))
-    add("NumPy engine, same designs", len(few), batch_run(few, options))
-    add("NumPy engine, large batch, 1 chunk", len(jumpers), batch_run(jumpers, options))
-    add("NumPy engine, large batch, 4 chunks", len(jumpers), batch_run(jumpers, options, chunks=4))
+    if not args.skip_numpy:
+        add("NumPy engine, same designs", len(few), batch_run(few, options))
+        add("NumPy engine, large batch, 1 chunk", len(jumpers), batch_run(jumpers, options))
+        add("NumPy engine, large batch, 4 chunks", len(jumpers), batch_run(jumpers, options, chunks=4))
     add("C engine, 1 thread", len(jumpers), batch_run(jumpers, replace(options, engine="c")))
     add("C engine, 2 threads", len(jumpers), batch_run(jumpers, replace(options, engine="c", threads=2)))
+    if args.baseline:
+        import tempfile
+
+        from baseline import baseline_library
+
+        with tempfile.TemporaryDirectory(prefix="bench-baseline-") as work:
+            old_lib = baseline_library(args.baseline, Path(work))
+            add(f"C library of {args.baseline}, 1 thread", len(jumpers), library_run(old_lib, jumpers, options))
+            add("C library of this checkout, 1 thread", len(jumpers),
+                library_run(physics_library(), jumpers, options))
     anchor = numba_run(jumpers, options)
     if not isinstance(anchor, str):
         add("numba anchor (same DOP853 + kink stops)", len(jumpers), anchor)
     rate = {r["engine"]: r["designs_per_s"] for r in rows}
     c1 = rate["C engine, 1 thread"]
+    numpy1 = rate.get("NumPy engine, large batch, 1 chunk", math.nan)
     result = {
         "rows": rows, "options": {"rtol": options.rtol, "atol": options.atol},
         "accuracy_reference": "C engine at rtol 1e-13, atol 1e-16",
-        "numpy_over_reference": rate["NumPy engine, large batch, 1 chunk"] / rate["reference release_jump loop (LSODA)"],
-        "numpy_4_chunks_over_1_chunk": rate["NumPy engine, large batch, 4 chunks"] / rate["NumPy engine, large batch, 1 chunk"],
-        "c_over_numpy": c1 / rate["NumPy engine, large batch, 1 chunk"],
+        "numpy_over_reference": numpy1 / rate["reference release_jump loop (LSODA)"],
+        "numpy_4_chunks_over_1_chunk": rate.get("NumPy engine, large batch, 4 chunks", math.nan) / numpy1,
+        "c_over_numpy": c1 / numpy1,
+        "c_over_baseline": (rate["C library of this checkout, 1 thread"] / rate[f"C library of {args.baseline}, 1 thread"]
+                            if args.baseline else None),
         "c_2_threads_over_1": rate["C engine, 2 threads"] / c1,
         "c_over_numba": c1 / rate["numba anchor (same DOP853 + kink stops)"] if not isinstance(anchor, str) else None,
         "numba": anchor if isinstance(anchor, str) else "measured",
@@ -248,6 +296,9 @@ def main() -> None:
           f"C / NumPy: {result['c_over_numpy']:.1f}x")
     print(f"C in 2 threads / 1 thread: {result['c_2_threads_over_1']:.2f}x (two CPU-bound processes on this "
           f"machine: {result['machine_parallelism']:.2f}x one)")
+    if result["c_over_baseline"] is not None:
+        print(f"C library of this checkout / of {args.baseline}, same designs and tolerances: "
+              f"{result['c_over_baseline']:.2f}x")
     if result["c_over_numba"] is not None:
         print(f"C / numba anchor, same tolerances: {result['c_over_numba']:.2f}x")
     else:

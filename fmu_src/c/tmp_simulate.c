@@ -150,8 +150,9 @@ static double quintic_refine(const kink_cubic *q, double hh0, double hh1, double
     return th;
 }
 
-/* The first crossing of zero of the cubic in (0, 1], also one that goes in and out again within
- * the step (a turn of u near the kink, which the ends alone do not show); 2 if none. */
+/* The first crossing of zero of the cubic in (KINK_START_FRACTION, 1], also one that goes in and
+ * out again within the step (a turn of u near the kink, which the ends alone do not show); 2 if
+ * none. */
 static double cubic_first_crossing(const kink_cubic *q) {
     /* p'(theta) = 3 A theta^2 + 2 B theta + C: split [0, 1] at its roots into monotone pieces */
     const double A = 2.0 * q->a0 + q->hd0 - 2.0 * q->a1 + q->hd1;
@@ -178,8 +179,12 @@ static double cubic_first_crossing(const kink_cubic *q) {
     for (int k = 0; k + 1 < n; k++) {
         const double lo = ends[k], hi = ends[k + 1];
         const double flo = k == 0 ? q->a0 : cubic_value(q, lo), fhi = k + 2 == n ? q->a1 : cubic_value(q, hi);
-        if (flo == 0.0 && k > 0) return lo;
-        if ((flo < 0.0) != (fhi < 0.0) && fhi != 0.0) return cubic_root(q, lo, hi);
+        if (flo == 0.0 && lo > KINK_START_FRACTION) return lo; /* touches the kink at a turn */
+        if ((flo < 0.0) != (fhi < 0.0) && fhi != 0.0) {
+            /* a crossing right at the start is the kink the previous step ended at: look further */
+            const double th = cubic_root(q, lo, hi);
+            if (th > KINK_START_FRACTION) return th;
+        }
         if (fhi == 0.0 && k + 2 == n) return 1.0;
     }
     return 2.0;
