@@ -104,6 +104,8 @@ CRAFTED = [
     ("sim.max_steps", "q", -1, "sim.max_steps"),
     ("sim.ahead_valid", "i", 2, "ahead_valid = 2"),
     ("sim.ahead.n", "i", 8, "sim.ode.n = 8"),  # the step kept past the communication point
+    ("jacobian_valid", "i", 2, "jacobian_valid = 2"),
+    ("jacobian_valid", "i", 1, "cached Jacobian"),  # claims a Jacobian that was never computed here
     ("header.version", "I", 1, "header"),
     ("header.identifier", "8s", b"TMPSprin", "header"),
 ]
@@ -127,6 +129,29 @@ def test_crafted_states_are_refused_and_the_instance_stays_usable(unzipped, layo
     restored = inst.fmu.deserializeFMUState(blob)
     inst.fmu.setFMUState(restored)
     assert inst.get("y1", "y2", "v2") == before
+    inst.fmu.freeFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_a_state_with_a_cached_jacobian_is_taken_back(unzipped, key, kind) -> None:
+    """The Jacobian is computed at the first directional derivative and kept until the next change;
+    a state taken then holds it, and its bytes are accepted (the check recomputes it) and restore it."""
+    inst = running(unzipped[key], kind)
+    states, knowns = ["der(y1)", "der(v1)", "der(y2)", "der(v2)"], ["y1", "v1", "y2", "v2", "F_ext"]
+    seed = [0.3, -1.0, 2.0, 0.5, -0.25]
+    before = list(inst.fmu.getDirectionalDerivative(inst.vr(*states), inst.vr(*knowns), seed))
+    state = inst.fmu.getFMUState()
+    restored = inst.fmu.deserializeFMUState(bytes(inst.fmu.serializeFMUState(state)))
+    if kind == "CS":
+        inst.step(0.1, 0.01)
+    else:
+        inst.set_states([0.0, 0.0, inst.get("y2")[0] + 1e-3, 0.1])
+    assert list(inst.fmu.getDirectionalDerivative(inst.vr(*states), inst.vr(*knowns), seed)) != before
+    inst.fmu.setFMUState(restored)
+    assert list(inst.fmu.getDirectionalDerivative(inst.vr(*states), inst.vr(*knowns), seed)) == before
     inst.fmu.freeFMUState(restored)
     inst.fmu.freeFMUState(state)
     inst.free()

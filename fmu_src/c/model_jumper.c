@@ -42,10 +42,11 @@ typedef struct model_data {
     tmp_jumper jumper;       /* validated parameters and derived constants */
     tmp_jumper_sim sim;      /* sim.disc: mode and flights (both interfaces); the rest: CS engine */
     tmp_ode_options ode;     /* CS integrator tolerances */
-    double A[4][4], B[4];    /* Jacobian at the last update */
-    double k_t;              /* spring stiffness dF/du at the last update, N/m */
+    double A[4][4], B[4];    /* Jacobian at the last update, when jacobian_valid */
+    double k_t;              /* spring stiffness dF/du at the last update, N/m, when jacobian_valid */
     double t_last_switch;    /* ME chatter guard */
     int quick_switches;
+    int jacobian_valid;      /* A, B, k_t belong to the current state and mode (see jacobian) */
     flight_records flights;  /* launch and best flight (both interfaces) */
     double t_seen, h_seen;   /* ME: the latest time of an update and the importer's last step to it, s */
 } model_data;
@@ -97,6 +98,7 @@ void model_reset(tmp_instance *inst) {
     model_data *d = DATA(inst);
     tmp_jumper_discrete_init(&d->sim.disc);
     memset(&d->flights, 0, sizeof d->flights);
+    d->jacobian_valid = 0;
     d->t_last_switch = -INFINITY;
     d->quick_switches = 0;
 }
@@ -214,8 +216,8 @@ tmp_fmi_status model_update(tmp_instance *inst) {
         v->best_airtime = r->best_airtime;
         v->best_clearance = in_flight ? fmax(r->best_clearance, v->clearance) : r->best_clearance;
     }
-    tmp_jumper_jacobian(j, x, disc->mode, d->A, d->B);
-    d->k_t = tmp_jumper_spring_stiffness(j, v->u);
+    /* the Jacobian waits until a directional derivative asks for it (jacobian) */
+    d->jacobian_valid = 0;
     return TMP_FMI_OK;
 }
 
@@ -476,14 +478,32 @@ static int known_index(unsigned vr) {
     }
 }
 
+/* A, B and k_t at the current state and mode, computed at the first partial derivative after an
+ * update: they need the bellow stiffness, a full bellow evaluation, which an importer that never
+ * asks for derivatives (every CS step, every ME right-hand side) should not pay for. model_update
+ * invalidates them; the glue updates the model after every change of time, states, inputs,
+ * parameters or mode before it asks for a partial derivative. */
+static void jacobian(model_data *d) {
+    double x[4];
+    if (d->jacobian_valid) return;
+    get_state(&d->v, x);
+    tmp_jumper_jacobian(&d->jumper, x, d->sim.disc.mode, d->A, d->B);
+    d->k_t = tmp_jumper_spring_stiffness(&d->jumper, d->v.u);
+    d->jacobian_valid = 1;
+}
+
 tmp_fmi_status model_partial_derivative(tmp_instance *inst, unsigned unknown, unsigned known, double *value) {
-    const model_data *d = DATA(inst);
+    model_data *d = DATA(inst);
     const int k = known_index(known);
-    const double kt = d->k_t;
-    const double C = d->jumper.C;
-    /* d(f)/d(known) for the bellow force f = F(u) - C (v2 - v1) */
-    const double df[5] = {kt, C, -kt, -C, 0.0};
+    double df[5];
     if (k < 0) return TMP_FMI_ERROR;
+    jacobian(d);
+    /* d(f)/d(known) for the bellow force f = F(u) - C (v2 - v1) */
+    df[0] = d->k_t;
+    df[1] = d->jumper.C;
+    df[2] = -d->k_t;
+    df[3] = -d->jumper.C;
+    df[4] = 0.0;
     switch (unknown) {
         case VR_der_y1: *value = k < 4 ? d->A[0][k] : d->B[0]; return TMP_FMI_OK;
         case VR_der_v1: *value = k < 4 ? d->A[1][k] : d->B[1]; return TMP_FMI_OK;
@@ -652,6 +672,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         return invalid(why, n, "t_seen = %g, h_seen = %g (finite, h_seen >= 0)", d->t_seen, d->h_seen);
     if ((k = first_not_finite(d->B, 4)) >= 0 || !isfinite(d->k_t))
         return invalid(why, n, "Jacobian B or spring stiffness k_t is not finite");
+    if (!is_flag_(d->jacobian_valid)) return invalid(why, n, "jacobian_valid = %d (0 or 1)", d->jacobian_valid);
     o = ode_options(core);
     /* field by field: the struct has padding where long is 4 bytes (Windows), which memcmp would read */
     if (o.rtol != d->ode.rtol || o.atol != d->ode.atol || o.h_max != d->ode.h_max || o.max_steps != d->ode.max_steps)
@@ -683,6 +704,15 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         get_state(v, x);
         if (s->disc.mode == TMP_GROUND && x[0] < 0.0)
             return invalid(why, n, "on the ground with y1 = %g m (below the ground)", x[0]);
+    }
+    if (!core->values_dirty && d->jacobian_valid) {
+        /* a cached Jacobian is served as it is (until the next update drops it): it must be the
+         * one of this state and mode, bit for bit */
+        double A[4][4], B[4];
+        tmp_jumper_jacobian(&j, x, s->disc.mode, A, B);
+        if (memcmp(A, d->A, sizeof A) != 0 || memcmp(B, d->B, sizeof B) != 0 ||
+            tmp_jumper_spring_stiffness(&j, tmp_jumper_compression(&j, x)) != d->k_t)
+            return invalid(why, n, "the cached Jacobian (jacobian_valid = 1) is not that of the state and mode");
     }
     return 1;
 }

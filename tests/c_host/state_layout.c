@@ -39,6 +39,7 @@ int main(void) {
     FIELD("sim.ahead_valid", data + offsetof(model_data, sim.ahead_valid));
     FIELD("sim.ahead.n", data + offsetof(model_data, sim.ahead.n));
     FIELD("ode.max_steps", data + offsetof(model_data, ode.max_steps));
+    FIELD("jacobian_valid", data + offsetof(model_data, jacobian_valid));
     FIELD("size", data + sizeof(model_data));
     return 0;
 }
