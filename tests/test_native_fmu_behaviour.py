@@ -343,6 +343,59 @@ def test_directional_derivatives_match_finite_differences(unzipped, key, mode) -
     inst.free()
 
 
+@pytest.mark.parametrize("key", ["fmi2/TMPJumper", "fmi3/TMPJumper"])
+@pytest.mark.parametrize("liftoff, crease_law", [(0, 0), (1, 1)])
+def test_model_exchange_values_equal_the_physics_library_bit_for_bit(unzipped, native_physics_library, key, liftoff,
+                                                                     crease_law) -> None:
+    """The FMU evaluates the spring force once per update and derives the rest itself (model_jumper.c,
+    force_balance) and computes its Jacobian only when asked: derivatives, event indicators, ground
+    reaction and Jacobian must be exactly what tmp_jumper_field of the physics library gives (through
+    tmp_jumper_derivatives and friends), at random states in both modes."""
+    lib = native_physics_library
+    jumper = preset_jumper("nonlinear")
+    inst = me_jumper(unzipped, key, liftoff=liftoff, crease_law=crease_law)
+    names = lib.tmp_param_names().decode().split(",")
+    p = np.array([float(value) for value in inst.get(*names)])
+    contact = p.copy()  # with the contact-force criterion the lift-off indicator is the ground reaction
+    contact[names.index("liftoff")] = 0.0
+    H0 = inst.get("H0")[0]
+    lo, hi = jumper.design.full_stretch_compression, jumper.design.full_fold_compression
+    derivatives = [f"der({s})" for s in STATES]
+    rng = np.random.default_rng(10)
+
+    def field(params: np.ndarray, mode: int, F_ext: float, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        dx, A, B, z = np.empty(4), np.empty(16), np.empty(4), np.empty(5)
+        msg = ctypes.create_string_buffer(300)
+        pointers = (a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (params, x, dx, A, B, z))
+        params_p, x_p, *outputs = pointers
+        assert lib.tmp_jumper_field(params_p, mode, F_ext, x_p, *outputs, msg, 300) == 0, msg.value
+        return dx, A.reshape(4, 4), B, z
+
+    for mode in (0, 1):
+        if mode == 1:
+            inst.fmu.setTime(0.05)
+            inst.set_states([0.0, 0.0, H0 + 0.01, 2.5])
+            inst.fmu.enterEventMode()
+            inst.event_update()
+            inst.fmu.enterContinuousTimeMode()
+        assert inst.get("airborne") == [mode == 1]
+        for _ in range(12):
+            y1, v1 = (rng.uniform(0.0, 0.2), rng.normal(0.0, 2.0)) if mode == 1 else (0.0, 0.0)
+            x = np.array([y1, v1, y1 + H0 - rng.uniform(lo + 1e-6, hi - 1e-6), rng.normal(0.0, 2.0)])
+            F_ext = rng.uniform(-1.0, 3.0)
+            inst.set(F_ext=F_ext)
+            inst.set_states(x)
+            dx, A, B, z = field(p, mode, F_ext, x)
+            assert list(inst.derivatives()) == list(dx)
+            indicators = (ctypes.c_double * 5)()
+            inst.fmu.getEventIndicators(indicators, 5)
+            assert list(indicators) == list(z)
+            assert inst.get("R_ground") == [0.0 if mode == 1 else field(contact, mode, F_ext, x)[3][0]]
+            J = np.column_stack([inst.directional(derivatives, [k], [1.0]) for k in (*STATES, "F_ext")])
+            assert np.array_equal(J[:, :4], A) and np.array_equal(J[:, 4], B)
+    inst.free()
+
+
 def test_directional_derivative_of_a_parameter_is_an_error(unzipped) -> None:
     inst = me_jumper(unzipped, "fmi2/TMPJumper")
     assert call_status(inst.directional, ["der(v2)"], ["alpha"], [1.0]) == ERROR

@@ -171,12 +171,44 @@ tmp_fmi_status model_check_input(tmp_instance *inst, unsigned vr, double value) 
     return TMP_FMI_OK;
 }
 
+/* The ground reaction, the derivatives and the event indicators at state x in a mode, from the
+ * spring force v->F_spring = F(v->u) and the damper force v->F_damper already computed: the
+ * expressions of tmp_jumper_ground_reaction, tmp_jumper_derivatives, tmp_jumper_liftoff_indicator
+ * and tmp_jumper_event_indicators (tmp_physics.c), which would each evaluate F(u) again (four
+ * bellow evaluations per update on the ground instead of one). The same operations in the same
+ * order, so bit for bit the same values: tests/test_native_fmu_behaviour.py compares them with
+ * tmp_jumper_field, which calls those functions. */
+static void force_balance(const tmp_jumper *j, const double x[4], int mode, model_values *v) {
+    const tmp_jumper_params *p = &j->p;
+    const double f = v->F_spring + v->F_damper; /* tmp_jumper_bellow_force */
+    const double R = p->m1 * p->g + f;
+    v->R_ground = mode == TMP_GROUND ? R : 0.0;
+    if (mode == TMP_GROUND) {
+        v->der_y1 = 0.0;
+        v->der_v1 = 0.0;
+        v->liftoff_indicator = p->liftoff == TMP_LIFTOFF_SPRING_ONLY ? p->m1 * p->g + v->F_spring : R;
+        v->landing_indicator = TMP_INACTIVE_INDICATOR;
+        v->apex_indicator = TMP_INACTIVE_INDICATOR;
+    } else {
+        v->der_y1 = x[1];
+        v->der_v1 = -f / p->m1 - p->g;
+        v->liftoff_indicator = TMP_INACTIVE_INDICATOR;
+        v->landing_indicator = x[0];
+        v->apex_indicator = x[1] + TMP_APEX_OFFSET;
+    }
+    v->der_y2 = x[3];
+    v->der_v2 = (f - v->F_ext) / p->m2 - p->g;
+    /* the spring is the bellow (derive_jumper), whose fold limits are the last two indicators */
+    v->stretch_indicator = v->u - j->bellow.u_lower_admissible;
+    v->fold_indicator = j->bellow.u_upper_admissible - v->u;
+}
+
 tmp_fmi_status model_update(tmp_instance *inst) {
     model_data *d = DATA(inst);
     model_values *v = &d->v;
     const tmp_jumper *j = &d->jumper;
     const tmp_jumper_discrete *disc = &d->sim.disc;
-    double x[4], dx[4], z[TMP_NUMBER_OF_EVENT_INDICATORS];
+    double x[4];
     get_state(v, x);
     if (inst->core.time > d->t_seen) { /* the importer's step, for the fold-limit message */
         d->h_seen = inst->core.time - d->t_seen;
@@ -186,18 +218,7 @@ tmp_fmi_status model_update(tmp_instance *inst) {
     v->u = tmp_jumper_compression(j, x);
     v->F_spring = tmp_jumper_spring_force(j, v->u);
     v->F_damper = tmp_jumper_damper_force(j, x);
-    v->R_ground = disc->mode == TMP_GROUND ? tmp_jumper_ground_reaction(j, x) : 0.0;
-    tmp_jumper_derivatives(j, x, disc->mode, v->F_ext, dx);
-    v->der_y1 = dx[0];
-    v->der_v1 = dx[1];
-    v->der_y2 = dx[2];
-    v->der_v2 = dx[3];
-    tmp_jumper_event_indicators(j, x, disc->mode, z);
-    v->liftoff_indicator = z[TMP_Z_LIFTOFF];
-    v->landing_indicator = z[TMP_Z_LANDING];
-    v->apex_indicator = z[TMP_Z_APEX];
-    v->stretch_indicator = z[TMP_Z_STRETCH];
-    v->fold_indicator = z[TMP_Z_FOLDED];
+    force_balance(j, x, disc->mode, v);
     v->airborne = disc->mode == TMP_FLIGHT;
     v->airtime = disc->airtime;
     v->t_liftoff = disc->t_liftoff;
