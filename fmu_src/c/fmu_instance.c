@@ -138,14 +138,31 @@ static tmp_fmi_status ensure_prepared(tmp_instance *inst) {
     return TMP_FMI_OK;
 }
 
-/* The first computed Real (calculated parameter, output, local) that is NaN or inf, or NULL.
- * Parameters and inputs are checked when they are accepted. */
+/* Is v a Real the model computes (calculated parameter, output, local)? Parameters and inputs
+ * are checked when they are accepted. */
+static int is_computed_real(const tmp_variable *v) {
+    return v->type == TMP_TYPE_REAL && v->causality != TMP_CAUSALITY_PARAMETER &&
+           v->causality != TMP_CAUSALITY_INPUT && v->causality != TMP_CAUSALITY_INDEPENDENT;
+}
+
+/* The value references of the computed Reals, in table order, into inst->computed: listed once at
+ * instantiation, so that the check after every update (an ME right-hand side, a CS step) visits
+ * only them instead of filtering the whole table. Returns 0 if out of memory. */
+static int list_computed(tmp_instance *inst) {
+    const tmp_model_info *m = inst->model;
+    inst->n_computed = 0;
+    inst->computed = (unsigned *)malloc((m->n_variables ? m->n_variables : 1) * sizeof(unsigned));
+    if (!inst->computed) return 0;
+    for (size_t i = 0; i < m->n_variables; i++) {
+        if (is_computed_real(&m->variables[i])) inst->computed[inst->n_computed++] = (unsigned)i;
+    }
+    return 1;
+}
+
+/* The first computed Real that is NaN or inf, or NULL. */
 static const tmp_variable *first_non_finite(const tmp_instance *inst) {
-    for (size_t i = 0; i < inst->model->n_variables; i++) {
-        const tmp_variable *v = &inst->model->variables[i];
-        if (v->type != TMP_TYPE_REAL || v->causality == TMP_CAUSALITY_PARAMETER ||
-            v->causality == TMP_CAUSALITY_INPUT || v->causality == TMP_CAUSALITY_INDEPENDENT)
-            continue;
+    for (size_t i = 0; i < inst->n_computed; i++) {
+        const tmp_variable *v = &inst->model->variables[inst->computed[i]];
         if (!isfinite(*(const double *)(inst->data + v->offset))) return v;
     }
     return NULL;
@@ -415,7 +432,8 @@ tmp_instance *tmp_instance_new(const char *function, const char *name, int fmi_v
         return NULL;
     }
     inst->data = (unsigned char *)calloc(1, tmp_model.data_size);
-    if (!inst->data) {
+    if (!inst->data || !list_computed(inst)) {
+        free(inst->data);
         free(inst->name);
         free(inst);
         return NULL;
@@ -430,6 +448,7 @@ tmp_instance *tmp_instance_new(const char *function, const char *name, int fmi_v
 
 void tmp_instance_free(tmp_instance *inst) {
     if (!inst) return;
+    free(inst->computed);
     free(inst->data);
     free(inst->name);
     free(inst);

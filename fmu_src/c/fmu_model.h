@@ -143,6 +143,8 @@ struct tmp_instance {
     tmp_cs_options cs;
     tmp_core core;
     unsigned char *data;       /* the model's data block, model->data_size bytes */
+    unsigned *computed;        /* value references of the computed Reals, in table order (fmu_instance.c) */
+    size_t n_computed;
     char scratch[1024];        /* message formatting */
 };
 
