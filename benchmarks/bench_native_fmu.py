@@ -2,7 +2,7 @@
 
 Run from a checkout (builds the FMUs into a temporary directory unless --fmu-dir holds them)::
 
-    python benchmarks/bench_native_fmu.py [--repeat 5] [--fmu-dir build/fmus] [--json] [--baseline REV] [--physics-only]
+    python benchmarks/bench_native_fmu.py [--repeat 5] [--fmu-dir build/fmus] [--json] [--baseline REV] [--baseline-fmus DIR] [--physics-only]
 
 Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter``):
 
@@ -18,7 +18,9 @@ Measured, each as the best of ``--repeat`` runs (wall clock, ``time.perf_counter
 * one force evaluation F(u) in C, and one F, dF/du and U(u) together, averaged over 10^6 points;
 * from a C host (benchmarks/c_host/fmu_step_timing.c, no Python in the loop): one Co-Simulation
   doStep at 1 ms communication steps, and one Model Exchange right-hand side (SetTime,
-  SetContinuousStates, GetDerivatives) with the number of heap allocations it made (must be 0).
+  SetContinuousStates, GetDerivatives) with the number of heap allocations it made (must be 0);
+  with ``--baseline-fmus DIR`` the same two for ``DIR/fmi2/TMPJumper.fmu`` (an earlier build, e.g. of
+  main), alternating with this build's in the same run, and the ratios.
 
 Absolute times depend on the machine; the ratios much less.
 """
@@ -93,8 +95,9 @@ def release_jump_rows(libs: dict[str, object], repeat: int) -> list[dict]:
     return rows
 
 
-def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False) -> dict[str, float]:
-    """Compile benchmarks/c_host/fmu_step_timing.c and run it on the extracted FMI 2 TMPJumper.
+def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False, name: str | None = None) -> dict[str, float]:
+    """Compile benchmarks/c_host/fmu_step_timing.c and run it on the extracted FMI 2 TMPJumper
+    (extracted into ``work/x-<name>``, by default the name of the FMU's directory).
 
     A pythonfmu FMU needs libpython in the host process (LD_PRELOAD) and this interpreter's packages.
     """
@@ -113,7 +116,7 @@ def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False) ->
         source = Path(__file__).parent / "c_host" / "fmu_step_timing.c"
         subprocess.run([compiler(), "-O2", "-std=c99", f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-rdynamic",
                         "-o", str(program), str(source), "-ldl", "-lm"], check=True)
-    unzipped = extract(str(fmu), str(work / f"x-{fmu.parent.name}"))
+    unzipped = extract(str(fmu), str(work / f"x-{name or fmu.parent.name}"))
     env = dict(os.environ)
     repeats = "10"
     if python_fmu:
@@ -123,6 +126,18 @@ def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False) ->
     out = subprocess.run([str(program), unzipped, mode, "1e-3", repeats], capture_output=True, text=True, check=True,
                          env=env).stdout
     return {k: float(v) for k, v in (item.split("=") for item in out.split())}
+
+
+def c_host_side_by_side(fmu: Path, baseline: Path, work: Path, rounds: int = 3) -> dict[str, dict[str, float]]:
+    """The C host's doStep and ME figures of this build's and a baseline's FMI 2 TMPJumper, taken in
+    alternation (``rounds`` times each, best kept) so that both see the same machine load."""
+    best: dict[str, dict[str, float]] = {}
+    for _ in range(rounds):
+        for key, path in (("cs", fmu), ("me", fmu), ("baseline cs", baseline), ("baseline me", baseline)):
+            got = c_host_timing(path, work, key.split()[-1], name="baseline" if "baseline" in key else None)
+            if key not in best or got["ns_per_call"] < best[key]["ns_per_call"]:
+                best[key] = got
+    return best
 
 
 def fmu_paths(fmu_dir: Path | None, work: Path) -> dict[str, Path]:
@@ -151,6 +166,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="also time the C release jump of git revision REV (built by its own code; benchmarks/baseline.py)")
     parser.add_argument("--physics-only", action="store_true",
                         help="only the C physics (release jump, force evaluation): no FMU builds")
+    parser.add_argument("--baseline-fmus", type=Path, default=None,
+                        help="directory with fmi2/TMPJumper.fmu of an earlier build: its C-host doStep and ME "
+                             "figures in the same run, and the ratios")
     args = parser.parse_args(argv)
     from tmpjump.model.presets import preset_jumper
     from tmpjump.simulation.solver import release_jump
@@ -185,8 +203,15 @@ def main(argv: list[str] | None = None) -> int:
             max(1, min(args.repeat, 2)), lambda: release_jump(preset_jumper("nonlinear")))
         rows["one force evaluation F(u) in C"] = force_cost(lib, args.repeat, full=False)
         rows["one F, dF/du and U(u) in C"] = force_cost(lib, args.repeat, full=True)
-        cs = c_host_timing(native, work, "cs")
-        me = c_host_timing(native, work, "me")
+        baseline = None
+        if args.baseline_fmus:
+            both = c_host_side_by_side(native, args.baseline_fmus / "fmi2" / "TMPJumper.fmu", work)
+            cs, me, baseline = both["cs"], both["me"], {"cs": both["baseline cs"], "me": both["baseline me"]}
+            rows["baseline FMI2 CS doStep at 1 ms, C host"] = baseline["cs"]["ns_per_call"] * 1e-9
+            rows["baseline FMI2 ME SetTime+SetStates+GetDerivatives, C host"] = baseline["me"]["ns_per_call"] * 1e-9
+        else:
+            cs = c_host_timing(native, work, "cs")
+            me = c_host_timing(native, work, "me")
         rows["native FMI2 CS doStep at 1 ms, C host"] = cs["ns_per_call"] * 1e-9
         rows["native FMI2 ME SetTime+SetStates+GetDerivatives, C host"] = me["ns_per_call"] * 1e-9
         allocations = int(me["allocations"])
@@ -194,13 +219,22 @@ def main(argv: list[str] | None = None) -> int:
             rows["pythonfmu CS doStep at 1 ms, C host"] = c_host_timing(fmus["python"], work, "cs", True)["ns_per_call"] * 1e-9
     python_key = "pythonfmu CS 1 ms (fmpy.simulate_fmu)"
     ratio = rows[python_key] / rows["native FMI2 CS 1 ms (fmpy.simulate_fmu)"] if python_key in rows else None
+    against = None
+    if baseline:
+        against = {"cs_doStep": baseline["cs"]["ns_per_call"] / cs["ns_per_call"],
+                   "me_rhs": baseline["me"]["ns_per_call"] / me["ns_per_call"],
+                   "me_allocations": int(baseline["me"]["allocations"])}
     if args.json:
         print(json.dumps({"seconds": rows, "release_jumps": jumps, "pythonfmu_over_native_cs_1ms": ratio,
-                          "me_allocations": allocations}, indent=2))
+                          "me_allocations": allocations, "baseline_over_this": against}, indent=2))
         return 0
     print_rows(rows)
     print_release_jumps(jumps)
     print(f"\nheap allocations in {int(me['calls'])} Model Exchange right-hand sides: {allocations} (goal 0)")
+    print(f"doStep at 1 ms from a C host: {cs['ns_per_call']:.0f} ns (goal <= 1000 ns)")
+    if against:
+        print(f"against the baseline (same run): doStep {against['cs_doStep']:.2f}x faster, ME right-hand side "
+              f"{against['me_rhs']:.2f}x faster, its allocations {against['me_allocations']}")
     if ratio is not None:
         print(f"\nsame co-simulation (fmpy, CS, 1 ms): the native FMU is {ratio:.0f}x faster than the pythonfmu FMU"
               f" (goal >= 20x)")
