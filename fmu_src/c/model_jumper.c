@@ -181,15 +181,15 @@ tmp_fmi_status model_check_input(tmp_instance *inst, unsigned vr, double value) 
 static void force_balance(const tmp_jumper *j, const double x[4], int mode, model_values *v) {
     const tmp_jumper_params *p = &j->p;
     const double f = v->F_spring + v->F_damper; /* tmp_jumper_bellow_force */
-    const double R = p->m1 * p->g + f;
-    v->R_ground = mode == TMP_GROUND ? R : 0.0;
     if (mode == TMP_GROUND) {
+        v->R_ground = p->m1 * p->g + f;
         v->der_y1 = 0.0;
         v->der_v1 = 0.0;
-        v->liftoff_indicator = p->liftoff == TMP_LIFTOFF_SPRING_ONLY ? p->m1 * p->g + v->F_spring : R;
+        v->liftoff_indicator = p->liftoff == TMP_LIFTOFF_SPRING_ONLY ? p->m1 * p->g + v->F_spring : v->R_ground;
         v->landing_indicator = TMP_INACTIVE_INDICATOR;
         v->apex_indicator = TMP_INACTIVE_INDICATOR;
     } else {
+        v->R_ground = 0.0;
         v->der_y1 = x[1];
         v->der_v1 = -f / p->m1 - p->g;
         v->liftoff_indicator = TMP_INACTIVE_INDICATOR;
