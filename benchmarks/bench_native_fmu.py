@@ -67,12 +67,15 @@ def force_cost(lib, repeat: int, full: bool) -> float:
     return elapsed / u.size
 
 
-def c_release_jump(lib, rtol: float = 1e-9, atol: float = 1e-12) -> tuple[float, float]:
-    """The nonlinear preset's release jump in C: airtime (s) and force evaluations."""
+def c_release_jump(lib, rtol: float = 1e-9, atol: float = 1e-12, repeat: int = 1) -> tuple[float, float]:
+    """The nonlinear preset's release jump in C (``repeat`` times, the arguments prepared once):
+    airtime (s) and force evaluations."""
     dp = ctypes.POINTER(ctypes.c_double)
     names = lib.tmp_result_names().decode().split(",")
     p, out = jumper_params(lib), np.empty(len(names))
-    assert lib.tmp_release_jump(p.ctypes.data_as(dp), 0, rtol, atol, 0.0, out.ctypes.data_as(dp), None, 0) == 0
+    p_arg, out_arg = p.ctypes.data_as(dp), out.ctypes.data_as(dp)
+    for _ in range(repeat):
+        assert lib.tmp_release_jump(p_arg, 0, rtol, atol, 0.0, out_arg, None, 0) == 0
     return float(out[names.index("airtime")]), float(out[names.index("rhs_evaluations")])
 
 
@@ -86,7 +89,7 @@ def release_jump_rows(libs: dict[str, object], repeat: int) -> list[dict]:
         best = {name: float("inf") for name in libs}
         for _ in range(repeat):
             for name, lib in libs.items():
-                seconds, _ = best_of(1, lambda: [c_release_jump(lib, rtol) for _ in range(50)])
+                seconds, _ = best_of(1, lambda: c_release_jump(lib, rtol, repeat=50))
                 best[name] = min(best[name], seconds / 50)
         for name, lib in libs.items():
             airtime, evaluations = c_release_jump(lib, rtol)

@@ -171,36 +171,26 @@ tmp_fmi_status model_check_input(tmp_instance *inst, unsigned vr, double value) 
     return TMP_FMI_OK;
 }
 
-/* The ground reaction, the derivatives and the event indicators at state x in a mode, from the
- * spring force v->F_spring = F(v->u) and the damper force v->F_damper already computed: the
- * expressions of tmp_jumper_ground_reaction, tmp_jumper_derivatives, tmp_jumper_liftoff_indicator
- * and tmp_jumper_event_indicators (tmp_physics.c), which would each evaluate F(u) again (four
- * bellow evaluations per update on the ground instead of one). The same operations in the same
- * order, so bit for bit the same values: tests/test_native_fmu_behaviour.py compares them with
- * tmp_jumper_field, which calls those functions. */
-static void force_balance(const tmp_jumper *j, const double x[4], int mode, model_values *v) {
-    const tmp_jumper_params *p = &j->p;
-    const double f = v->F_spring + v->F_damper; /* tmp_jumper_bellow_force */
-    if (mode == TMP_GROUND) {
-        v->R_ground = p->m1 * p->g + f;
-        v->der_y1 = 0.0;
-        v->der_v1 = 0.0;
-        v->liftoff_indicator = p->liftoff == TMP_LIFTOFF_SPRING_ONLY ? p->m1 * p->g + v->F_spring : v->R_ground;
-        v->landing_indicator = TMP_INACTIVE_INDICATOR;
-        v->apex_indicator = TMP_INACTIVE_INDICATOR;
-    } else {
-        v->R_ground = 0.0;
-        v->der_y1 = x[1];
-        v->der_v1 = -f / p->m1 - p->g;
-        v->liftoff_indicator = TMP_INACTIVE_INDICATOR;
-        v->landing_indicator = x[0];
-        v->apex_indicator = x[1] + TMP_APEX_OFFSET;
-    }
-    v->der_y2 = x[3];
-    v->der_v2 = (f - v->F_ext) / p->m2 - p->g;
-    /* the spring is the bellow (derive_jumper), whose fold limits are the last two indicators */
-    v->stretch_indicator = v->u - j->bellow.u_lower_admissible;
-    v->fold_indicator = j->bellow.u_upper_admissible - v->u;
+/* The ground reaction, the derivatives and the event indicators at state x in a mode, all from
+ * the one evaluation of the spring's forces f (tmp_jumper_forces_at): tmp_physics.c's *_from
+ * functions, so the values are bit for bit those of tmp_jumper_field, while the update pays one
+ * bellow evaluation instead of four on the ground (tests/test_native_fmu_behaviour.py compares
+ * them with tmp_jumper_field). */
+static void force_balance(const tmp_jumper *j, const double x[4], int mode, const tmp_jumper_forces *f,
+                          model_values *v) {
+    double dx[4], z[TMP_NUMBER_OF_EVENT_INDICATORS];
+    tmp_jumper_derivatives_from(j, x, mode, v->F_ext, f, dx);
+    tmp_jumper_event_indicators_from(j, x, mode, f, z);
+    v->R_ground = mode == TMP_GROUND ? tmp_jumper_ground_reaction_from(j, f) : 0.0;
+    v->der_y1 = dx[0];
+    v->der_v1 = dx[1];
+    v->der_y2 = dx[2];
+    v->der_v2 = dx[3];
+    v->liftoff_indicator = z[TMP_Z_LIFTOFF];
+    v->landing_indicator = z[TMP_Z_LANDING];
+    v->apex_indicator = z[TMP_Z_APEX];
+    v->stretch_indicator = z[TMP_Z_STRETCH];
+    v->fold_indicator = z[TMP_Z_FOLDED];
 }
 
 tmp_fmi_status model_update(tmp_instance *inst) {
@@ -215,10 +205,14 @@ tmp_fmi_status model_update(tmp_instance *inst) {
         d->t_seen = inst->core.time;
     }
     v->time = inst->core.time;
-    v->u = tmp_jumper_compression(j, x);
-    v->F_spring = tmp_jumper_spring_force(j, v->u);
-    v->F_damper = tmp_jumper_damper_force(j, x);
-    force_balance(j, x, disc->mode, v);
+    {
+        tmp_jumper_forces f;
+        tmp_jumper_forces_at(j, x, &f);
+        v->u = f.u;
+        v->F_spring = f.F_spring;
+        v->F_damper = f.F_damper;
+        force_balance(j, x, disc->mode, &f, v);
+    }
     v->airborne = disc->mode == TMP_FLIGHT;
     v->airtime = disc->airtime;
     v->t_liftoff = disc->t_liftoff;

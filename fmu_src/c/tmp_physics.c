@@ -449,19 +449,42 @@ double tmp_jumper_damper_force(const tmp_jumper *j, const double x[4]) {
     return -j->C * (x[3] - x[1]);
 }
 
+void tmp_jumper_forces_at(const tmp_jumper *j, const double x[4], tmp_jumper_forces *f) {
+    f->u = tmp_jumper_compression(j, x);
+    f->F_spring = tmp_jumper_spring_force(j, f->u);
+    f->F_damper = tmp_jumper_damper_force(j, x);
+}
+
+/* f = F(u) - C (v2 - v1), the bellow's force on m2 (upward). */
+static double bellow_force_of(const tmp_jumper_forces *f) {
+    return f->F_spring + f->F_damper;
+}
+
 double tmp_jumper_bellow_force(const tmp_jumper *j, const double x[4]) {
-    return tmp_jumper_spring_force(j, tmp_jumper_compression(j, x)) + tmp_jumper_damper_force(j, x);
+    tmp_jumper_forces f;
+    tmp_jumper_forces_at(j, x, &f);
+    return bellow_force_of(&f);
+}
+
+double tmp_jumper_ground_reaction_from(const tmp_jumper *j, const tmp_jumper_forces *f) {
+    return j->p.m1 * j->p.g + bellow_force_of(f);
 }
 
 double tmp_jumper_ground_reaction(const tmp_jumper *j, const double x[4]) {
-    return j->p.m1 * j->p.g + tmp_jumper_bellow_force(j, x);
+    tmp_jumper_forces f;
+    tmp_jumper_forces_at(j, x, &f);
+    return tmp_jumper_ground_reaction_from(j, &f);
+}
+
+static double liftoff_indicator_from(const tmp_jumper *j, const tmp_jumper_forces *f) {
+    if (j->p.liftoff == TMP_LIFTOFF_SPRING_ONLY) return j->p.m1 * j->p.g + f->F_spring;
+    return tmp_jumper_ground_reaction_from(j, f);
 }
 
 double tmp_jumper_liftoff_indicator(const tmp_jumper *j, const double x[4]) {
-    if (j->p.liftoff == TMP_LIFTOFF_SPRING_ONLY) {
-        return j->p.m1 * j->p.g + tmp_jumper_spring_force(j, tmp_jumper_compression(j, x));
-    }
-    return tmp_jumper_ground_reaction(j, x);
+    tmp_jumper_forces f;
+    tmp_jumper_forces_at(j, x, &f);
+    return liftoff_indicator_from(j, &f);
 }
 
 double tmp_jumper_mechanical_energy(const tmp_jumper *j, const double x[4]) {
@@ -470,8 +493,9 @@ double tmp_jumper_mechanical_energy(const tmp_jumper *j, const double x[4]) {
            + tmp_jumper_spring_energy(j, tmp_jumper_compression(j, x));
 }
 
-void tmp_jumper_derivatives(const tmp_jumper *j, const double x[4], int mode, double F_ext, double dx[4]) {
-    const double f = tmp_jumper_bellow_force(j, x);
+void tmp_jumper_derivatives_from(const tmp_jumper *j, const double x[4], int mode, double F_ext,
+                                 const tmp_jumper_forces *forces, double dx[4]) {
+    const double f = bellow_force_of(forces);
     const double a2 = (f - F_ext) / j->p.m2 - j->p.g;
     if (mode == TMP_GROUND) {
         dx[0] = 0.0;
@@ -482,6 +506,12 @@ void tmp_jumper_derivatives(const tmp_jumper *j, const double x[4], int mode, do
     }
     dx[2] = x[3];
     dx[3] = a2;
+}
+
+void tmp_jumper_derivatives(const tmp_jumper *j, const double x[4], int mode, double F_ext, double dx[4]) {
+    tmp_jumper_forces f;
+    tmp_jumper_forces_at(j, x, &f);
+    tmp_jumper_derivatives_from(j, x, mode, F_ext, &f, dx);
 }
 
 void tmp_jumper_jacobian(const tmp_jumper *j, const double x[4], int mode, double A[4][4], double B[4]) {
@@ -502,10 +532,10 @@ void tmp_jumper_jacobian(const tmp_jumper *j, const double x[4], int mode, doubl
     B[3] = -1.0 / j->p.m2;
 }
 
-void tmp_jumper_event_indicators(const tmp_jumper *j, const double x[4], int mode, double z[TMP_NUMBER_OF_EVENT_INDICATORS]) {
-    const double u = tmp_jumper_compression(j, x);
+void tmp_jumper_event_indicators_from(const tmp_jumper *j, const double x[4], int mode, const tmp_jumper_forces *f,
+                                      double z[TMP_NUMBER_OF_EVENT_INDICATORS]) {
     if (mode == TMP_GROUND) {
-        z[TMP_Z_LIFTOFF] = tmp_jumper_liftoff_indicator(j, x);
+        z[TMP_Z_LIFTOFF] = liftoff_indicator_from(j, f);
         z[TMP_Z_LANDING] = TMP_INACTIVE_INDICATOR;
         z[TMP_Z_APEX] = TMP_INACTIVE_INDICATOR;
     } else {
@@ -514,12 +544,24 @@ void tmp_jumper_event_indicators(const tmp_jumper *j, const double x[4], int mod
         z[TMP_Z_APEX] = x[1] + TMP_APEX_OFFSET;
     }
     if (j->p.spring == TMP_SPRING_BELLOW) {
-        z[TMP_Z_STRETCH] = u - j->bellow.u_lower_admissible;
-        z[TMP_Z_FOLDED] = j->bellow.u_upper_admissible - u;
+        z[TMP_Z_STRETCH] = f->u - j->bellow.u_lower_admissible;
+        z[TMP_Z_FOLDED] = j->bellow.u_upper_admissible - f->u;
     } else {
         z[TMP_Z_STRETCH] = TMP_INACTIVE_INDICATOR;
         z[TMP_Z_FOLDED] = TMP_INACTIVE_INDICATOR;
     }
+}
+
+void tmp_jumper_event_indicators(const tmp_jumper *j, const double x[4], int mode, double z[TMP_NUMBER_OF_EVENT_INDICATORS]) {
+    tmp_jumper_forces f;
+    if (mode == TMP_GROUND) {
+        tmp_jumper_forces_at(j, x, &f);
+    } else {
+        /* in flight no indicator needs the spring's force */
+        f.u = tmp_jumper_compression(j, x);
+        f.F_spring = f.F_damper = 0.0;
+    }
+    tmp_jumper_event_indicators_from(j, x, mode, &f, z);
 }
 
 void tmp_jumper_release_state(const tmp_jumper *j, double u0, double x[4]) {

@@ -237,6 +237,22 @@ double tmp_jumper_liftoff_indicator(const tmp_jumper *j, const double x[4]);
 double tmp_jumper_mechanical_energy(const tmp_jumper *j, const double x[4]);
 /* dx/dt in a mode under F_ext (N, downward on m2). */
 void tmp_jumper_derivatives(const tmp_jumper *j, const double x[4], int mode, double F_ext, double dx[4]);
+
+/* The spring's forces at a state, evaluated once for everything that follows from them (an FMU's
+ * update needs the vector field, the ground reaction and the indicators at the same state). */
+typedef struct tmp_jumper_forces {
+    double u;        /* compression, m */
+    double F_spring; /* spring force F(u), N */
+    double F_damper; /* damper force, N */
+} tmp_jumper_forces;
+void tmp_jumper_forces_at(const tmp_jumper *j, const double x[4], tmp_jumper_forces *f);
+/* tmp_jumper_derivatives, tmp_jumper_ground_reaction and tmp_jumper_event_indicators from the
+ * forces at x (the same values, bit for bit). */
+void tmp_jumper_derivatives_from(const tmp_jumper *j, const double x[4], int mode, double F_ext,
+                                 const tmp_jumper_forces *f, double dx[4]);
+double tmp_jumper_ground_reaction_from(const tmp_jumper *j, const tmp_jumper_forces *f);
+void tmp_jumper_event_indicators_from(const tmp_jumper *j, const double x[4], int mode, const tmp_jumper_forces *f,
+                                      double z[TMP_NUMBER_OF_EVENT_INDICATORS]);
 /* Analytic Jacobians: A[r][c] = d(dx_r/dt)/dx_c, B[r] = d(dx_r/dt)/dF_ext. */
 void tmp_jumper_jacobian(const tmp_jumper *j, const double x[4], int mode, double A[4][4], double B[4]);
 /* The five event indicators (TMP_Z_*), each falling through zero at its event. */
