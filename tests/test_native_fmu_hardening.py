@@ -368,6 +368,43 @@ def test_explicit_euler_at_the_default_experiment_step_runs_the_jump(native_fmus
 
 
 @pytest.mark.parametrize("key", JUMPERS)
+def test_a_run_ended_at_a_fold_limit_is_taken_back_also_a_hair_past_it(unzipped, layout, key) -> None:
+    """A run ends where the fold limit's indicator was located, which can lie a hair past the
+    reachable range (the fuzzer found one 4.9e-14 m beyond the fully folded bellow, whose state
+    the FMU then refused to take back). Such a state is accepted; one that claims a limit it is
+    not at, or is beyond the range without having ended, is not."""
+    inst = Instance(unzipped[key], "CS")
+    inst.initialize(F_ext=1e4)  # the largest allowed push folds the bellow completely at once
+    assert call_status(inst.step, 0.0, 0.01) == DISCARD
+    assert "fully folded" in inst.messages[-1][2]
+    y1, H0, u_end = inst.get("y1", "H0", "u")
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    fields = layout[key]
+    assert struct.unpack_from("i", blob, fields["sim.ended"])[0] == 1
+    assert struct.unpack_from("i", blob, fields["sim.which_limit"])[0] == 2
+
+    def at(u: float, **ints: int) -> bytes:
+        y2 = y1 + H0 - u  # u = H0 - (y2 - y1)
+        out = _edit(_edit(blob, fields["v.y2"], "d", y2), fields["sim.ode.x2"], "d", y2)
+        for name, value in ints.items():
+            out = _edit(out, fields[name.replace("_", ".", 1)], "i", value)
+        return out
+
+    past = u_end + 1e-9  # beyond the fully folded bellow (the limit lies 1e-12 of the range before it)
+    restored = inst.fmu.deserializeFMUState(at(past))
+    inst.fmu.setFMUState(restored)
+    assert inst.get("y2") == [y1 + H0 - past] and finite_outputs(inst)
+    inst.fmu.freeFMUState(restored)
+    assert call_status(inst.fmu.deserializeFMUState, at(past, sim_which_limit=1)) == ERROR
+    assert "not there" in inst.messages[-1][2]
+    assert call_status(inst.fmu.deserializeFMUState, at(past, sim_ended=0, sim_which_limit=0)) == ERROR
+    assert "outside the reachable range" in inst.messages[-1][2]
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
 def test_the_fold_limit_error_of_a_too_large_euler_step_says_what_to_change(native_fmus, key) -> None:
     # In a process of its own: a simulate_fmu call that raises leaves its instance allocated with
     # logger callbacks fmpy has released (tests/test_python_fmu_behaviour.py, refused_simulation).

@@ -30,6 +30,10 @@ int main(void) {
     FIELD("sim.ode.n", data + offsetof(model_data, sim.ode.n));
     FIELD("sim.ode.t", data + offsetof(model_data, sim.ode.t));
     FIELD("sim.ode.x1", data + offsetof(model_data, sim.ode.x[1]));
+    FIELD("sim.ode.x2", data + offsetof(model_data, sim.ode.x[2]));
+    FIELD("v.y2", data + offsetof(model_data, v.y2));
+    FIELD("sim.ended", data + offsetof(model_data, sim.ended));
+    FIELD("sim.which_limit", data + offsetof(model_data, sim.which_limit));
     FIELD("sim.ode.h", data + offsetof(model_data, sim.ode.h));
     FIELD("sim.ode.have_f", data + offsetof(model_data, sim.ode.have_f));
     FIELD("sim.ode.n_steps", data + offsetof(model_data, sim.ode.n_steps));

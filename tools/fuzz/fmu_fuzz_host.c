@@ -189,7 +189,14 @@ static int check_finite_status(int status, const char *what, const unsigned *vr,
 
 static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                     fmi2String message, ...) {
-    (void)env, (void)name, (void)status, (void)category, (void)message; /* messages are not the subject here */
+    (void)env, (void)name, (void)status, (void)category; /* messages are not the subject here, */
+    if (getenv("FUZZ_LOG") && strstr(message, "refused: ")) { /* except why a state was refused */
+        va_list args;
+        va_start(args, message);
+        vfprintf(stderr, message, args);
+        va_end(args);
+        fputc('\n', stderr);
+    }
 }
 
 static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
