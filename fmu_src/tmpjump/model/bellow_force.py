@@ -12,6 +12,8 @@ Every function here is vectorised over ``u`` and raises
 
 from __future__ import annotations
 
+import weakref
+from contextlib import suppress
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -42,16 +44,25 @@ def sub_crease(design: BellowParameters) -> Crease:
 
 
 # One design's creases are built once: the reference solver evaluates the force thousands of times per
-# jump, and building a Crease costs about a sixth of a force evaluation. Batches are not hashable.
+# jump, and building a Crease costs about a sixth of a force evaluation. A batch of designs (hashed by
+# identity) keeps its creases as long as it lives: the batch engine evaluates the force of the same
+# batch at every stage, and rebuilding them (theta_S0, the branch rates) cost a quarter of the force.
 _cached_main_crease = lru_cache(maxsize=1024)(main_crease)
 _cached_sub_crease = lru_cache(maxsize=1024)(sub_crease)
+_batch_creases: "weakref.WeakKeyDictionary[object, tuple[Crease, Crease]]" = weakref.WeakKeyDictionary()
 
 
 def creases(design: BellowParameters) -> tuple[Crease, Crease]:
-    """The main-fold and sub-fold creases of a design (cached for a single TMPDesign)."""
+    """The main-fold and sub-fold creases of a design (cached for a TMPDesign and for a batch)."""
     if isinstance(design, TMPDesign):
         return _cached_main_crease(design), _cached_sub_crease(design)
-    return main_crease(design), sub_crease(design)
+    try:
+        return _batch_creases[design]
+    except (KeyError, TypeError):  # TypeError: an object that cannot be weakly referenced
+        pair = main_crease(design), sub_crease(design)
+    with suppress(TypeError):
+        _batch_creases[design] = pair
+    return pair
 
 
 @dataclass(frozen=True)

@@ -164,6 +164,27 @@ class TMPDesign:
         """Base sub-fold torsional stiffness kS_hat d / sin(alpha), N m/rad."""
         return self.kS_hat * self.sub_fold_length
 
+    # -- elementary functions of the parameters, that the kinematics ask for at every force evaluation
+    @property
+    def sin_alpha(self) -> float:
+        """sin(alpha) (dimensionless)."""
+        return ew.sin(self.alpha)
+
+    @property
+    def cos_alpha(self) -> float:
+        """cos(alpha) (dimensionless)."""
+        return ew.cos(self.alpha)
+
+    @property
+    def sin_theta_M0(self) -> float:
+        """sin(theta_M0) of the resting state (dimensionless)."""
+        return ew.sin(self.theta_M0)
+
+    @property
+    def stack_length(self) -> float:
+        """N d, the height of the stack of unit cells at theta_M = 90 deg, m."""
+        return self.N * self.d
+
     @property
     def resting_height(self) -> float:
         """Resting height H0 = N d sin(theta_M0), m."""

@@ -104,6 +104,10 @@ class DesignBatch:
     resting_height = cached_property(TMPDesign.resting_height.fget)  # type: ignore[attr-defined]
     full_stretch_compression = cached_property(TMPDesign.full_stretch_compression.fget)  # type: ignore
     full_fold_compression = cached_property(TMPDesign.full_fold_compression.fget)  # type: ignore
+    sin_alpha = cached_property(TMPDesign.sin_alpha.fget)  # type: ignore[attr-defined]
+    cos_alpha = cached_property(TMPDesign.cos_alpha.fget)  # type: ignore[attr-defined]
+    sin_theta_M0 = cached_property(TMPDesign.sin_theta_M0.fget)  # type: ignore[attr-defined]
+    stack_length = cached_property(TMPDesign.stack_length.fget)  # type: ignore[attr-defined]
 
 
 @dataclass(frozen=True, eq=False)

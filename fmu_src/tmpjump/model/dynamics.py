@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -91,10 +92,15 @@ class TMPForceLaw:
     def u_upper(self) -> float | FloatArray:
         return self.design.full_fold_compression
 
+    @cached_property  # for a batch: arrays, computed once rather than at every force evaluation
+    def admissible_range(self) -> tuple[float | FloatArray, float | FloatArray]:
+        """The compressions (lowest, highest) that :meth:`admissible` keeps u within, m."""
+        span = self.u_upper - self.u_lower
+        return self.u_lower + DOMAIN_MARGIN * span, self.u_upper - DOMAIN_MARGIN * span
+
     def admissible(self, u: float | FloatArray) -> float | FloatArray:
         """``u`` moved just inside the reachable range if an integrator's trial state left it."""
-        span = self.u_upper - self.u_lower
-        lo, hi = self.u_lower + DOMAIN_MARGIN * span, self.u_upper - DOMAIN_MARGIN * span
+        lo, hi = self.admissible_range
         if isinstance(u, np.ndarray) or isinstance(lo, np.ndarray):
             return np.clip(u, lo, hi)
         return min(max(u, lo), hi)

@@ -22,7 +22,7 @@ FloatArray = NDArray[np.float64]
 
 def sin_theta_M(design: BellowParameters, u: ArrayLike) -> FloatArray:
     """sin(theta_M) = sin(theta_M0) - u / (N d) (eq. 2 with Delta y = u), dimensionless."""
-    return ew.sin(design.theta_M0) - np.asarray(u, dtype=float) / (design.N * design.d)
+    return design.sin_theta_M0 - np.asarray(u, dtype=float) / design.stack_length
 
 
 def _lane(x: ArrayLike, at: int) -> float:
@@ -80,7 +80,7 @@ def sub_fold_angle(design: BellowParameters, sin_m: ArrayLike, cos_m: ArrayLike)
     The same as eq. 4, acos(sin(theta_G/2)/sin(alpha)), but without its loss of precision near
     theta_M -> 0 (and one atan instead of an atan2 of a sine and a cosine).
     """
-    return np.arctan(ew.cos(design.alpha) * np.asarray(sin_m, dtype=float) / np.asarray(cos_m, dtype=float))
+    return np.arctan(design.cos_alpha * np.asarray(sin_m, dtype=float) / np.asarray(cos_m, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,7 @@ def sub_fold_slope(design: BellowParameters, sin_m: ArrayLike) -> FloatArray:
     Equals the sub-fold factor cos^3(theta_G/2) sin(theta_M) / (cos(alpha) sin(theta_S)) of
     eq. 1, without its 0/0 at theta_M -> 0; written as cos(alpha) / (1 - (sin(alpha) sin(theta_M))^2).
     """
-    return ew.cos(design.alpha) / (1.0 - (ew.sin(design.alpha) * np.asarray(sin_m, dtype=float)) ** 2)
+    return design.cos_alpha / (1.0 - (design.sin_alpha * np.asarray(sin_m, dtype=float)) ** 2)
 
 
 def d2theta_S_dtheta_M2(design: BellowParameters, thM: ArrayLike) -> FloatArray:
@@ -137,25 +137,25 @@ def d2theta_S_dtheta_M2(design: BellowParameters, thM: ArrayLike) -> FloatArray:
 def sub_fold_curvature(design: BellowParameters, sin_m: ArrayLike, cos_m: ArrayLike) -> FloatArray:
     """d^2 theta_S / d theta_M^2 from sin and cos of theta_M, 1/rad (sin 2 theta_M = 2 s c)."""
     s, c = np.asarray(sin_m, dtype=float), np.asarray(cos_m, dtype=float)
-    s2a = ew.sin(design.alpha) ** 2
+    s2a = design.sin_alpha ** 2
     denom = 1.0 - s2a * (s * s)
-    return ew.cos(design.alpha) * s2a * (2.0 * s * c) / (denom * denom)
+    return design.cos_alpha * s2a * (2.0 * s * c) / (denom * denom)
 
 
 def theta_S0(design: BellowParameters) -> float:
     """Resting sub-fold angle theta_S(theta_M0), rad (at the rest's sin, with the cosine by algebra as in :func:`fold_angles`)."""
-    s0 = ew.sin(design.theta_M0)
+    s0 = design.sin_theta_M0
     return ew.as_float(sub_fold_angle(design, s0, ew.sqrt((1.0 - s0) * (1.0 + s0))))
 
 
 def dtheta_M_du(design: BellowParameters, cos_m: ArrayLike) -> FloatArray:
     """d theta_M / du = -1 / (N d cos theta_M), rad/m, from cos(theta_M)."""
-    return -1.0 / (design.N * design.d * np.asarray(cos_m, dtype=float))
+    return -1.0 / (design.stack_length * np.asarray(cos_m, dtype=float))
 
 
 def compression_at(design: BellowParameters, thM: ArrayLike) -> FloatArray:
     """Compression u at main-fold angle theta_M: N d (sin theta_M0 - sin theta_M), m."""
-    return design.N * design.d * (ew.sin(design.theta_M0) - np.sin(np.asarray(thM, dtype=float)))
+    return design.stack_length * (design.sin_theta_M0 - np.sin(np.asarray(thM, dtype=float)))
 
 
 def folding_ratio(thM: ArrayLike) -> FloatArray:

@@ -50,6 +50,18 @@ class BellowParameters(Protocol):
     def kM0(self) -> Value: ...  # N/rad
     @property
     def kS0(self) -> Value: ...  # N/rad
+
+    @property
+    def sin_alpha(self) -> Value: ...
+
+    @property
+    def cos_alpha(self) -> Value: ...
+
+    @property
+    def sin_theta_M0(self) -> Value: ...
+
+    @property
+    def stack_length(self) -> Value: ...  # m, N d
     @property
     def full_stretch_compression(self) -> Value: ...  # m (negative)
     @property
