@@ -69,12 +69,24 @@ class Crease:
         t_high = np.tan(np.where(high, self.a_high * (th - self.theta_2), 0.0))
         return low, high, t_low, t_high
 
+    def _stiffening_tangent(self, th: FloatArray) -> FloatArray:
+        """The tangent of the sec^2 argument of the branch that ``th`` lies in (0 in the linear range).
+
+        The branches do not overlap (theta_1 < theta_2, both rates > 0), so their arguments, each
+        clipped to 0 outside its branch, are added: one of them is exactly 0, and the one tangent
+        equals :meth:`_branches`' t_low or t_high bit for bit (the batch engine's hot path: two
+        NumPy calls and a tangent fewer per crease than both branches apart).
+        """
+        return np.tan(self.a_low * np.minimum(th - self.theta_1, 0.0)
+                      + self.a_high * np.maximum(th - self.theta_2, 0.0))
+
     def stiffness(self, theta: ArrayLike) -> FloatArray:
         """k(theta), N m/rad."""
         th = np.asarray(theta, dtype=float)
-        _, _, t_low, t_high = self._branches(th)
-        # sec^2 = 1 + tan^2; both tangents are 0 in the linear range.
-        return self.k0 * (1.0 + t_low**2 + t_high**2)
+        # sec^2 = 1 + tan^2, with the tangent of the one branch th is in (0 in the linear range):
+        # the same numbers as k0 (1 + t_low^2 + t_high^2), where one of the terms is exactly 0.
+        t = self._stiffening_tangent(th)
+        return self.k0 * (1.0 + t**2)
 
     def stiffness_slope(self, theta: ArrayLike) -> FloatArray:
         """dk/dtheta, N m/rad^2: d(sec^2 z)/dz = 2 sec^2 z tan z."""

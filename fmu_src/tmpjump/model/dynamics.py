@@ -102,7 +102,7 @@ class TMPForceLaw:
         """``u`` moved just inside the reachable range if an integrator's trial state left it."""
         lo, hi = self.admissible_range
         if isinstance(u, np.ndarray) or isinstance(lo, np.ndarray):
-            return np.clip(u, lo, hi)
+            return np.minimum(np.maximum(u, lo), hi)  # np.clip's numbers, without its Python wrapper
         return min(max(u, lo), hi)
 
     def force(self, u: float | FloatArray) -> float | FloatArray:
