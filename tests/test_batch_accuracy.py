@@ -147,3 +147,15 @@ def test_dop853_tableau_has_order_8() -> None:
 
     ratio = error(4) / error(8)
     assert 2 ** 7.5 < ratio < 2 ** 8.5, ratio
+
+
+def test_dop853_combine_adds_the_terms_in_order_for_any_lane_count() -> None:
+    """combine (one einsum) equals the term-by-term sum bit for bit, whatever the number of lanes:
+    a lane's numbers do not depend on its batch mates on the installed NumPy."""
+    rng = np.random.default_rng(3)
+    rows = list(dop853.COUPLINGS[1:]) + [dop853.ERROR_5_ROW, dop853.ERROR_3_ROW] + list(dop853.DENSE)
+    for n in (1, 2, 3, 7, 8, 9, 31, 64, 250, 1001):
+        K = rng.standard_normal((dop853.N_STAGES_EXTENDED, 4, n)) * 10.0 ** rng.integers(-6, 6, (1, 4, n))
+        for row in rows:
+            np.testing.assert_array_equal(dop853.combine(K, row), dop853.combine_terms(K, row))
+            np.testing.assert_array_equal(dop853.combine(K, dop853.weights(row)), dop853.combine_terms(K, row))

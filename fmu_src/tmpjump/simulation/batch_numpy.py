@@ -233,7 +233,7 @@ class _Integrator:
         K = np.empty((dop853.N_STAGES + 1,) + x.shape)
         K[0] = self.f
         dop853.stage_states(lambda y: system.derivatives(y, mode), K, x, h, range(1, dop853.N_STAGES))
-        x_new = x + h * dop853.combine(K, dop853.B_ROW)
+        x_new = x + h * dop853.combine(K, dop853.B_WEIGHTS)
         K[dop853.N_STAGES] = system.derivatives(x_new, mode)
         running = self.status == RUNNING
         # An attempt that crosses a kink is redone to end there, before its error is judged (across

@@ -117,8 +117,36 @@ ERROR_5_ROW: Row = ERROR_5
 ERROR_3_ROW: Row = tuple((j, b - dict(ERROR_3_SUBTRACTED).get(j, 0.0)) for j, b in B_ROW)
 
 
-def combine(K: np.ndarray, row: Row) -> FloatArray:
-    """sum_j a_j K[j] over the nonzero coefficients, element-wise (no BLAS: bit-reproducible)."""
+def weights(row: Row) -> FloatArray:
+    """A row's coefficients as one dense vector over the stages 0 .. m-1 (zeros between), for :func:`combine`."""
+    w = np.zeros(max(j for j, _ in row) + 1)
+    for j, a in row:
+        w[j] = a
+    return w
+
+
+STAGE_WEIGHTS: tuple[FloatArray | None, ...] = tuple(weights(r) if r else None for r in COUPLINGS)
+B_WEIGHTS, ERROR_5_WEIGHTS, ERROR_3_WEIGHTS = weights(B_ROW), weights(ERROR_5_ROW), weights(ERROR_3_ROW)
+DENSE_WEIGHTS: tuple[FloatArray, ...] = tuple(weights(r) for r in DENSE)
+"""The rows above as dense vectors, built once."""
+
+
+def combine(K: np.ndarray, row: Row | FloatArray) -> FloatArray:
+    """sum_j a_j K[j], element-wise, the terms added in the order j = 0, 1, ... (no BLAS: bit-reproducible).
+
+    ``row`` is a :data:`Row` or its :func:`weights`. One ``np.einsum`` call (no BLAS, no
+    reordering of the sum for one output element) instead of two NumPy calls per term: in a batch
+    of a few hundred lanes the calls, not the arithmetic, cost the time. It equals the term-by-term
+    sum a_0 K[0] + a_1 K[1] + ... bit for bit for any number of lanes (the zero coefficients add
+    exact zeros), so a lane's numbers do not depend on its batch (tests/test_batch_accuracy.py
+    checks both on the installed NumPy).
+    """
+    w = row if isinstance(row, np.ndarray) else weights(row)
+    return np.einsum("s,s...->...", w, K[: w.shape[0]])
+
+
+def combine_terms(K: np.ndarray, row: Row) -> FloatArray:
+    """:func:`combine` term by term, a_0 K[0] + a_1 K[1] + ... over the nonzero coefficients (its check)."""
     (j0, a0), *rest = row
     out = a0 * K[j0]
     for j, a in rest:
@@ -133,8 +161,8 @@ def rms(v: FloatArray) -> FloatArray:
 
 def error_norm(K: np.ndarray, h: FloatArray, scale: FloatArray) -> FloatArray:
     """Hairer's error norm of each lane's step (the 5th-order estimate corrected by the 3rd-order one)."""
-    e5 = np.sum((combine(K, ERROR_5_ROW) / scale) ** 2, axis=0)
-    e3 = np.sum((combine(K, ERROR_3_ROW) / scale) ** 2, axis=0)
+    e5 = np.sum((combine(K, ERROR_5_WEIGHTS) / scale) ** 2, axis=0)
+    e3 = np.sum((combine(K, ERROR_3_WEIGHTS) / scale) ** 2, axis=0)
     denom = e5 + 0.01 * e3
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(denom > 0, h * e5 / np.sqrt(denom * scale.shape[0]), 0.0)
@@ -150,7 +178,7 @@ def stage_states(f: Callable[[FloatArray], FloatArray], K: np.ndarray, x: FloatA
                  stages: range) -> None:
     """Fill K[s] = f(x + h sum_j a_sj K[j]) for the stages ``stages``, in order."""
     for s in stages:
-        K[s] = f(x + h * combine(K, COUPLINGS[s]))
+        K[s] = f(x + h * combine(K, STAGE_WEIGHTS[s]))  # type: ignore[arg-type]
 
 
 def dense_coefficients(K: np.ndarray, x_old: FloatArray, x_new: FloatArray, h: FloatArray) -> FloatArray:
@@ -158,7 +186,7 @@ def dense_coefficients(K: np.ndarray, x_old: FloatArray, x_new: FloatArray, h: F
     f_old, f_new = K[0], K[N_STAGES]
     delta = x_new - x_old
     coeffs = [delta, h * f_old - delta, 2.0 * delta - h * (f_new + f_old)]
-    coeffs += [h * combine(K, row) for row in DENSE]
+    coeffs += [h * combine(K, w) for w in DENSE_WEIGHTS]
     return np.array(coeffs)
 
 
