@@ -295,23 +295,28 @@ class _Integrator:
         u0, u1 = self.system.compression(self.x), self.system.compression(x_new)
         s0, s1 = u0 - self.kinks, u1 - self.kinks  # (kinks, lanes)
         crossing = (s0 * s1 < 0.0) & accept
-        lanes = np.flatnonzero(np.any(crossing, axis=0))
+        kink, lanes = np.nonzero(crossing)  # the crossings only, one entry each
         if lanes.size == 0:
             return out
-        # h du/dt at both ends; u = H0 - (y2 - y1), so du/dt = y1' - y2'
-        hd0 = h[lanes] * (K[0][0, lanes] - K[0][2, lanes])
+        # The Hermite cubic of u - u_kink over the step, in powers of theta (Horner's form):
+        # p = a0 + theta (b1 + theta (b2 + theta b3)) with p(0) = a0, p(1) = a1, p'(0) = h u'(0),
+        # p'(1) = h u'(1); u = H0 - (y2 - y1), so du/dt = y1' - y2'.
+        a0, a1 = s0[kink, lanes], s1[kink, lanes]
+        b1 = h[lanes] * (K[0][0, lanes] - K[0][2, lanes])
         hd1 = h[lanes] * (K[dop853.N_STAGES][0, lanes] - K[dop853.N_STAGES][2, lanes])
-        a0, a1 = s0[:, lanes], s1[:, lanes]
-        theta = np.clip(a0 / np.where(crossing[:, lanes], a0 - a1, 1.0), 0.0, 1.0)
-        for _ in range(4):  # Newton on the Hermite cubic p(theta) - u_kink
-            t2, t3 = theta * theta, theta * theta * theta
-            p = (2 * t3 - 3 * t2 + 1) * a0 + (t3 - 2 * t2 + theta) * hd0 + (3 * t2 - 2 * t3) * a1 + (t3 - t2) * hd1
-            dp = (6 * t2 - 6 * theta) * (a0 - a1) + (3 * t2 - 4 * theta + 1) * hd0 + (3 * t2 - 2 * theta) * hd1
-            theta = np.clip(theta - p / np.where(dp != 0.0, dp, 1.0), 0.0, 1.0)
+        da = a1 - a0
+        b2 = 3.0 * da - 2.0 * b1 - hd1
+        b3 = b1 + hd1 - 2.0 * da
+        c2, c3 = 2.0 * b2, 3.0 * b3
+        theta = np.minimum(np.maximum(a0 / (a0 - a1), 0.0), 1.0)
+        for _ in range(4):  # Newton on p(theta) = 0 from the secant's root
+            p = a0 + theta * (b1 + theta * (b2 + theta * b3))
+            dp = b1 + theta * (c2 + theta * c3)
+            theta = np.minimum(np.maximum(theta - p / np.where(dp != 0.0, dp, 1.0), 0.0), 1.0)
         # A crossing at an end of the attempt (it starts or ends a hair away from that kink) is one
         # the step already stops at: the first crossing strictly inside counts.
-        inside = crossing[:, lanes] & (theta > 1e-6) & (theta < 1.0 - 1e-6)
-        out[lanes] = np.min(np.where(inside, theta, np.inf), axis=0)
+        theta = np.where((theta > 1e-6) & (theta < 1.0 - 1e-6), theta, np.inf)
+        np.minimum.at(out, lanes, theta)
         return out
 
     def _accept(self, idx: IntArray, K: np.ndarray, h: FloatArray, x_new: FloatArray) -> None:
