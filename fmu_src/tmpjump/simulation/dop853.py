@@ -178,7 +178,10 @@ def stage_states(f: Callable[[FloatArray], FloatArray], K: np.ndarray, x: FloatA
                  stages: range) -> None:
     """Fill K[s] = f(x + h sum_j a_sj K[j]) for the stages ``stages``, in order."""
     for s in stages:
-        K[s] = f(x + h * combine(K, STAGE_WEIGHTS[s]))  # type: ignore[arg-type]
+        w = STAGE_WEIGHTS[s]
+        if w is None:  # stage 0 is f(x) itself
+            raise ValueError("stage 0 is not a combination of the others")
+        K[s] = f(x + h * combine(K, w))
 
 
 def dense_coefficients(K: np.ndarray, x_old: FloatArray, x_new: FloatArray, h: FloatArray) -> FloatArray:
