@@ -61,6 +61,21 @@ def test_a_cluster_run_equals_the_serial_run_exactly(cluster, jumpers):
     assert len(after) == 2 and all(after[w] > before.get(w, 0) for w in after), (before, after)
 
 
+def test_serial_chunks_share_one_engine_call_with_the_chunks_numbers(jumpers, monkeypatch):
+    """In this process the chunks run as one batch (the engine's fixed cost once), with the same numbers."""
+    import tmpjump.studies.distributed as dist
+    from tmpjump.simulation.batch import BatchEvaluation, BatchOptions
+
+    calls = []
+    real = dist.evaluate_chunk
+    monkeypatch.setattr(dist, "evaluate_chunk", lambda chunk, *a, **k: calls.append(len(chunk)) or real(chunk, *a, **k))
+    together = evaluate(jumpers, chunk_size=2, serial=True)
+    assert calls == [6]
+    _same(together, BatchEvaluation.concatenate([real(c, BatchOptions()) for c in chunked(jumpers, 2)]))
+    assert dist.serial_batches([0, 1, 2, 3], [3, 3, 3, 1], limit=6) == [[0, 1], [2, 3]]
+    assert dist.serial_batches([1, 3], [5, 9, 5, 5], limit=4) == [[1], [3]]  # a chunk above the limit alone
+
+
 def test_sweep_command_on_the_cluster_equals_the_serial_command(cluster, capsys):
     argv = ["sweep", "--param", "alpha", "--values", "40:70:10", "--chunk-size", "2", "--no-progress", "--json"]
     assert main(argv + ["--serial"]) == 0

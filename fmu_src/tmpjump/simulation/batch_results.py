@@ -97,6 +97,18 @@ class BatchEvaluation:
         }
 
 
+    def part(self, start: int, stop: int) -> "BatchEvaluation":
+        """The evaluation of the jumpers ``start .. stop-1`` (copies)."""
+        s = slice(start, stop)
+
+        def jumps(run: BatchJumps) -> BatchJumps:
+            return BatchJumps(**{k: getattr(run, k)[s].copy()
+                                 for k in ("airtime", "clearance", "t_liftoff", "t_landing", "steps")},
+                              error=run.error[s])
+
+        arrays = {k: getattr(self, k)[s].copy() for k in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max")}
+        return BatchEvaluation(**arrays, tmp=jumps(self.tmp), linear=jumps(self.linear), error=self.error[s])
+
     @staticmethod
     def concatenate(parts: Sequence["BatchEvaluation"]) -> "BatchEvaluation":
         """One evaluation of the jumpers of ``parts``, in order."""

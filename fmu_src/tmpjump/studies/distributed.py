@@ -2,9 +2,10 @@
 
 The designs are cut into chunks whose size depends only on the number of designs (never on
 the number of workers), and each chunk is one call of
-:func:`tmpjump.simulation.batch.evaluate_jumpers`. Because the batch engine's arithmetic is element-wise,
-the same chunk gives bit-identical results in any process, so a run on a cluster equals the
-serial run exactly.
+:func:`tmpjump.simulation.batch.evaluate_jumpers` on dask (in this process, consecutive chunks
+share one call: :data:`SERIAL_BATCH_DESIGNS`). Because the batch engine's arithmetic is
+element-wise, a design gives bit-identical results in any chunk and any process, so a run on a
+cluster equals the serial run exactly.
 
 * ``scheduler="tcp://host:8786"``: an existing dask cluster (``dask scheduler`` /
   ``dask worker``);
@@ -41,9 +42,20 @@ if TYPE_CHECKING:  # dask is imported only when a sweep runs on it
     import distributed
 
 DEFAULT_CHUNK_SIZE = 1000
-"""Designs per chunk. The batch engine's cost per chunk is about a fixed 1.5 s plus 2 ms per
-design (2 cores, measured in benchmarks/bench_batch.py), so chunks of about a thousand keep the
-fixed part below half and the dask overhead (milliseconds per task) negligible."""
+"""Designs per chunk. The NumPy batch engine's cost per call is about a fixed 0.8 s plus 0.7 ms
+per design (TMP + linear jump; one core of the 2-core development machine, measured with
+``benchmarks/bench_batch.py --cost-model``): its lock-step loop runs as many iterations as the
+slowest design needs, each at a cost that hardly depends on the number of designs. Chunks of a
+thousand keep that fixed part near half of a dask task and the dask overhead (milliseconds per
+task) negligible, and still give a 10,000-design sweep ten tasks to spread over the workers. In
+this process chunks are not run one by one (see :data:`SERIAL_BATCH_DESIGNS`)."""
+
+SERIAL_BATCH_DESIGNS = 8000
+"""In this process, without a checkpoint, consecutive chunks run as one batch of up to this many
+designs (at least one chunk): by the cost model above, eight chunks of a thousand would cost 5.6 s
+more one by one than together (about 12 s instead of 6.4 s). The numbers are the same bit for bit,
+since a design's jump does not depend on the other designs of its batch. With a checkpoint every
+chunk runs and is kept on its own, as it lands."""
 
 CONNECT_TIMEOUT = "10s"
 """How long to wait for a dask scheduler given by address."""
@@ -375,8 +387,14 @@ def evaluate(
     use_dask = scheduler is not None or workers is not None or (not serial and len(todo) > 1)
     if serial or not use_dask:
         report.where = "in this process"
-        for i in todo:  # in this process the bar moves as designs land
-            landed(i, evaluate_chunk(chunks[i], options, linear, progress))
+        groups = [[i] for i in todo] if checkpoint is not None else serial_batches(todo, [len(c) for c in chunks])
+        for group in groups:  # in this process the bar moves as designs land
+            ev = evaluate_chunk([j for i in group for j in chunks[i]], options, linear, progress)
+            start = 0
+            for i in group:
+                size = len(chunks[i])
+                landed(i, ev if len(group) == 1 else ev.part(start, start + size))
+                start += size
     elif todo:
         kw: dict[str, Any] = dict(indices=todo, on_result=landed, report=report, notice=notice)
         if scheduler is not None:
@@ -389,6 +407,23 @@ def evaluate(
             with local_client(count) as client:
                 evaluate_on_client(client, [chunks[i] for i in todo], options, progress, linear, **kw)
     return BatchEvaluation.concatenate([done[i] for i in range(len(chunks))])
+
+
+def serial_batches(todo: Sequence[int], sizes: Sequence[int], limit: int = SERIAL_BATCH_DESIGNS) -> list[list[int]]:
+    """The chunks ``todo`` (in order) grouped into batches of at most ``limit`` designs (at least one chunk each).
+
+    ``sizes[i]`` is the number of designs of chunk i. Only the sizes decide (never the workers).
+    """
+    groups: list[list[int]] = []
+    total = 0
+    for i in todo:
+        if groups and total + sizes[i] <= limit:
+            groups[-1].append(i)
+            total += sizes[i]
+        else:
+            groups.append([i])
+            total = sizes[i]
+    return groups
 
 
 def chunk_count(n: int, chunk_size: int = DEFAULT_CHUNK_SIZE) -> int:
