@@ -6,7 +6,9 @@ bellow and with its equivalent linear spring (what ``tmpjump sweep`` does per de
 
 * reference: ``tmpjump.simulation.solver.release_jump`` (TMP + linear) once per design, in a loop;
 * NumPy engine: ``evaluate_jumpers`` on the same few designs, on the large batch in one chunk and
-  in four chunks (a fixed cost per chunk would make the second slower);
+  in four chunks, four calls (the engine's fixed cost per call makes the second slower), and the
+  four chunks through ``studies.distributed.evaluate`` in this process (one call: no loss);
+  ``--cost-model`` fits seconds = fixed + per-design cost of one call over a few batch sizes;
 * C engine: the large batch in one thread and in two (``BatchOptions(engine="c", threads=2)``);
 * numba (if installed: ``pip install .[bench]``): benchmarks/numba_jump.py, the same DOP853 with
   kink stops written in numba, at the same tolerances (compilation excluded);
@@ -22,7 +24,7 @@ machine the absolute numbers move, the ratios much less.
 benchmarks/baseline.py) on the same designs, next to this checkout's, taking the same path
 (``tmp_release_jump_batch``, one thread).
 
-Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling] [--baseline REV]``.
+Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling] [--cost-model] [--baseline REV]``.
 """
 
 from __future__ import annotations
@@ -92,6 +94,20 @@ def batch_run(jumpers, options: BatchOptions, chunks: int = 1) -> tuple[float, n
     size = math.ceil(len(jumpers) / chunks)
     parts = [jumpers[i:i + size] for i in range(0, len(jumpers), size)]
     return timed(lambda: np.vstack([columns(evaluate_jumpers(p, options)) for p in parts]))
+
+
+def serial_chunks_run(jumpers, options: BatchOptions, chunks: int) -> tuple[float, np.ndarray]:
+    """The chunks through studies.distributed.evaluate in this process (what ``tmpjump sweep --serial`` does)."""
+    size = math.ceil(len(jumpers) / chunks)
+    return timed(lambda: columns(evaluate(jumpers, options, chunk_size=size, serial=True)))
+
+
+def cost_model(seed: int, sizes=(50, 250, 1000)) -> dict:
+    """Seconds of one NumPy-engine call against its designs, fitted as fixed + per design (best of two)."""
+    jumpers = study_jumpers(max(sizes), seed)
+    seconds = [min(batch_run(jumpers[:n], BatchOptions())[0] for _ in range(2)) for n in sizes]
+    per_design, fixed = np.polyfit(sizes, seconds, 1)
+    return {"sizes": list(sizes), "seconds": seconds, "fixed_s": float(fixed), "per_design_s": float(per_design)}
 
 
 def numba_run(jumpers, options: BatchOptions) -> tuple[float, np.ndarray] | str:
@@ -213,11 +229,19 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--dask", action="store_true", help="also the 4 chunks on 1 and 2 dask worker processes")
     ap.add_argument("--scaling", action="store_true", help="print the scaling table (10 to 10,000 designs)")
+    ap.add_argument("--cost-model", action="store_true",
+                    help="fit the NumPy engine's seconds per call as fixed + per design, and stop")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--baseline", metavar="REV", default=None,
                     help="also the C library of git revision REV on the large batch (benchmarks/baseline.py)")
     ap.add_argument("--skip-numpy", action="store_true", help="leave out the NumPy engine rows (quick C runs)")
     args = ap.parse_args()
+    if args.cost_model:
+        model = cost_model(args.seed)
+        for n, sec in zip(model["sizes"], model["seconds"]):
+            print(f"{n} designs: {sec:.3f} s ({n / sec:.0f} designs/s)")
+        print(f"NumPy engine, one call: {model['fixed_s']:.2f} s fixed + {model['per_design_s'] * 1e3:.2f} ms per design")
+        return
     if args.scaling:
         rows = scaling(args.seed)
         print("| designs | NumPy | C, 1 thread | C, 2 threads | numba |\n|---|---|---|---|---|")
@@ -249,6 +273,8 @@ def main() -> None:
         add("NumPy engine, same designs", len(few), batch_run(few, options))
         add("NumPy engine, large batch, 1 chunk", len(jumpers), batch_run(jumpers, options))
         add("NumPy engine, large batch, 4 chunks", len(jumpers), batch_run(jumpers, options, chunks=4))
+        add("NumPy engine, large batch, 4 chunks in this process (distributed.evaluate)", len(jumpers),
+            serial_chunks_run(jumpers, options, chunks=4))
     add("C engine, 1 thread", len(jumpers), batch_run(jumpers, replace(options, engine="c")))
     add("C engine, 2 threads", len(jumpers), batch_run(jumpers, replace(options, engine="c", threads=2)))
     if args.baseline:
@@ -273,6 +299,8 @@ def main() -> None:
         "numpy_over_reference": numpy1 / rate["reference release_jump loop (LSODA)"],
         "numpy_4_chunks_over_1_chunk": rate.get("NumPy engine, large batch, 4 chunks", math.nan) / numpy1,
         "c_over_numpy": c1 / numpy1,
+        "numpy_4_serial_chunks_over_1_chunk": (rate.get("NumPy engine, large batch, 4 chunks in this process (distributed.evaluate)", math.nan)
+                                               / numpy1),
         "c_over_baseline": (rate["C library of this checkout, 1 thread"] / rate[f"C library of {args.baseline}, 1 thread"]
                             if args.baseline else None),
         "c_2_threads_over_1": rate["C engine, 2 threads"] / c1,
@@ -292,7 +320,8 @@ def main() -> None:
         print(f"| {r['engine']} | {r['designs']} | {r['seconds']:.3g} | {r['designs_per_s']:.4g} | "
               f"{r['max_rel_airtime']:.2g} | {r['max_rel_clearance']:.2g} |")
     print(f"\nNumPy engine / reference loop: {result['numpy_over_reference']:.0f}x; "
-          f"NumPy in 4 chunks / 1 chunk: {result['numpy_4_chunks_over_1_chunk']:.2f}x; "
+          f"NumPy in 4 chunks / 1 chunk: {result['numpy_4_chunks_over_1_chunk']:.2f}x (4 calls), "
+          f"{result['numpy_4_serial_chunks_over_1_chunk']:.2f}x (distributed.evaluate in this process); "
           f"C / NumPy: {result['c_over_numpy']:.1f}x")
     print(f"C in 2 threads / 1 thread: {result['c_2_threads_over_1']:.2f}x (two CPU-bound processes on this "
           f"machine: {result['machine_parallelism']:.2f}x one)")

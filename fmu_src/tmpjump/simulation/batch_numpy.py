@@ -225,7 +225,7 @@ class _Integrator:
         opt = self.opt
         min_step = 10.0 * np.abs(np.nextafter(self.t, np.inf) - self.t)
         tiny = self.h < min_step
-        if np.any(tiny):
+        if tiny.any():
             bad = np.flatnonzero(tiny)
             self._fail(bad, [f"integrator step size underflow at t = {self.t[i]:.6g} s" for i in bad])
         h = np.maximum(np.minimum(self.h, opt.t_end - self.t), min_step)
@@ -251,7 +251,7 @@ class _Integrator:
             predicted = factor * (h / np.where(seen, self.h_accepted, h)) / np.sqrt(np.sqrt(np.sqrt(ratio)))
         gustafsson = (err > 0) & seen & ~self.was_cut
         grow = np.where(err == 0.0, dop853.MAX_FACTOR, np.where(gustafsson, np.minimum(factor, predicted), factor))
-        grow = np.clip(grow, dop853.MIN_FACTOR, dop853.MAX_FACTOR)
+        grow = np.minimum(np.maximum(grow, dop853.MIN_FACTOR), dop853.MAX_FACTOR)  # np.clip without its wrapper
         grow = np.where(self.rejected, np.minimum(1.0, grow), grow)
         # A step cut short at a kink says little about the step size: go on with the size chosen before the cut.
         h_accepted_next = np.where(self.was_cut, self.h_uncut, h * grow)
@@ -271,11 +271,11 @@ class _Integrator:
             self._accept(idx, K, h, x_new)
         running = self.status == RUNNING
         too_long = running & (self.steps >= opt.max_steps)
-        if np.any(too_long):
+        if too_long.any():
             bad = np.flatnonzero(too_long)
             self._fail(bad, [f"more than {opt.max_steps} integrator steps by t = {self.t[i]:.6g} s" for i in bad])
         late = (self.status == RUNNING) & (self.t >= opt.t_end)
-        if np.any(late):
+        if late.any():
             bad = np.flatnonzero(late)
             self._fail(bad, [self._late_reason(i) for i in bad])
 
@@ -331,7 +331,7 @@ class _Integrator:
             stretch = u_new <= law.u_lower[idx]
             folded = u_new >= law.u_upper[idx]
         liftoff = no
-        if np.any(ground):  # one force evaluation of every live lane; the grounded ones count
+        if ground.any():  # one force evaluation of every live lane; the grounded ones count
             liftoff = ground & (system.liftoff_indicator(x_new)[idx] <= 0.0)
         y_old, y_new = x_old[0, idx], x_new[0, idx]
         landing = flight & (y_new <= 0.0) & (y_old >= 0.0) & ((y_new < 0.0) | (y_old > 0.0))
@@ -346,21 +346,21 @@ class _Integrator:
         self.top_steps[lanes] = np.where(flight, np.maximum(self.top_steps[lanes], y_new), self.top_steps[lanes])
         # Keep the steps of the events that do not change the dynamics (located at the end).
         keep = (ends | apex) & ~liftoff
-        if np.any(keep):
+        if keep.any():
             k = idx[keep]
             self.kept.append(_Steps(self.lane[k], self.t[k].copy(), h[k].copy(), self.mode[k].copy(),
                                     x_old[:, k].copy(), x_new[:, k].copy(), K[:, :, k].copy(),
                                     {"stretch": stretch[keep], "folded": folded[keep],
                                      "landing": landing[keep], "apex": apex[keep]}))
             self.status[idx[keep & ends]] = DONE  # finished: the kept step tells how
-        if np.any(stuck):
+        if stuck.any():
             self._fail(idx[stuck], [self._no_liftoff_reason(i) for i in idx[stuck]])
         # Move on the lanes that continue.
         go = idx[~ends & ~liftoff & ~stuck]
         self.x[:, go] = x_new[:, go]
         self.t[go] = self.t[go] + h[go]
         self.f[:, go] = K[dop853.N_STAGES][:, go]
-        if np.any(liftoff):
+        if liftoff.any():
             self._lift_off(idx[liftoff], K, h, x_new, stretch[liftoff], folded[liftoff])
 
     def _lift_off(self, li: IntArray, K: np.ndarray, h: FloatArray, x_new: FloatArray,
@@ -372,7 +372,7 @@ class _Integrator:
         theta = _locate(sub, steps)
         limit = np.minimum(theta["stretch"], theta["folded"])
         fold_first = limit < theta["liftoff"]
-        if np.any(fold_first):
+        if fold_first.any():
             where = np.flatnonzero(fold_first)
             self._fail(li[where], [self._fold_reason(sub, steps, theta, w) for w in where])
         ok = np.flatnonzero(~fold_first)
@@ -434,7 +434,7 @@ class _Integrator:
     def _compact(self, progress: Callable[[int], None] | None = None) -> None:
         """Record the finished lanes' step counts and drop them from the live arrays."""
         finished = self.status != RUNNING
-        if not np.any(finished):
+        if not finished.any():
             return
         if progress is not None:
             progress(int(np.count_nonzero(finished)))
