@@ -42,18 +42,19 @@ if TYPE_CHECKING:  # dask is imported only when a sweep runs on it
     import distributed
 
 DEFAULT_CHUNK_SIZE = 1000
-"""Designs per chunk. The NumPy batch engine's cost per call is about a fixed 0.8 s plus 0.7 ms
+"""Designs per chunk. The NumPy batch engine's cost per call is about a fixed 0.75 s plus 0.75 ms
 per design (TMP + linear jump; one core of the 2-core development machine, measured with
-``benchmarks/bench_batch.py --cost-model``): its lock-step loop runs as many iterations as the
-slowest design needs, each at a cost that hardly depends on the number of designs. Chunks of a
-thousand keep that fixed part near half of a dask task and the dask overhead (milliseconds per
-task) negligible, and still give a 10,000-design sweep ten tasks to spread over the workers. In
-this process chunks are not run one by one (see :data:`SERIAL_BATCH_DESIGNS`)."""
+``benchmarks/bench_batch.py --cost-model``; before issue 10's work 1.1 s plus 1.35 ms): its
+lock-step loop runs as many iterations as the slowest design needs, each at a cost that hardly
+depends on the number of designs. Chunks of a thousand keep that fixed part near half of a dask
+task and the dask overhead (milliseconds per task) negligible, and still give a 10,000-design
+sweep ten tasks to spread over the workers. In this process chunks are not run one by one (see
+:data:`SERIAL_BATCH_DESIGNS`)."""
 
 SERIAL_BATCH_DESIGNS = 8000
 """In this process, without a checkpoint, consecutive chunks run as one batch of up to this many
-designs (at least one chunk): by the cost model above, eight chunks of a thousand would cost 5.6 s
-more one by one than together (about 12 s instead of 6.4 s). The numbers are the same bit for bit,
+designs (at least one chunk): by the cost model above, eight chunks of a thousand cost about 5 s
+more one by one than together (12 s instead of 7 s). The numbers are the same bit for bit,
 since a design's jump does not depend on the other designs of its batch. With a checkpoint every
 chunk runs and is kept on its own, as it lands."""
 
