@@ -211,7 +211,12 @@ static double initial_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_o
 
 /* x + h sum_j a_sj K_j for stage s (the nonzero couplings only). All TMP_ODE_MAX_DIM components
  * are computed (the unused ones are zero), which lets the compiler vectorise the loop. */
-static void stage_state(const tmp_ode *s, int stage, double h, const double *x, double *y) {
+#if defined(__GNUC__)
+#define TMP_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define TMP_ALWAYS_INLINE inline
+#endif
+static TMP_ALWAYS_INLINE void stage_state(const tmp_ode *s, int stage, double h, const double *x, double *y) {
     const int count = COUPLING_COUNT[stage];
     double sum[TMP_ODE_MAX_DIM] = {0.0};
     for (int k = 0; k < count; k++) {
@@ -279,10 +284,15 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
         }
 
         for (int i = 0; i < n; i++) s->K[0][i] = s->f0[i];
-        for (int st = 1; st < LAST_STAGE && !failed; st++) {
-            stage_state(s, st, h, s->x, y);
-            failed = eval(s, f, ctx, s->t + NODE[st] * h, y, s->K[st]);
-        }
+        /* The stages one by one with constant indices, so that each stage's sum is unrolled over
+         * its couplings with the coefficients as constants (3 % of a release jump). */
+#define STAGE(st)                                                                                  \
+    if (!failed) {                                                                                 \
+        stage_state(s, st, h, s->x, y);                                                            \
+        failed = eval(s, f, ctx, s->t + NODE[st] * h, y, s->K[st]);                                \
+    }
+        STAGE(1) STAGE(2) STAGE(3) STAGE(4) STAGE(5) STAGE(6) STAGE(7) STAGE(8) STAGE(9) STAGE(10) STAGE(11)
+#undef STAGE
         if (!failed) {
             stage_state(s, LAST_STAGE, h, s->x, x_new);
             failed = eval(s, f, ctx, s->t + h, x_new, s->K[LAST_STAGE]);
