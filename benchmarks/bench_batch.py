@@ -24,7 +24,7 @@ machine the absolute numbers move, the ratios much less.
 benchmarks/baseline.py) on the same designs, next to this checkout's, taking the same path
 (``tmp_release_jump_batch``, one thread).
 
-Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling] [--cost-model] [--baseline REV]``.
+Run: ``python benchmarks/bench_batch.py [--designs 1000] [--reference 20] [--dask] [--scaling] [--cost-model] [--baseline REV] [--rtol R]``.
 """
 
 from __future__ import annotations
@@ -235,6 +235,8 @@ def main() -> None:
     ap.add_argument("--baseline", metavar="REV", default=None,
                     help="also the C library of git revision REV on the large batch (benchmarks/baseline.py)")
     ap.add_argument("--skip-numpy", action="store_true", help="leave out the NumPy engine rows (quick C runs)")
+    ap.add_argument("--rtol", type=float, default=None,
+                    help="relative tolerance of every engine and anchor (default: BatchOptions()'s, 1e-9)")
     args = ap.parse_args()
     if args.cost_model:
         model = cost_model(args.seed)
@@ -254,7 +256,7 @@ def main() -> None:
     from tmpjump.simulation.batch_native import physics_library
 
     physics_library()  # compile outside the timed runs
-    options = BatchOptions()
+    options = BatchOptions() if args.rtol is None else BatchOptions(rtol=args.rtol)
     jumpers = study_jumpers(args.designs, args.seed)
     few = jumpers[:args.reference]
     ref_all = high_accuracy(jumpers)
@@ -319,10 +321,12 @@ def main() -> None:
     for r in rows:
         print(f"| {r['engine']} | {r['designs']} | {r['seconds']:.3g} | {r['designs_per_s']:.4g} | "
               f"{r['max_rel_airtime']:.2g} | {r['max_rel_clearance']:.2g} |")
-    print(f"\nNumPy engine / reference loop: {result['numpy_over_reference']:.0f}x; "
-          f"NumPy in 4 chunks / 1 chunk: {result['numpy_4_chunks_over_1_chunk']:.2f}x (4 calls), "
-          f"{result['numpy_4_serial_chunks_over_1_chunk']:.2f}x (distributed.evaluate in this process); "
-          f"C / NumPy: {result['c_over_numpy']:.1f}x")
+    print()
+    if not args.skip_numpy:
+        print(f"NumPy engine / reference loop: {result['numpy_over_reference']:.0f}x; "
+              f"NumPy in 4 chunks / 1 chunk: {result['numpy_4_chunks_over_1_chunk']:.2f}x (4 calls), "
+              f"{result['numpy_4_serial_chunks_over_1_chunk']:.2f}x (distributed.evaluate in this process); "
+              f"C / NumPy: {result['c_over_numpy']:.1f}x")
     print(f"C in 2 threads / 1 thread: {result['c_2_threads_over_1']:.2f}x (two CPU-bound processes on this "
           f"machine: {result['machine_parallelism']:.2f}x one)")
     if result["c_over_baseline"] is not None:
