@@ -394,7 +394,9 @@ def test_a_run_ended_at_a_fold_limit_is_taken_back_also_a_hair_past_it(unzipped,
     past = u_end + 1e-9  # beyond the fully folded bellow (the limit lies 1e-12 of the range before it)
     restored = inst.fmu.deserializeFMUState(at(past))
     inst.fmu.setFMUState(restored)
+    # the outputs follow from the restored state, not from the bytes
     assert inst.get("y2") == [y1 + H0 - past] and finite_outputs(inst)
+    assert inst.get("u")[0] == pytest.approx(past, rel=1e-12)
     inst.fmu.freeFMUState(restored)
     assert call_status(inst.fmu.deserializeFMUState, at(past, sim_which_limit=1)) == ERROR
     assert "not there" in inst.messages[-1][2]

@@ -14,7 +14,8 @@
  *   a non-finite one is an Error (Model Exchange) or a Discard of the step (Co-Simulation);
  * - after a Co-Simulation doStep answered Discard the instance is in Step Discarded (FMI 2
  *   "stepFailed"): getters, FMU states, terminate, reset and freeInstance only;
- * - a deserialized FMU state is checked field by field (tmp_deserialize) before it can be set;
+ * - a deserialized FMU state is checked field by field (tmp_deserialize) before it can be set, and
+ *   its computed values are recomputed from it at the next read;
  * - messages with a status above OK are always sent to the logger; logEvents and logCalls
  *   only when enabled through setDebugLogging.
  */
@@ -1164,6 +1165,9 @@ tmp_fmi_status tmp_deserialize(tmp_instance *inst, const char *function, const u
         free(s);
         return TMP_FMI_ERROR;
     }
+    /* The stored outputs are not trusted: the checks hold the state to its invariants, not every
+     * value derived from it, so they are recomputed from the state at the next read. */
+    s->core.values_dirty = 1;
     if (target) {
         memcpy(&target->core, &s->core, sizeof s->core);
         memcpy(target->data, s->data, inst->model->data_size);
