@@ -715,9 +715,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
                 /* A run that ended at a fold limit stops where the limit's indicator was located,
                  * which can lie a hair beyond the reachable range (the located time's last ulps
                  * times du/dt): it must lie at or past the limit it reports. */
-                const int folded_side = u >= j.bellow.u_upper_admissible - TMP_DOMAIN_MARGIN * (j.bellow.u_upper - j.bellow.u_lower);
-                const int stretched_side = u <= j.bellow.u_lower_admissible + TMP_DOMAIN_MARGIN * (j.bellow.u_upper - j.bellow.u_lower);
-                if (!((s->which_limit == 2 && folded_side) || (s->which_limit == 1 && stretched_side)))
+                if (tmp_jumper_fold_limit(&j, u) != s->which_limit)
                     return invalid(why, n, "the run ended at %s but its compression u = %g m is not there",
                                    s->which_limit == 2 ? "the fully folded limit" : "full stretch", u);
             } else if (!(u >= j.bellow.u_lower && u <= j.bellow.u_upper)) {

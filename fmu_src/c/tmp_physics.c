@@ -592,6 +592,15 @@ static void take_off(double t, double x[4], tmp_jumper_discrete *d) {
     d->clearance = x[0];
 }
 
+int tmp_jumper_fold_limit(const tmp_jumper *j, double u) {
+    double span;
+    if (j->p.spring != TMP_SPRING_BELLOW) return 0;
+    span = j->bellow.u_upper - j->bellow.u_lower;
+    if (!(u > j->bellow.u_lower_admissible + TMP_DOMAIN_MARGIN * span)) return 1;
+    if (!(u < j->bellow.u_upper_admissible - TMP_DOMAIN_MARGIN * span)) return 2;
+    return 0;
+}
+
 int tmp_jumper_event_update(const tmp_jumper *j, double t, double x[4], tmp_jumper_discrete *d,
                             int *events, int *states_changed, int *which_limit) {
     /* An importer may locate a root a hair before the switching surface; these tolerances accept
@@ -600,19 +609,7 @@ int tmp_jumper_event_update(const tmp_jumper *j, double t, double x[4], tmp_jump
     const double landing_tolerance = 0.5 * TMP_LIFTOFF_NUDGE;
     *events = TMP_EVENT_NONE;
     *states_changed = 0;
-    *which_limit = 0;
-    if (j->p.spring == TMP_SPRING_BELLOW) {
-        const double u = tmp_jumper_compression(j, x);
-        const double span = j->bellow.u_upper - j->bellow.u_lower;
-        if (!(u > j->bellow.u_lower_admissible + TMP_DOMAIN_MARGIN * span)) {
-            *which_limit = 1;
-            return TMP_ERR_FOLD_LIMIT;
-        }
-        if (!(u < j->bellow.u_upper_admissible - TMP_DOMAIN_MARGIN * span)) {
-            *which_limit = 2;
-            return TMP_ERR_FOLD_LIMIT;
-        }
-    }
+    if ((*which_limit = tmp_jumper_fold_limit(j, tmp_jumper_compression(j, x))) != 0) return TMP_ERR_FOLD_LIMIT;
     if (d->mode == TMP_FLIGHT) {
         if (x[0] > d->clearance) d->clearance = x[0];
         if (x[0] <= landing_tolerance && x[1] < 0.0) {

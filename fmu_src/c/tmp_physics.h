@@ -262,6 +262,10 @@ void tmp_jumper_release_state(const tmp_jumper *j, double u0, double x[4]);
 /* A fresh discrete state: on the ground, no flights yet. */
 void tmp_jumper_discrete_init(tmp_jumper_discrete *d);
 
+/* Has compression u reached a fold limit (where the event update ends the model)? 0: no, 1 full
+ * stretch, 2 fully folded; always 0 for the linear spring. */
+int tmp_jumper_fold_limit(const tmp_jumper *j, double u);
+
 /* The event update at time t (MODEL.md "Jump dynamics"): fold limits end the model
  * (TMP_ERR_FOLD_LIMIT, which_limit set to 1 for full stretch and 2 for fully folded); on the
  * ground a non-positive lift-off indicator starts a flight (m1 nudged past the landing
