@@ -210,7 +210,8 @@ static double initial_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_o
 }
 
 /* x + h sum_j a_sj K_j for stage s (the nonzero couplings only). All TMP_ODE_MAX_DIM components
- * are computed (the unused ones are zero), which lets the compiler vectorise the loop. */
+ * are computed (the unused ones are zero): a loop of constant length, which the compiler unrolls;
+ * inlined where the stage is a constant, so are the couplings. */
 #if defined(__GNUC__)
 #define TMP_ALWAYS_INLINE inline __attribute__((always_inline))
 #else

@@ -86,12 +86,8 @@ static int finish(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out, 
  * aimed KINK_OVERSHOOT (relative) beyond the estimated crossing, so that the estimate's error
  * leaves it just past the kink rather than just short of it (which would cost another attempt,
  * of a tiny step onto the kink). */
-#ifndef KINK_END_FRACTION
 #define KINK_END_FRACTION 1e-5
-#endif
-#ifndef KINK_OVERSHOOT
 #define KINK_OVERSHOOT 2e-6
-#endif
 #define KINK_START_FRACTION 1e-6
 
 /* The cubic Hermite interpolant of a(theta) = u(t + theta h) - u_kink on [0, 1] from the values
@@ -192,8 +188,9 @@ static double cubic_first_crossing(const kink_cubic *q) {
 
 /* Where an attempted step from (s->t, s->x) to x_new should end instead so that it does not run
  * across a kink of the bellow, as a fraction of the step; 0 to keep it. The crossing is found on
- * the cubic Hermite interpolant of u (from u and du/dt = v1 - v2 at both ends; no extra
- * evaluation), including a crossing and return within the step. A crossing within
+ * the cubic Hermite interpolant of u (from u and du/dt = v1 - v2 at both ends), including a
+ * crossing and return within the step, and refined on the quintic one (with d2u/dt2 = a1 - a2
+ * too): no extra evaluation. A crossing within
  * KINK_START_FRACTION of the start is the kink the previous step ended at; one within
  * KINK_END_FRACTION of the end is one this step ends at. A tmp_ode_cut. */
 static double kink_fraction(void *context, const tmp_ode *o, double h, const double *x_new) {
