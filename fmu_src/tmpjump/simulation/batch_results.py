@@ -12,6 +12,11 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
+JUMP_ARRAYS: tuple[str, ...] = ("airtime", "clearance", "t_liftoff", "t_landing", "steps")
+"""The per-lane arrays of :class:`BatchJumps` (besides its ``error`` list)."""
+DESIGN_ARRAYS: tuple[str, ...] = ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max")
+"""The per-design arrays of :class:`BatchEvaluation` (besides its two jumps and ``error``)."""
+
 
 @dataclass
 class BatchJumps:
@@ -96,17 +101,14 @@ class BatchEvaluation:
             "u_max_m": float(self.u_max[i]),
         }
 
-
     def part(self, start: int, stop: int) -> "BatchEvaluation":
         """The evaluation of the jumpers ``start .. stop-1`` (copies)."""
         s = slice(start, stop)
 
         def jumps(run: BatchJumps) -> BatchJumps:
-            return BatchJumps(**{k: getattr(run, k)[s].copy()
-                                 for k in ("airtime", "clearance", "t_liftoff", "t_landing", "steps")},
-                              error=run.error[s])
+            return BatchJumps(**{k: getattr(run, k)[s].copy() for k in JUMP_ARRAYS}, error=run.error[s])
 
-        arrays = {k: getattr(self, k)[s].copy() for k in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max")}
+        arrays = {k: getattr(self, k)[s].copy() for k in DESIGN_ARRAYS}
         return BatchEvaluation(**arrays, tmp=jumps(self.tmp), linear=jumps(self.linear), error=self.error[s])
 
     @staticmethod
@@ -116,12 +118,10 @@ class BatchEvaluation:
 
         def jumps(which: str) -> BatchJumps:
             runs = [getattr(p, which) for p in parts]
-            return BatchJumps(**{k: cat([getattr(r, k) for r in runs])
-                                 for k in ("airtime", "clearance", "t_liftoff", "t_landing", "steps")},
+            return BatchJumps(**{k: cat([getattr(r, k) for r in runs]) for k in JUMP_ARRAYS},
                               error=[e for r in runs for e in r.error])
 
-        arrays = {k: cat([getattr(p, k) for p in parts])
-                  for k in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max")}
+        arrays = {k: cat([getattr(p, k) for p in parts]) for k in DESIGN_ARRAYS}
         return BatchEvaluation(**arrays, tmp=jumps("tmp"), linear=jumps("linear"),
                                error=[e for p in parts for e in p.error])
 
