@@ -19,7 +19,6 @@
 #ifndef _WIN32
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #endif
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +26,7 @@
 
 #include "fmi2Functions.h"
 #include "fmi3Functions.h"
+#include "fmi2_logger.h"
 #include "fmu_loader.h"
 #include "model_description.h"
 
@@ -84,24 +84,12 @@ static void *sym(const model *m, const char *name) {
 #define CALL2(name, ...) (((name##TYPE *)sym(m, #name))(m->instance, ##__VA_ARGS__) == fmi2OK)
 #define CALL3(name, ...) (((name##TYPE *)sym(m, #name))(m->instance, ##__VA_ARGS__) == fmi3OK)
 
-static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                    fmi2String message, ...) {
-    va_list args;
-    (void)env;
-    if (status == fmi2OK) return;
-    fprintf(stderr, "[%s] %s (status %d): ", category, name, (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
-
 static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
     (void)env;
     if (status != fmi3OK) fprintf(stderr, "[%s] (status %d): %s\n", category, (int)status, message);
 }
 
-static fmi2CallbackFunctions callbacks2 = {logger2, calloc, free, NULL, NULL};
+static fmi2CallbackFunctions callbacks2 = {fmi2_stderr_logger, calloc, free, NULL, NULL};
 
 static int instantiate(model *m, int cs) {
     if (m->fmi == 2) {

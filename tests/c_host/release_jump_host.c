@@ -13,12 +13,12 @@
  *   exit status: 0 on success, 1 on any failure (with a message on stderr)
  */
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi2_logger.h"
 #include "fmu_loader.h"
 #include "model_description.h"
 
@@ -45,18 +45,6 @@ typedef struct api {
 static int fail(const char *what) {
     fprintf(stderr, "release_jump_host: %s\n", what);
     return 1;
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    va_list args;
-    (void)env;
-    if (status == fmi2OK) return;
-    fprintf(stderr, "[%s] %s (status %d): ", category, name, (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
 }
 
 /* Read a whole file into a NUL-terminated buffer (caller frees). */
@@ -100,7 +88,7 @@ int main(int argc, char **argv) {
     int missing = 0, status = 0;
     fmi2ValueReference vr[5], vr_F_ext;
     double h = argc > 2 ? atof(argv[2]) : 1e-3, result[5] = {0}, again[5] = {0};
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2CallbackFunctions callbacks = {fmi2_stderr_logger, calloc, free, NULL, NULL};
     fmi2Component c, other;
 
     if (argc < 2) return fail("usage: release_jump_host <extracted FMU directory> [step]");
