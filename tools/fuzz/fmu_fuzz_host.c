@@ -356,6 +356,20 @@ static void call_life_cycle(session *s) {
     }
 }
 
+/* Model Exchange, in Event Mode: one event update, then back to Continuous Time Mode. */
+static void update_discrete_and_continue(session *s) {
+    if (s->fmi == 2) {
+        fmi2EventInfo info;
+        count(F2(NewDiscreteStates)(s->c, &info));
+        count(F2(EnterContinuousTimeMode)(s->c));
+    } else {
+        fmi3Boolean a, b, c, d, e;
+        double next;
+        count(F3(UpdateDiscreteStates)(s->c, &a, &b, &c, &d, &e, &next));
+        count(F3(EnterContinuousTimeMode)(s->c));
+    }
+}
+
 /* A proper start: experiment, initialisation, (ME) the first event iteration. */
 static void initialise(session *s) {
     if (s->fmi == 2) {
@@ -367,18 +381,7 @@ static void initialise(session *s) {
     s->t = 0.0;
     for (int i = below(3); i > 0; i--) call_set_values(s);
     count(s->fmi == 2 ? F2(ExitInitializationMode)(s->c) : F3(ExitInitializationMode)(s->c));
-    if (s->me) {
-        if (s->fmi == 2) {
-            fmi2EventInfo info;
-            count(F2(NewDiscreteStates)(s->c, &info));
-            count(F2(EnterContinuousTimeMode)(s->c));
-        } else {
-            fmi3Boolean a, b, c, d, e;
-            double next;
-            count(F3(UpdateDiscreteStates)(s->c, &a, &b, &c, &d, &e, &next));
-            count(F3(EnterContinuousTimeMode)(s->c));
-        }
-    }
+    if (s->me) update_discrete_and_continue(s);
 }
 
 static void call_do_step(session *s) {
@@ -485,16 +488,7 @@ static void call_model_exchange(session *s) {
                 }
                 if (chance(0.1)) {
                     count(s->fmi == 2 ? F2(EnterEventMode)(s->c) : F3(EnterEventMode)(s->c));
-                    if (s->fmi == 2) {
-                        fmi2EventInfo info;
-                        count(F2(NewDiscreteStates)(s->c, &info));
-                        count(F2(EnterContinuousTimeMode)(s->c));
-                    } else {
-                        fmi3Boolean a, b, c, d, e;
-                        double next;
-                        count(F3(UpdateDiscreteStates)(s->c, &a, &b, &c, &d, &e, &next));
-                        count(F3(EnterContinuousTimeMode)(s->c));
-                    }
+                    update_discrete_and_continue(s);
                 }
             }
             all_reals(s);
