@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import sysconfig
@@ -62,3 +63,19 @@ def environment_tool(name: str) -> list[str] | None:
                                           f"from {module.strip()} import {call.split('.')[0]}; sys.exit({call}())"]
     found = shutil.which(name)
     return [found] if found else None
+
+
+def compiler_on_path(variable: str, default: str, needed_for: str) -> str:
+    """The compiler named by environment variable ``variable`` (else ``default``), found on PATH.
+
+    Raises
+    ------
+    TMPJumpError
+        If it cannot be found; the message says what ``needed_for`` it and how to get it.
+    """
+    name = os.environ.get(variable, default)
+    path = shutil.which(name)
+    if path is None:
+        raise TMPJumpError(f"{needed_for}: '{name}' was not found on PATH "
+                           f"(install {default}, e.g. 'apt-get install {default}', or set {variable})")
+    return path

@@ -20,7 +20,6 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
-import shutil
 import tempfile
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -28,7 +27,7 @@ from pathlib import Path
 from typing import Callable
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.paths import fmu_src_dir
+from tmpjump.paths import compiler_on_path, fmu_src_dir
 from tmpjump.fmi import interface, native_codegen as codegen
 from tmpjump.fmi import native_platforms as platforms_
 from tmpjump.fmi.fmu_archive import write_fmu_archive
@@ -54,13 +53,7 @@ def compiler() -> str:
     TMPJumpError
         If it cannot be found.
     """
-    cc = os.environ.get("CC", "gcc")
-    path = shutil.which(cc)
-    if path is None:
-        raise TMPJumpError(
-            f"building the native FMUs needs a C compiler: '{cc}' was not found on PATH "
-            "(install gcc, e.g. 'apt-get install gcc', or set CC)")
-    return path
+    return compiler_on_path("CC", "gcc", "building the native FMUs needs a C compiler")
 
 
 def fmi_header_dir() -> Path:

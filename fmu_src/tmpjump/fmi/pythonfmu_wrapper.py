@@ -15,9 +15,7 @@ The build is reproducible: the same sources, compiler and flags give byte-identi
 
 from __future__ import annotations
 
-import os
 import platform
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -25,7 +23,7 @@ import tempfile
 from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.paths import fmu_src_dir
+from tmpjump.paths import compiler_on_path, fmu_src_dir
 
 SOURCES: tuple[str, ...] = ("fmi2.cpp", "PySlaveInstance.cpp")
 PLATFORM_DIR = "linux64"
@@ -58,12 +56,7 @@ def cxx_compiler() -> str:
     TMPJumpError
         If it cannot be found.
     """
-    cxx = os.environ.get("CXX", "g++")
-    path = shutil.which(cxx)
-    if path is None:
-        raise TMPJumpError(f"building the Python FMUs needs a C++ compiler: '{cxx}' was not found on PATH "
-                           "(install g++, e.g. 'apt-get install g++', or set CXX)")
-    return path
+    return compiler_on_path("CXX", "g++", "building the Python FMUs needs a C++ compiler")
 
 
 def python_include_dir() -> Path:
