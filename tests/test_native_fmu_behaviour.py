@@ -121,12 +121,16 @@ class Instance:
         return [self.vars[n].valueReference for n in names]
 
     # -- life cycle ------------------------------------------------------------------------------
-    def initialize(self, **parameters: Any) -> None:
+    def enter_initialization(self) -> None:
+        """Into Initialization Mode at t = 0 (FMI 2: setupExperiment first)."""
         if self.fmi == 2:
             self.fmu.setupExperiment(startTime=0.0)
             self.fmu.enterInitializationMode()
         else:
             self.fmu.enterInitializationMode(startTime=0.0)
+
+    def initialize(self, **parameters: Any) -> None:
+        self.enter_initialization()
         self.set(**parameters)
         self.fmu.exitInitializationMode()
         if self.kind == "ME":
@@ -347,10 +351,11 @@ def test_directional_derivatives_match_finite_differences(unzipped, key, mode) -
 @pytest.mark.parametrize("liftoff, crease_law", [(0, 0), (1, 1)])
 def test_model_exchange_values_equal_the_physics_library_bit_for_bit(unzipped, native_physics_library, key, liftoff,
                                                                      crease_law) -> None:
-    """The FMU evaluates the spring force once per update and derives the rest itself (model_jumper.c,
-    force_balance) and computes its Jacobian only when asked: derivatives, event indicators, ground
-    reaction and Jacobian must be exactly what tmp_jumper_field of the physics library gives (through
-    tmp_jumper_derivatives and friends), at random states in both modes."""
+    """The FMU evaluates the spring force once per update and derives the rest from it (model_jumper.c,
+    force_balance, through tmp_physics.c's *_from functions) and computes its Jacobian only when asked:
+    derivatives, event indicators, ground reaction and Jacobian must be exactly what tmp_jumper_field
+    of the physics library gives (through tmp_jumper_derivatives and friends), at random states in
+    both modes."""
     lib = native_physics_library
     jumper = preset_jumper("nonlinear")
     inst = me_jumper(unzipped, key, liftoff=liftoff, crease_law=crease_law)
@@ -603,11 +608,7 @@ def test_wrong_token_is_refused_at_instantiation(unzipped, key) -> None:
 def test_out_of_bounds_parameters_are_rejected_at_the_end_of_initialisation(unzipped, name, value, kind,
                                                                              key) -> None:
     inst = Instance(unzipped[key], kind)
-    if inst.fmi == 2:
-        inst.fmu.setupExperiment(startTime=0.0)
-        inst.fmu.enterInitializationMode()
-    else:
-        inst.fmu.enterInitializationMode(startTime=0.0)
+    inst.enter_initialization()
     inst.set(**{name: value})
     assert call_status(inst.fmu.exitInitializationMode) == ERROR
     status, category, message = inst.messages[-1]

@@ -224,11 +224,7 @@ EXTREMES = [("m1", 5e-324), ("m2", 1e308), ("kM_hat", 1e308), ("kS_hat", 1e308),
 def test_extreme_parameters_are_an_error_at_the_end_of_initialisation(unzipped, key, name, value) -> None:
     kind = "ME" if "fmi3" in key else "CS"
     inst = Instance(unzipped[key], kind)
-    if inst.fmi == 2:
-        inst.fmu.setupExperiment(startTime=0.0)
-        inst.fmu.enterInitializationMode()
-    else:
-        inst.fmu.enterInitializationMode(startTime=0.0)
+    inst.enter_initialization()
     inst.set(**{name: value})
     assert call_status(inst.fmu.exitInitializationMode) == ERROR
     assert f"invalid parameter {name} = " in inst.messages[-1][2] and "allowed" in inst.messages[-1][2]
