@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from functools import cached_property
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +38,26 @@ _JUMPER_ARRAYS = ("eta", "m1", "m2", "u_max", "g")
 
 # eq=False: compared and hashed by identity, so that the physics' per-design caches
 # (functools.lru_cache on the crease objects) accept a batch like a single design.
+def _common_option(items: Sequence[Any], kind: type, noun: str, option: str, label: str) -> str:
+    """The one value of ``option`` that all ``items`` (a non-empty sequence of ``kind``) share.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the sequence is empty, holds something else than ``kind``, or mixes values of ``option``.
+    """
+    if len(items) == 0:
+        raise InvalidParameterError(f"{noun}s", "an empty list", f"at least one {noun}")
+    for item in items:
+        if not isinstance(item, kind):
+            raise InvalidParameterError(f"{noun}s", repr(item), f"a sequence of {kind.__name__}")
+    values = {getattr(item, option) for item in items}
+    if len(values) > 1:
+        raise InvalidParameterError(option, sorted(values), f"one {label} per batch "
+                                    f"(split the {noun}s with group_by_options)")
+    return values.pop()
+
+
 @dataclass(frozen=True, eq=False)
 class DesignBatch:
     """n TMP designs, one array of shape (n,) per parameter (SI, as :class:`TMPDesign`).
@@ -69,17 +89,9 @@ class DesignBatch:
         InvalidParameterError
             If the list is empty, holds something else than a TMPDesign, or mixes crease laws.
         """
-        if len(designs) == 0:
-            raise InvalidParameterError("designs", "an empty list", "at least one design")
-        for design in designs:
-            if not isinstance(design, TMPDesign):
-                raise InvalidParameterError("designs", repr(design), "a sequence of TMPDesign")
-        laws = {d.crease_law for d in designs}
-        if len(laws) > 1:
-            raise InvalidParameterError("crease_law", sorted(laws), "one crease law per batch "
-                                        "(split the designs with group_by_options)")
+        law = _common_option(designs, TMPDesign, "design", "crease_law", "crease law")
         arrays = {name: np.array([float(getattr(d, name)) for d in designs]) for name in _DESIGN_ARRAYS}
-        return cls(**arrays, crease_law=laws.pop())
+        return cls(**arrays, crease_law=law)
 
     def __len__(self) -> int:
         return int(self.N.size)
@@ -129,18 +141,9 @@ class JumperBatch:
     @classmethod
     def from_jumpers(cls, jumpers: Sequence[Jumper]) -> "JumperBatch":
         """Stack validated jumpers (same crease law and lift-off criterion) into a batch."""
-        if len(jumpers) == 0:
-            raise InvalidParameterError("jumpers", "an empty list", "at least one jumper")
-        for jumper in jumpers:
-            if not isinstance(jumper, Jumper):
-                raise InvalidParameterError("jumpers", repr(jumper), "a sequence of Jumper")
-        criteria = {j.liftoff for j in jumpers}
-        if len(criteria) > 1:
-            raise InvalidParameterError("liftoff", sorted(criteria), "one lift-off criterion per batch "
-                                        "(split the jumpers with group_by_options)")
+        criterion = _common_option(jumpers, Jumper, "jumper", "liftoff", "lift-off criterion")
         arrays = {name: np.array([float(getattr(j, name)) for j in jumpers]) for name in _JUMPER_ARRAYS}
-        return cls(design=DesignBatch.from_designs([j.design for j in jumpers]), **arrays,
-                   liftoff=criteria.pop())
+        return cls(design=DesignBatch.from_designs([j.design for j in jumpers]), **arrays, liftoff=criterion)
 
     def __len__(self) -> int:
         return int(self.eta.size)
