@@ -22,6 +22,7 @@ import pytest
 
 import oracle_model as oracle
 from tmpjump.model import bellow_force as py_force
+from tmpjump.model import kinematics
 from tmpjump.model.design import TMPDesign
 from tmpjump.model.jumper import Jumper
 from tmpjump.model.dynamics import FLIGHT, GROUND, JumperSystem
@@ -126,7 +127,7 @@ def test_force_stiffness_energy_match_python_at_10000_random_points(native_physi
         d = jumper.design
         for key, c_value, py_value in (("F", F, py_force.force(d, u)), ("k_t", k, py_force.tangent_stiffness(d, u)),
                                        ("energy", U, py_force.stored_energy(d, u)),
-                                       ("theta_M", th, np.arcsin(np.sin(d.theta_M0) - u / (d.N * d.d)))):
+                                       ("theta_M", th, kinematics.theta_M(d, u))):
             worst[key] = max(worst[key], float(np.max(ulps(c_value, py_value))))
     print("max difference C vs Python over 10,000 points, ulps:", worst)
     assert max(worst.values()) <= 4.0

@@ -175,10 +175,14 @@ static int all_finite(int n, const double *v) {
     return 1;
 }
 
+/* One evaluation of the vector field. Its values are not checked here: a non-finite value in
+ * any stage reaches the attempt's end state or its error norm (every stage feeds a later one,
+ * the end state or the error estimate, and the vector field propagates NaN), which
+ * tmp_ode_step checks once per attempt; the stages of the first evaluation and of the dense
+ * output, which feed neither, are checked where they are computed. */
 static int eval(tmp_ode *s, tmp_ode_rhs f, void *ctx, double t, const double *x, double *dx) {
     s->n_rhs++;
-    if (f(ctx, t, x, dx) != 0) return 1;
-    return all_finite(s->n, dx) ? 0 : 1;
+    return f(ctx, t, x, dx) != 0;
 }
 
 /* RMS norm of v scaled by atol + rtol |x|. */
@@ -201,7 +205,7 @@ static double initial_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_o
     double d2, h1;
     if (interval > 0.0 && h0 > interval) h0 = interval;
     for (int i = 0; i < n; i++) x1[i] = s->x[i] + h0 * s->f0[i];
-    if (eval(s, f, ctx, s->t + h0, x1, f1) != 0) return h0 * 1e-3;
+    if (eval(s, f, ctx, s->t + h0, x1, f1) != 0 || !all_finite(n, f1)) return h0 * 1e-3;
     for (int i = 0; i < n; i++) df[i] = f1[i] - s->f0[i];
     d2 = scaled_norm(n, df, s->x, o) / h0;
     h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / fmax(d1, d2), 1.0 / 8.0);
@@ -262,7 +266,7 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
     s->have_step = 0;
     s->have_dense = 0;
     if (!s->have_f) {
-        if (eval(s, f, ctx, s->t, s->x, s->f0) != 0) return 2;
+        if (eval(s, f, ctx, s->t, s->x, s->f0) != 0 || !all_finite(n, s->f0)) return 2;
         s->have_f = 1;
     }
     if (!(s->h > 0.0)) s->h = initial_step(s, f, ctx, o, t_limit - s->t);
@@ -298,6 +302,9 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
             stage_state(s, LAST_STAGE, h, s->x, x_new);
             failed = eval(s, f, ctx, s->t + h, x_new, s->K[LAST_STAGE]);
         }
+        /* the one finiteness check of the attempt (see eval): its end state and f there; the
+         * other stages reach the error norm, checked below */
+        if (!failed) failed = !all_finite(n, x_new) || !all_finite(n, s->K[LAST_STAGE]);
         if (failed) {
             /* A trial state the vector field refuses: retry with a much smaller step. */
             s->h = 0.25 * h;
@@ -372,7 +379,7 @@ int tmp_ode_dense_prepare(tmp_ode *s, tmp_ode_rhs f, void *ctx) {
     if (s->have_dense) return 0;
     for (int st = LAST_STAGE + 1; st < TMP_ODE_STAGES; st++) {
         stage_state(s, st, h, s->x_old, y);
-        if (eval(s, f, ctx, s->t_old + NODE[st] * h, y, s->K[st]) != 0) return 2;
+        if (eval(s, f, ctx, s->t_old + NODE[st] * h, y, s->K[st]) != 0 || !all_finite(n, s->K[st])) return 2;
     }
     for (int i = 0; i < n; i++) {
         const double delta = s->x[i] - s->x_old[i];

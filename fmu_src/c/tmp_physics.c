@@ -153,7 +153,7 @@ static double sub_fold_angle(const tmp_bellow *b, double s, double c) {
 static int fold_angles_at(const tmp_bellow *b, double u, fold_angles *f) {
     double s;
     if (!isfinite(u)) return TMP_ERR_NOT_FINITE;
-    s = b->sin_theta_M0 - u / b->Nd;
+    s = b->sin_theta_M0 - u * b->inv_Nd;
     if (!(s > 0.0 && s < 1.0)) return TMP_ERR_RANGE;
     f->s = s;
     f->c = sqrt((1.0 - s) * (1.0 + s));
@@ -178,7 +178,7 @@ static double d2theta_S_of(const tmp_bellow *b, double s, double c) {
 int tmp_bellow_theta_M(const tmp_bellow *b, double u, double *theta_M) {
     double s;
     if (!isfinite(u)) return TMP_ERR_NOT_FINITE;
-    s = b->sin_theta_M0 - u / b->Nd;
+    s = b->sin_theta_M0 - u * b->inv_Nd;
     if (!(s > 0.0 && s < 1.0)) return TMP_ERR_RANGE;
     *theta_M = asin(s);
     return TMP_OK;
@@ -319,6 +319,7 @@ int tmp_bellow_init(tmp_bellow *b, const tmp_design *d, char *msg, size_t n) {
     b->cos_alpha = cos(d->alpha);
     b->sin_alpha = sin(d->alpha);
     b->Nd = (double)d->N * d->d;
+    b->inv_Nd = 1.0 / b->Nd;
     b->H0 = (double)d->N * d->d * sin(d->theta_M0);
     b->u_lower = -(double)d->N * d->d * (1.0 - sin(d->theta_M0));
     b->u_upper = b->H0;
@@ -395,6 +396,8 @@ int tmp_jumper_init(tmp_jumper *j, const tmp_jumper_params *p, char *msg, size_t
     tmp_bellow_energy(&j->bellow, p->u_max, &j->U_max);
     j->k_eq = j->F_max / p->u_max;
     j->C = tmp_damping_coefficient(p->eta, j->k_eq, p->m1, p->m2);
+    j->inv_m1 = 1.0 / p->m1;
+    j->inv_m2 = 1.0 / p->m2;
     j->R_n = j->U_max / (0.5 * j->F_max * p->u_max);
     {
         /* Each parameter may be valid and their combination still overflow or underflow (a huge
@@ -425,21 +428,21 @@ double tmp_jumper_compression(const tmp_jumper *j, const double x[4]) {
 }
 
 double tmp_jumper_spring_force(const tmp_jumper *j, double u) {
-    double F = 0.0;
+    double F = NAN; /* stays NaN for a non-finite u (the one compression the clamp cannot mend) */
     if (j->p.spring == TMP_SPRING_LINEAR) return j->k_eq * u;
     tmp_bellow_force(&j->bellow, tmp_bellow_admissible(&j->bellow, u), &F);
     return F;
 }
 
 double tmp_jumper_spring_stiffness(const tmp_jumper *j, double u) {
-    double F = 0.0, k = 0.0;
+    double F = NAN, k = NAN;
     if (j->p.spring == TMP_SPRING_LINEAR) return j->k_eq;
     tmp_bellow_force_stiffness(&j->bellow, tmp_bellow_admissible(&j->bellow, u), &F, &k);
     return k;
 }
 
 double tmp_jumper_spring_energy(const tmp_jumper *j, double u) {
-    double U = 0.0;
+    double U = NAN;
     if (j->p.spring == TMP_SPRING_LINEAR) return 0.5 * j->k_eq * u * u;
     tmp_bellow_energy(&j->bellow, tmp_bellow_admissible(&j->bellow, u), &U);
     return U;
@@ -496,13 +499,13 @@ double tmp_jumper_mechanical_energy(const tmp_jumper *j, const double x[4]) {
 void tmp_jumper_derivatives_from(const tmp_jumper *j, const double x[4], int mode, double F_ext,
                                  const tmp_jumper_forces *forces, double dx[4]) {
     const double f = bellow_force_of(forces);
-    const double a2 = (f - F_ext) / j->p.m2 - j->p.g;
+    const double a2 = (f - F_ext) * j->inv_m2 - j->p.g;
     if (mode == TMP_GROUND) {
         dx[0] = 0.0;
         dx[1] = 0.0;
     } else {
         dx[0] = x[1];
-        dx[1] = -f / j->p.m1 - j->p.g;
+        dx[1] = -f * j->inv_m1 - j->p.g;
     }
     dx[2] = x[3];
     dx[3] = a2;

@@ -100,6 +100,8 @@ typedef struct tmp_bellow {
     tmp_design design;
     tmp_crease main_crease, sub_crease;
     double sin_theta_M0, cos_alpha, sin_alpha, Nd;
+    double inv_Nd;             /* 1 / (N d), 1/m: eq. 2 multiplies by it (a division would lie on the
+                                  critical path of every force evaluation; kinematics.py does the same) */
     double H0;                 /* resting height N d sin(theta_M0), m */
     double u_lower, u_upper;   /* reachable range (full stretch, fully folded), m */
     double u_lower_admissible, u_upper_admissible; /* the range shrunk by TMP_DOMAIN_MARGIN */
@@ -162,6 +164,8 @@ typedef struct tmp_jumper {
     double k_eq;     /* F_max / u_max, N/m */
     double C;        /* damping coefficient (eqs. 12-13), N s/m */
     double R_n;      /* nonlinearity ratio U_max / (F_max u_max / 2) */
+    double inv_m1, inv_m2; /* 1/m1, 1/m2, 1/kg: the accelerations multiply by them (off the chain of
+                              divisions that every evaluation of the vector field waits on) */
 } tmp_jumper;
 
 /* The discrete part of the jumper's state: mode and the record of the flights. */
@@ -219,7 +223,7 @@ double tmp_crease_energy(const tmp_crease *c, double theta);
 
 /* Compression u = H0 - (y2 - y1), m. */
 double tmp_jumper_compression(const tmp_jumper *j, const double x[4]);
-/* Spring force F(u) (trial states clamped into the admissible range), N. */
+/* Spring force F(u) (trial states clamped into the admissible range; NaN for a non-finite u), N. */
 double tmp_jumper_spring_force(const tmp_jumper *j, double u);
 /* Spring stiffness dF/du (clamped like the force), N/m. */
 double tmp_jumper_spring_stiffness(const tmp_jumper *j, double u);

@@ -13,12 +13,11 @@ typedef struct field_context {
     double F_ext;
 } field_context;
 
+/* The vector field; a non-finite trial state gives a non-finite dx (the spring force of a
+ * non-finite compression is NaN), which the integrator's check of each attempt rejects. */
 static int field(void *context, double t, const double *x, double *dx) {
     const field_context *c = (const field_context *)context;
     (void)t;
-    for (int i = 0; i < 4; i++) {
-        if (!isfinite(x[i])) return 1;
-    }
     tmp_jumper_derivatives(c->jumper, x, c->mode, c->F_ext, dx);
     return 0;
 }

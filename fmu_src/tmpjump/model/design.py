@@ -186,6 +186,11 @@ class TMPDesign:
         return self.N * self.d
 
     @property
+    def inverse_stack_length(self) -> float:
+        """1 / (N d), 1/m (eq. 2 multiplies by it)."""
+        return 1.0 / self.stack_length
+
+    @property
     def resting_height(self) -> float:
         """Resting height H0 = N d sin(theta_M0), m."""
         return self.N * self.d * ew.sin(self.theta_M0)

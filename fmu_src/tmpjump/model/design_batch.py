@@ -120,6 +120,7 @@ class DesignBatch:
     cos_alpha = cached_property(TMPDesign.cos_alpha.fget)  # type: ignore[attr-defined]
     sin_theta_M0 = cached_property(TMPDesign.sin_theta_M0.fget)  # type: ignore[attr-defined]
     stack_length = cached_property(TMPDesign.stack_length.fget)  # type: ignore[attr-defined]
+    inverse_stack_length = cached_property(TMPDesign.inverse_stack_length.fget)  # type: ignore[attr-defined]
 
 
 @dataclass(frozen=True, eq=False)

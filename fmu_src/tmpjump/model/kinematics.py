@@ -21,8 +21,12 @@ FloatArray = NDArray[np.float64]
 
 
 def sin_theta_M(design: BellowParameters, u: ArrayLike) -> FloatArray:
-    """sin(theta_M) = sin(theta_M0) - u / (N d) (eq. 2 with Delta y = u), dimensionless."""
-    return design.sin_theta_M0 - np.asarray(u, dtype=float) / design.stack_length
+    """sin(theta_M) = sin(theta_M0) - u / (N d) (eq. 2 with Delta y = u), dimensionless.
+
+    Computed as ``u * (1 / (N d))`` (within an ulp of the quotient), as the C physics does: there a
+    division would wait on every force evaluation, and both sides keep the same operations.
+    """
+    return design.sin_theta_M0 - np.asarray(u, dtype=float) * design.inverse_stack_length
 
 
 def _lane(x: ArrayLike, at: int) -> float:

@@ -63,6 +63,8 @@ class BellowParameters(Protocol):
     @property
     def stack_length(self) -> Value: ...  # m, N d
     @property
+    def inverse_stack_length(self) -> Value: ...  # 1/m, 1 / (N d)
+    @property
     def full_stretch_compression(self) -> Value: ...  # m (negative)
     @property
     def full_fold_compression(self) -> Value: ...  # m
