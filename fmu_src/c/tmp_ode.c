@@ -105,6 +105,9 @@ static const double ERR3[13] = {
         4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1,
     0.0,
 };
+/* The stages where ERR5 or ERR3 is not zero (both: the same ones). */
+#define ERROR_STAGE_COUNT 8
+static const unsigned char ERROR_STAGE[ERROR_STAGE_COUNT] = {0, 5, 6, 7, 8, 9, 10, 11};
 /* Dense output: the 4 highest coefficients of the 7th-order interpolant, over the 16 stages. */
 static const double DENSE[4][16] = {
     {-0.84289382761090128651353491142e+1, 0.0, 0.0, 0.0, 0.0, 0.56671495351937776962531783590,
@@ -223,22 +226,33 @@ static double initial_step(tmp_ode *s, tmp_ode_rhs f, void *ctx, const tmp_ode_o
 #endif
 static TMP_ALWAYS_INLINE void stage_state(const tmp_ode *s, int stage, double h, const double *x, double *y) {
     const int count = COUPLING_COUNT[stage];
+    /* The last coupling is the stage evaluated just before (the stages are listed in order):
+     * it is added last, once, so that the next evaluation waits on one multiply-add after it
+     * (the older stages' part is summed while that evaluation still runs). */
+    const double a_last = h * COUPLING[stage][count - 1];
+    const double *K_last = s->K[COUPLING_STAGE[stage][count - 1]];
     double sum[TMP_ODE_MAX_DIM] = {0.0};
-    for (int k = 0; k < count; k++) {
+    for (int k = 0; k + 1 < count; k++) {
         const double a = COUPLING[stage][k];
         const double *Kj = s->K[COUPLING_STAGE[stage][k]];
         for (int i = 0; i < TMP_ODE_MAX_DIM; i++) sum[i] += a * Kj[i];
     }
-    for (int i = 0; i < TMP_ODE_MAX_DIM; i++) y[i] = x[i] + h * sum[i];
+    for (int i = 0; i < TMP_ODE_MAX_DIM; i++) y[i] = (x[i] + h * sum[i]) + a_last * K_last[i];
 }
 
 /* Hairer's error norm of a step of size h from x to x_new (DOP853's err, before comparing with 1). */
 static double error_norm(const tmp_ode *s, const tmp_ode_options *o, double h, const double *x_new) {
     double e5 = 0.0, e3 = 0.0;
     for (int i = 0; i < s->n; i++) {
-        const double scale = o->atol + o->rtol * fmax(fabs(s->x[i]), fabs(x_new[i]));
+        const double ax = fabs(s->x[i]), an = fabs(x_new[i]);
+        /* max of two non-negative numbers inline (fmax is a library call; a NaN here makes the
+         * norm NaN either way, which the caller rejects) */
+        const double scale = o->atol + o->rtol * (an > ax ? an : ax);
         double a = 0.0, b = 0.0;
-        for (int j = 0; j <= LAST_STAGE; j++) {
+        /* the stages whose weights are not zero (adding 0 K changes nothing for a finite K; a
+         * non-finite K of another stage reaches x_new, checked by the caller) */
+        for (int k = 0; k < ERROR_STAGE_COUNT; k++) {
+            const int j = ERROR_STAGE[k];
             a += ERR5[j] * s->K[j][i];
             b += ERR3[j] * s->K[j][i];
         }
@@ -251,9 +265,14 @@ static double error_norm(const tmp_ode *s, const tmp_ode_options *o, double h, c
     return fabs(h) * e5 / sqrt((e5 + 0.01 * e3) * s->n);
 }
 
-/* 0.9 err^(-1/8) without pow (see the file comment). */
+/* err^(1/8) without pow (see the file comment). */
+static double eighth_root(double err) {
+    return sqrt(sqrt(sqrt(err)));
+}
+
+/* 0.9 err^(-1/8). */
 static double step_factor(double err) {
-    return SAFETY / sqrt(sqrt(sqrt(err)));
+    return SAFETY / eighth_root(err);
 }
 
 int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tmp_ode_options *o, double t_limit) {
@@ -331,11 +350,14 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
             continue;
         }
         if (err < 1.0) {
-            fac = err == 0.0 ? FAC_MAX : step_factor(err);
+            const double root = eighth_root(err);
+            fac = err == 0.0 ? FAC_MAX : SAFETY / root;
             if (err > 0.0 && s->err_accepted > 0.0 && !clipped && !was_cut) {
                 /* Gustafsson's predictive controller: where the error grows from step to step (the
-                 * creases stiffen towards their sec^2 poles), shrink before a rejection forces it. */
-                const double predicted = fac * (h / s->h_accepted) / sqrt(sqrt(sqrt(err / s->err_accepted)));
+                 * creases stiffen towards their sec^2 poles), shrink before a rejection forces it:
+                 * fac (h / h_acc) (err_acc / err)^(1/8), written so that only fac waits on this
+                 * step's error (the next step's first stage waits on the result). */
+                const double predicted = fac * ((h / s->h_accepted) * eighth_root(s->err_accepted) / root);
                 if (predicted < fac) fac = predicted;
             }
             if (fac > FAC_MAX) fac = FAC_MAX;
