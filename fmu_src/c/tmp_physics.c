@@ -16,6 +16,14 @@
 
 #define DEG (M_PI / 180.0)
 
+/* Inlined into the force's hot path: the main- and the sub-crease moment then interleave (their
+ * tan and the fold angles' asin and atan are independent), and no call separates them. */
+#if defined(__GNUC__)
+#define TMP_HOT_INLINE inline __attribute__((always_inline))
+#else
+#define TMP_HOT_INLINE inline
+#endif
+
 /* ---- messages ------------------------------------------------------------------------------ */
 
 /* Write "invalid <name> = <shown>: allowed <allowed>" (the wording of InvalidParameterError). */
@@ -36,19 +44,21 @@ static void show_plain(char *buf, size_t n, double v, const char *unit) {
 /* ---- crease law (crease.py) ---------------------------------------------------------------- */
 
 /* Tangents of the sec^2 arguments of the low and high branches (0 outside each branch). */
-static void crease_branches(const tmp_crease *c, double th, int *low, int *high, double *t_low, double *t_high) {
+static TMP_HOT_INLINE void crease_branches(const tmp_crease *c, double th, int *low, int *high, double *t_low, double *t_high) {
     *low = th < c->theta_1;
     *high = th > c->theta_2;
     *t_low = *low ? tan(c->a_low * (th - c->theta_1)) : 0.0;
     *t_high = *high ? tan(c->a_high * (th - c->theta_2)) : 0.0;
 }
 
-double tmp_crease_stiffness(const tmp_crease *c, double th) {
+static TMP_HOT_INLINE double crease_stiffness(const tmp_crease *c, double th) {
     int low, high;
     double tl, th_;
     crease_branches(c, th, &low, &high, &tl, &th_);
     return c->k0 * (1.0 + tl * tl + th_ * th_); /* sec^2 = 1 + tan^2 */
 }
+
+double tmp_crease_stiffness(const tmp_crease *c, double th) { return crease_stiffness(c, th); }
 
 /* dk/dtheta: d(sec^2 z)/dz = 2 sec^2 z tan z. */
 static double crease_stiffness_slope(const tmp_crease *c, double th) {
@@ -59,7 +69,7 @@ static double crease_stiffness_slope(const tmp_crease *c, double th) {
 }
 
 /* K(theta), continuous antiderivative of k (K = k0 theta on the linear range). */
-static double crease_stiffness_integral(const tmp_crease *c, double th) {
+static TMP_HOT_INLINE double crease_stiffness_integral(const tmp_crease *c, double th) {
     int low, high;
     double tl, th_;
     crease_branches(c, th, &low, &high, &tl, &th_);
@@ -104,10 +114,12 @@ static double crease_energy_antiderivative(const tmp_crease *c, double th) {
     }
 }
 
-double tmp_crease_moment(const tmp_crease *c, double th) {
-    if (c->law == TMP_CREASE_SECANT) return tmp_crease_stiffness(c, th) * (th - c->theta0);
+static TMP_HOT_INLINE double crease_moment(const tmp_crease *c, double th) {
+    if (c->law == TMP_CREASE_SECANT) return crease_stiffness(c, th) * (th - c->theta0);
     return crease_stiffness_integral(c, th) - c->K_theta0;
 }
+
+double tmp_crease_moment(const tmp_crease *c, double th) { return crease_moment(c, th); }
 
 double tmp_crease_moment_slope(const tmp_crease *c, double th) {
     if (c->law == TMP_CREASE_SECANT) {
@@ -227,7 +239,7 @@ int tmp_bellow_evaluate(const tmp_bellow *b, double u, tmp_bellow_point *out) {
     return TMP_OK;
 }
 
-int tmp_bellow_force(const tmp_bellow *b, double u, double *F) {
+static TMP_HOT_INLINE int bellow_force(const tmp_bellow *b, double u, double *F) {
     const tmp_design *d = &b->design;
     fold_angles f;
     double lever, main, sub;
@@ -235,11 +247,13 @@ int tmp_bellow_force(const tmp_bellow *b, double u, double *F) {
     if (st != TMP_OK) return st;
     lever = -1.0 / (d->d * f.c);
     main = lever * d->main_fold_coefficient * (double)(d->N - 1) / (double)d->N
-           * tmp_crease_moment(&b->main_crease, f.theta_M);
-    sub = lever * TMP_SUB_FOLD_COEFFICIENT * dtheta_S_of(b, f.s) * tmp_crease_moment(&b->sub_crease, f.theta_S);
+           * crease_moment(&b->main_crease, f.theta_M);
+    sub = lever * TMP_SUB_FOLD_COEFFICIENT * dtheta_S_of(b, f.s) * crease_moment(&b->sub_crease, f.theta_S);
     *F = main + sub;
     return TMP_OK;
 }
+
+int tmp_bellow_force(const tmp_bellow *b, double u, double *F) { return bellow_force(b, u, F); }
 
 int tmp_bellow_force_stiffness(const tmp_bellow *b, double u, double *F, double *k_t) {
     tmp_bellow_point p;
@@ -430,7 +444,7 @@ double tmp_jumper_compression(const tmp_jumper *j, const double x[4]) {
 double tmp_jumper_spring_force(const tmp_jumper *j, double u) {
     double F = NAN; /* stays NaN for a non-finite u (the one compression the clamp cannot mend) */
     if (j->p.spring == TMP_SPRING_LINEAR) return j->k_eq * u;
-    tmp_bellow_force(&j->bellow, tmp_bellow_admissible(&j->bellow, u), &F);
+    bellow_force(&j->bellow, tmp_bellow_admissible(&j->bellow, u), &F);
     return F;
 }
 
