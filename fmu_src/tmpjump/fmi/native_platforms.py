@@ -31,12 +31,16 @@ from tmpjump.errors import TMPJumpError
 # The flags of every C compile of the native model, for every platform and compiler (gcc for the
 # host's physics library, zig cc for the FMU binaries). -ffp-contract=off: no fused multiply-add,
 # so aarch64 and x86_64 evaluate the same IEEE operations (results differ only where libm does).
-# -O3 without the vectoriser: gcc's -O3 peels and unrolls the integrator's 4-component loops (the C
-# release jump 1.23x faster than at -O2, same results to the bit), while its vectorised stage sums
-# cost more than they save (-O3 alone: 1.10x); zig's clang is the same at either level
-# (benchmarks/bench_native_fmu.py).
-C_FLAGS: tuple[str, ...] = ("-std=c99", "-O3", "-fno-tree-vectorize", "-Wall", "-Wextra", "-Werror",
-                            "-ffp-contract=off", "-fvisibility=hidden")
+# -O3 without the vectorisers: gcc's -O3 peels and unrolls the integrator's 4-component loops (the C
+# release jump 1.23x faster than at -O2, same results to the bit), while vectorised stage sums cost
+# more than they save: they load two components at once from a stage that the vector field has just
+# stored one component at a time, and such a load cannot be forwarded from the stores (it waits for
+# them to reach the cache, on every evaluation's critical path). gcc's -fno-tree-vectorize turns off
+# both of its vectorisers; clang's (zig cc) only the loop one, so -fno-tree-slp-vectorize (a name both
+# compilers take) turns off clang's SLP vectoriser too: the zig-built release jump 1.17x faster, as
+# fast as gcc's (benchmarks/bench_native_fmu.py).
+C_FLAGS: tuple[str, ...] = ("-std=c99", "-O3", "-fno-tree-vectorize", "-fno-tree-slp-vectorize", "-Wall", "-Wextra",
+                            "-Werror", "-ffp-contract=off", "-fvisibility=hidden")
 LIBRARIES: tuple[str, ...] = ("-lm",)
 # macOS: the oldest release the binaries load on; older than zig's minimum is not possible.
 MACOS_MINIMUM = "11.0"
