@@ -160,8 +160,15 @@ static int list_computed(tmp_instance *inst) {
     return 1;
 }
 
-/* The first computed Real that is NaN or inf, or NULL. */
+/* The first computed Real that is NaN or inf, or NULL. A pass without branches first (0 x is NaN
+ * exactly when x is not finite, and a NaN stays in the sum): this runs after every CS step and
+ * every ME right-hand side, the search for the culprit only when there is one. */
 static const tmp_variable *first_non_finite(const tmp_instance *inst) {
+    double probe = 0.0;
+    for (size_t i = 0; i < inst->n_computed; i++) {
+        probe += 0.0 * *(const double *)(inst->data + inst->model->variables[inst->computed[i]].offset);
+    }
+    if (probe == 0.0) return NULL;
     for (size_t i = 0; i < inst->n_computed; i++) {
         const tmp_variable *v = &inst->model->variables[inst->computed[i]];
         if (!isfinite(*(const double *)(inst->data + v->offset))) return v;

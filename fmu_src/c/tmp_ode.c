@@ -105,9 +105,12 @@ static const double ERR3[13] = {
         4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1,
     0.0,
 };
-/* The stages where ERR5 or ERR3 is not zero (both: the same ones). */
+/* The stages where ERR5 or ERR3 is not zero (both: the same ones), and those where DENSE is not:
+ * the sums skip the zero weights (adding 0 K changes nothing for a finite K). */
 #define ERROR_STAGE_COUNT 8
 static const unsigned char ERROR_STAGE[ERROR_STAGE_COUNT] = {0, 5, 6, 7, 8, 9, 10, 11};
+#define DENSE_STAGE_COUNT 12
+static const unsigned char DENSE_STAGE[DENSE_STAGE_COUNT] = {0, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
 /* Dense output: the 4 highest coefficients of the 7th-order interpolant, over the 16 stages. */
 static const double DENSE[4][16] = {
     {-0.84289382761090128651353491142e+1, 0.0, 0.0, 0.0, 0.0, 0.56671495351937776962531783590,
@@ -411,7 +414,10 @@ int tmp_ode_dense_prepare(tmp_ode *s, tmp_ode_rhs f, void *ctx) {
         s->dense[2][i] = 2.0 * delta - h * (f_new + f_old);
         for (int r = 0; r < 4; r++) {
             double sum = 0.0;
-            for (int j = 0; j < TMP_ODE_STAGES; j++) sum += DENSE[r][j] * s->K[j][i];
+            for (int k = 0; k < DENSE_STAGE_COUNT; k++) {
+                const int j = DENSE_STAGE[k];
+                sum += DENSE[r][j] * s->K[j][i];
+            }
             s->dense[3 + r][i] = h * sum;
         }
     }

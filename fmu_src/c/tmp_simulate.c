@@ -264,6 +264,16 @@ static int ahead_still_valid(const tmp_jumper_sim *s, double F_ext) {
            && !s->event_pending && !s->ended;
 }
 
+/* Present the step kept in s->ahead at t_end: its dense output there becomes the current point. */
+static void present_ahead(tmp_jumper_sim *s, double t_end) {
+    double x[4];
+    tmp_ode_dense(&s->ahead, t_end, x);
+    tmp_ode_restart(&s->ode, t_end, x);
+    s->ahead_valid = 1;
+    s->ahead_t_out = t_end;
+    memcpy(s->ahead_x_out, x, sizeof x);
+}
+
 int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double F_ext,
                     const tmp_ode_options *options, int stop, tmp_sim_outcome *out,
                     tmp_sim_event_observer observer, void *observer_context) {
@@ -280,6 +290,13 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
     if (st != TMP_OK) return st;
     if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
 
+    if (ahead_still_valid(s, F_ext) && s->ahead.t > t_end && !any_crossing(s->ahead_z_from, s->ahead_z1)) {
+        /* The step taken past an earlier t_end covers this one too, and no indicator changes sign
+         * in it: present its dense output at t_end, without copying the integrator back and forth
+         * (s->ode is already the step restarted at the previous point; see below). */
+        present_ahead(s, t_end);
+        return finish(s, j, out, TMP_OK);
+    }
     if (ahead_still_valid(s, F_ext)) {
         /* Go on with the step taken past the previous t_end: its rest, from the point presented. */
         s->ode = s->ahead;
@@ -346,13 +363,9 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
             s->ahead_t_from = t_from;
             memcpy(s->ahead_z_from, z_from, sizeof z_from);
             memcpy(s->ahead_z1, z1, sizeof z1);
-            tmp_ode_dense(&s->ode, t_end, x);
-            tmp_ode_restart(&s->ode, t_end, x);
-            s->ahead_valid = 1;
             s->ahead_F_ext = F_ext;
-            s->ahead_t_out = t_end;
-            memcpy(s->ahead_x_out, x, sizeof x);
             s->ahead_mode = s->disc.mode;
+            present_ahead(s, t_end);
             return finish(s, j, out, TMP_OK);
         }
         if (!restarted) {
