@@ -162,15 +162,23 @@ static double sub_fold_angle(const tmp_bellow *b, double s, double c) {
     return atan(b->cos_alpha * s / c);
 }
 
-static int fold_angles_at(const tmp_bellow *b, double u, fold_angles *f) {
-    double s;
-    if (!isfinite(u)) return TMP_ERR_NOT_FINITE;
-    s = b->sin_theta_M0 - u * b->inv_Nd;
-    if (!(s > 0.0 && s < 1.0)) return TMP_ERR_RANGE;
+/* sin(theta_M) at compression u (eq. 2). */
+static double sine_of(const tmp_bellow *b, double u) { return b->sin_theta_M0 - u * b->inv_Nd; }
+
+/* The fold angles at sin(theta_M) = s, unchecked (0 < s < 1; a NaN gives NaN angles). */
+static TMP_HOT_INLINE void fold_angles_of(const tmp_bellow *b, double s, fold_angles *f) {
     f->s = s;
     f->c = sqrt((1.0 - s) * (1.0 + s));
     f->theta_M = asin(s);
     f->theta_S = sub_fold_angle(b, s, f->c);
+}
+
+static int fold_angles_at(const tmp_bellow *b, double u, fold_angles *f) {
+    double s;
+    if (!isfinite(u)) return TMP_ERR_NOT_FINITE;
+    s = sine_of(b, u);
+    if (!(s > 0.0 && s < 1.0)) return TMP_ERR_RANGE;
+    fold_angles_of(b, s, f);
     return TMP_OK;
 }
 
@@ -190,7 +198,7 @@ static double d2theta_S_of(const tmp_bellow *b, double s, double c) {
 int tmp_bellow_theta_M(const tmp_bellow *b, double u, double *theta_M) {
     double s;
     if (!isfinite(u)) return TMP_ERR_NOT_FINITE;
-    s = b->sin_theta_M0 - u * b->inv_Nd;
+    s = sine_of(b, u);
     if (!(s > 0.0 && s < 1.0)) return TMP_ERR_RANGE;
     *theta_M = asin(s);
     return TMP_OK;
@@ -239,21 +247,24 @@ int tmp_bellow_evaluate(const tmp_bellow *b, double u, tmp_bellow_point *out) {
     return TMP_OK;
 }
 
-static TMP_HOT_INLINE int bellow_force(const tmp_bellow *b, double u, double *F) {
+/* F from the fold angles (force.py force). */
+static TMP_HOT_INLINE double force_of(const tmp_bellow *b, const fold_angles *f) {
     const tmp_design *d = &b->design;
-    fold_angles f;
-    double lever, main, sub;
-    int st = fold_angles_at(b, u, &f);
-    if (st != TMP_OK) return st;
-    lever = -1.0 / (d->d * f.c);
-    main = lever * d->main_fold_coefficient * (double)(d->N - 1) / (double)d->N
-           * crease_moment(&b->main_crease, f.theta_M);
-    sub = lever * TMP_SUB_FOLD_COEFFICIENT * dtheta_S_of(b, f.s) * crease_moment(&b->sub_crease, f.theta_S);
-    *F = main + sub;
-    return TMP_OK;
+    const double lever = -1.0 / (d->d * f->c);
+    const double main = lever * d->main_fold_coefficient * (double)(d->N - 1) / (double)d->N
+                        * crease_moment(&b->main_crease, f->theta_M);
+    const double sub = lever * TMP_SUB_FOLD_COEFFICIENT * dtheta_S_of(b, f->s)
+                       * crease_moment(&b->sub_crease, f->theta_S);
+    return main + sub;
 }
 
-int tmp_bellow_force(const tmp_bellow *b, double u, double *F) { return bellow_force(b, u, F); }
+int tmp_bellow_force(const tmp_bellow *b, double u, double *F) {
+    fold_angles f;
+    int st = fold_angles_at(b, u, &f);
+    if (st != TMP_OK) return st;
+    *F = force_of(b, &f);
+    return TMP_OK;
+}
 
 int tmp_bellow_force_stiffness(const tmp_bellow *b, double u, double *F, double *k_t) {
     tmp_bellow_point p;
@@ -442,10 +453,12 @@ double tmp_jumper_compression(const tmp_jumper *j, const double x[4]) {
 }
 
 double tmp_jumper_spring_force(const tmp_jumper *j, double u) {
-    double F = NAN; /* stays NaN for a non-finite u (the one compression the clamp cannot mend) */
+    fold_angles f;
     if (j->p.spring == TMP_SPRING_LINEAR) return j->k_eq * u;
-    bellow_force(&j->bellow, tmp_bellow_admissible(&j->bellow, u), &F);
-    return F;
+    /* The vector field's hot path, without tmp_bellow_force's checks: the clamp puts every finite
+     * u inside the reachable range, and a NaN u stays NaN through it and through the formulas. */
+    fold_angles_of(&j->bellow, sine_of(&j->bellow, tmp_bellow_admissible(&j->bellow, u)), &f);
+    return force_of(&j->bellow, &f);
 }
 
 double tmp_jumper_spring_stiffness(const tmp_jumper *j, double u) {
