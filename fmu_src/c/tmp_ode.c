@@ -140,6 +140,22 @@ static const double DENSE[4][16] = {
 };
 
 #define SAFETY 0.9
+/* An error norm below the noise floor is rounding noise more than an estimate of the error: a step
+ * that small against the tolerances (the first steps after a start or an event, from the initial
+ * guess) computes its error estimate as a difference of stage values that agree to nearly all
+ * their digits, so its leading digits change with the last bits of the vector field, and those
+ * differ from one C library to another (glibc, the Windows UCRT). The controller takes the floor
+ * instead, so the step sizes that follow, and the results, agree across platforms to far below the
+ * tolerance: the noisy error had made the step sizes differ by a few percent and the release
+ * jump's clearance by 4e-12 (tests/test_native_cross_run.py). The noise, in units of the error
+ * norm, grows as 1/rtol (measured at rtol 1e-10: 1e-10), so the floor is NOISE_FLOOR_SCALE / rtol,
+ * kept within [1e-8, 1e-3]; a step's growth is then at most 0.9 floor^(-1/8) (5.6 at rtol 1e-10). */
+#define NOISE_FLOOR_SCALE 1e-16
+
+static double noise_floor(const tmp_ode_options *o) {
+    const double floor = NOISE_FLOOR_SCALE / o->rtol;
+    return floor < 1e-8 ? 1e-8 : (floor > 1e-3 ? 1e-3 : floor);
+}
 #define FAC_MIN 0.2
 #define FAC_MAX 10.0
 #define DEFAULT_MAX_STEPS 100000L
@@ -353,9 +369,12 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
             continue;
         }
         if (err < 1.0) {
-            const double root = eighth_root(err);
-            fac = err == 0.0 ? FAC_MAX : SAFETY / root;
-            if (err > 0.0 && s->err_accepted > 0.0 && !clipped && !was_cut) {
+            /* the controller's view of the error: at least the noise floor (see ERR_NOISE_FLOOR) */
+            const double floor = noise_floor(o);
+            const double err_c = err > floor ? err : floor;
+            const double root = eighth_root(err_c);
+            fac = SAFETY / root;
+            if (s->err_accepted > 0.0 && !clipped && !was_cut) {
                 /* Gustafsson's predictive controller: where the error grows from step to step (the
                  * creases stiffen towards their sec^2 poles), shrink before a rejection forces it:
                  * fac (h / h_acc) (err_acc / err)^(1/8), written so that only fac waits on this
@@ -366,10 +385,8 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
             if (fac > FAC_MAX) fac = FAC_MAX;
             if (fac < FAC_MIN) fac = FAC_MIN;
             if (s->rejected_last) fac = fmin(1.0, fac);
-            if (err > 0.0) {
-                s->err_accepted = err;
-                s->h_accepted = h;
-            }
+            s->err_accepted = err_c;
+            s->h_accepted = h;
             s->t_old = s->t;
             s->h_last = h;
             for (int i = 0; i < n; i++) {
