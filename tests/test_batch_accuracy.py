@@ -8,7 +8,7 @@ random designs of the parametric study's bounds with both crease laws and both l
 designs whose jump crosses the kinks of both stiffening branches (checked here on the reference
 solver's trajectory) and designs whose landing starts the next flight at once (A_M = 8, the
 tangent crease law). Measured on the development machine: C at the batch default (rtol 1e-9),
-worst over 1,000 study designs 2.4e-9 airtime, 6.4e-9 clearance (benchmarks/bench_batch.py).
+worst over 1,000 study designs 3.5e-9 airtime, 6.3e-9 clearance (benchmarks/bench_batch.py).
 """
 
 from __future__ import annotations

@@ -188,6 +188,20 @@ def test_jumper_field_jacobian_and_indicators_match_python(native_physics_librar
                 assert z[4] == pytest.approx(jumper.design.full_fold_compression - 1e-12 * span - u, abs=1e-14)
 
 
+def test_a_non_finite_state_gives_a_non_finite_field(native_physics_library) -> None:
+    # The C integrator checks finiteness once per attempt (tmp_ode.h), which holds only if no
+    # non-finite state can give a finite derivative: the spring force of a NaN compression must be
+    # NaN (the clamp into the admissible range would otherwise make it finite).
+    jumper = preset_jumper("nonlinear")
+    for bad in (math.nan, math.inf, -math.inf):
+        for at in (0, 2):  # a position: the compression is not finite
+            for mode in (GROUND, FLIGHT):
+                x = np.array([0.0, 0.0, jumper.H0 - 0.5 * jumper.u_max, 0.0])
+                x[at] = bad
+                dx, *_ = jumper_field(native_physics_library, jumper, mode, 0.0, x)
+                assert not np.isfinite(dx[3]), (bad, at, mode, dx)
+
+
 def test_jacobian_matches_finite_differences_of_the_c_field(native_physics_library) -> None:
     jumper = preset_jumper("nonlinear")
     x = np.array([0.05, 0.7, 0.05 + jumper.H0 - 0.04, -1.1])

@@ -75,9 +75,11 @@ void tmp_ode_restart(tmp_ode *s, double t, const double *x);
 typedef double (*tmp_ode_cut)(void *context, const struct tmp_ode *s, double h, const double *x_new);
 
 /* One accepted step towards t_limit (never beyond it). Returns 0, 1 if the step size fell below
- * the resolution of t, 2 if a right-hand side evaluation failed (non-finite values), 3 if
- * max_steps attempts were rejected. have_step is 0 after a step onto t_limit that was below the
- * resolution of t (no stages). cut may be NULL. */
+ * the resolution of t, 2 if the evaluation at the start failed (non-finite values), 3 if
+ * max_steps attempts were rejected. An attempt whose end state, end derivative or error norm is
+ * not finite is rejected like one whose error is too large (checked once per attempt, not per
+ * evaluation: f must let a non-finite input give a non-finite output, as NaN does). have_step is
+ * 0 after a step onto t_limit that was below the resolution of t (no stages). cut may be NULL. */
 int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *context, const tmp_ode_options *opt,
                  double t_limit);
 

@@ -455,8 +455,11 @@ double tmp_jumper_compression(const tmp_jumper *j, const double x[4]) {
 double tmp_jumper_spring_force(const tmp_jumper *j, double u) {
     fold_angles f;
     if (j->p.spring == TMP_SPRING_LINEAR) return j->k_eq * u;
-    /* The vector field's hot path, without tmp_bellow_force's checks: the clamp puts every finite
-     * u inside the reachable range, and a NaN u stays NaN through it and through the formulas. */
+    /* Non-finite in, non-finite out (the integrator relies on it, tmp_ode.h): the clamp below would
+     * make an infinite u finite. */
+    if (!isfinite(u)) return NAN;
+    /* The vector field's hot path, without tmp_bellow_force's range check: the clamp puts every
+     * finite u inside the reachable range. */
     fold_angles_of(&j->bellow, sine_of(&j->bellow, tmp_bellow_admissible(&j->bellow, u)), &f);
     return force_of(&j->bellow, &f);
 }

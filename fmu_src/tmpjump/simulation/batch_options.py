@@ -22,8 +22,8 @@ class BatchOptions:
         Relative and absolute tolerance of each jump's local error (atol in m and m/s), DOP853's
         error norm. With the defaults, the airtime and clearance of both engines agree with a
         rtol 1e-12 run to better than 3e-8 relative on random designs of the study's bounds
-        (measured worst over 1,000 designs: C engine 2.4e-9 airtime, 6.4e-9 clearance; NumPy
-        engine 6.0e-9 and 1.5e-8; tests/test_batch_accuracy.py, benchmarks/bench_batch.py).
+        (measured worst over 1,000 designs: C engine 3.5e-9 airtime, 6.3e-9 clearance; NumPy
+        engine 4.1e-9 and 1.5e-8; tests/test_batch_accuracy.py, benchmarks/bench_batch.py).
     t_end : float
         A jump that has not landed by this time fails, s (the reference's default).
     max_steps : int
