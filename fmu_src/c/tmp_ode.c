@@ -7,7 +7,8 @@
  * with Gustafsson's predictive correction (the factor shrinks further where the error grows
  * from one accepted step to the next: the crease law stiffens towards its sec^2 poles there,
  * and the plain controller would learn it from a rejection at every step), limited to
- * [0.2, 10] and never growing right after a rejection. err^(-1/8) is computed as
+ * [0.2, 10] and never growing right after a rejection; an error norm below the rounding-noise
+ * floor counts as the floor (see noise_floor). err^(-1/8) is computed as
  * 1 / sqrt(sqrt(sqrt(err))) (three correctly rounded square roots instead of a pow call: the
  * same value to about 2 ulp, which the safety factor 0.9 makes irrelevant).
  */
