@@ -190,8 +190,8 @@ def test_jumper_field_jacobian_and_indicators_match_python(native_physics_librar
 
 def test_a_non_finite_state_gives_a_non_finite_field(native_physics_library) -> None:
     # The C integrator checks finiteness once per attempt (tmp_ode.h), which holds only if no
-    # non-finite state can give a finite derivative: the spring force of a NaN compression must be
-    # NaN (the clamp into the admissible range would otherwise make it finite).
+    # non-finite state can give a finite derivative: the spring force of a non-finite compression
+    # must be NaN (the clamp into the admissible range would make an infinite one finite).
     jumper = preset_jumper("nonlinear")
     for bad in (math.nan, math.inf, -math.inf):
         for at in (0, 2):  # a position: the compression is not finite

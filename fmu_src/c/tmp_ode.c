@@ -370,7 +370,7 @@ int tmp_ode_step(tmp_ode *s, tmp_ode_rhs f, tmp_ode_cut cut, void *ctx, const tm
             continue;
         }
         if (err < 1.0) {
-            /* the controller's view of the error: at least the noise floor (see ERR_NOISE_FLOOR) */
+            /* the controller's view of the error: at least the noise floor (see noise_floor) */
             const double floor = noise_floor(o);
             const double err_c = err > floor ? err : floor;
             const double root = eighth_root(err_c);

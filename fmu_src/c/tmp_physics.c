@@ -205,6 +205,9 @@ int tmp_bellow_theta_M(const tmp_bellow *b, double u, double *theta_M) {
 }
 
 double tmp_bellow_admissible(const tmp_bellow *b, double u) {
+    /* non-finite in, non-finite out: an infinite u is no trial state to mend (the integrator's
+     * once-per-attempt finiteness check relies on it, tmp_ode.h) */
+    if (!isfinite(u)) return NAN;
     if (u < b->u_lower_admissible) return b->u_lower_admissible;
     if (u > b->u_upper_admissible) return b->u_upper_admissible;
     return u;
@@ -455,11 +458,8 @@ double tmp_jumper_compression(const tmp_jumper *j, const double x[4]) {
 double tmp_jumper_spring_force(const tmp_jumper *j, double u) {
     fold_angles f;
     if (j->p.spring == TMP_SPRING_LINEAR) return j->k_eq * u;
-    /* Non-finite in, non-finite out (the integrator relies on it, tmp_ode.h): the clamp below would
-     * make an infinite u finite. */
-    if (!isfinite(u)) return NAN;
-    /* The vector field's hot path, without tmp_bellow_force's range check: the clamp puts every
-     * finite u inside the reachable range. */
+    /* The vector field's hot path, without tmp_bellow_force's checks: the clamp puts every finite
+     * u inside the reachable range, and a non-finite one stays non-finite through the formulas. */
     fold_angles_of(&j->bellow, sine_of(&j->bellow, tmp_bellow_admissible(&j->bellow, u)), &f);
     return force_of(&j->bellow, &f);
 }

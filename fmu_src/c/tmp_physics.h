@@ -210,7 +210,8 @@ int tmp_bellow_force_stiffness(const tmp_bellow *b, double u, double *F, double 
 int tmp_bellow_energy(const tmp_bellow *b, double u, double *U);
 /* Everything at once (angles, force and its parts, stiffness, energy). */
 int tmp_bellow_evaluate(const tmp_bellow *b, double u, tmp_bellow_point *out);
-/* u moved just inside the reachable range (an integrator's trial state may leave it). */
+/* u moved just inside the reachable range (an integrator's trial state may leave it); NaN for a
+ * non-finite u. */
 double tmp_bellow_admissible(const tmp_bellow *b, double u);
 
 /* Crease law of one crease (crease.py): stiffness, moment, dM/dtheta, energy. */
@@ -225,9 +226,9 @@ double tmp_crease_energy(const tmp_crease *c, double theta);
 double tmp_jumper_compression(const tmp_jumper *j, const double x[4]);
 /* Spring force F(u) (trial states clamped into the admissible range; NaN for a non-finite u), N. */
 double tmp_jumper_spring_force(const tmp_jumper *j, double u);
-/* Spring stiffness dF/du (clamped like the force), N/m. */
+/* Spring stiffness dF/du (clamped like the force, NaN for a non-finite u), N/m. */
 double tmp_jumper_spring_stiffness(const tmp_jumper *j, double u);
-/* Spring energy (clamped), J. */
+/* Spring energy (clamped; NaN for a non-finite u), J. */
 double tmp_jumper_spring_energy(const tmp_jumper *j, double u);
 /* Damper force on m2, -C (v2 - v1), N. */
 double tmp_jumper_damper_force(const tmp_jumper *j, const double x[4]);

@@ -290,14 +290,14 @@ int tmp_sim_advance(tmp_jumper_sim *s, const tmp_jumper *j, double t_end, double
     if (st != TMP_OK) return st;
     if (!isfinite(F_ext)) return finish(s, j, out, TMP_ERR_NOT_FINITE);
 
-    if (ahead_still_valid(s, F_ext) && s->ahead.t > t_end && !any_crossing(s->ahead_z_from, s->ahead_z1)) {
-        /* The step taken past an earlier t_end covers this one too, and no indicator changes sign
-         * in it: present its dense output at t_end, without copying the integrator back and forth
-         * (s->ode is already the step restarted at the previous point; see below). */
-        present_ahead(s, t_end);
-        return finish(s, j, out, TMP_OK);
-    }
     if (ahead_still_valid(s, F_ext)) {
+        if (s->ahead.t > t_end && !any_crossing(s->ahead_z_from, s->ahead_z1)) {
+            /* The step also covers this t_end, and no indicator changes sign in it: present its
+             * dense output here, without copying the integrator back and forth (s->ode is
+             * already the step restarted at the previous point; see below). */
+            present_ahead(s, t_end);
+            return finish(s, j, out, TMP_OK);
+        }
         /* Go on with the step taken past the previous t_end: its rest, from the point presented. */
         s->ode = s->ahead;
         t_from = s->ahead_t_from;
