@@ -23,9 +23,13 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 
 
 def checkout(revision: str, into: Path) -> Path:
-    """The files of ``revision`` (fmu_src and pyproject.toml: a source checkout to tmpjump) unpacked below ``into``; returns their root."""
+    """The files of ``revision`` (its package tree and pyproject.toml: a source checkout to tmpjump) unpacked below ``into``; returns their root."""
     try:
-        archive = subprocess.run(["git", "-C", str(REPOSITORY), "archive", revision, "fmu_src", "pyproject.toml"],
+        # before the src layout the package lived in fmu_src/tmpjump; from it on in src/tmpjump
+        trees = subprocess.run(["git", "-C", str(REPOSITORY), "ls-tree", "--name-only", revision],
+                               capture_output=True, check=True, text=True).stdout.split()
+        tree = "src" if "src" in trees else "fmu_src"
+        archive = subprocess.run(["git", "-C", str(REPOSITORY), "archive", revision, tree, "pyproject.toml"],
                                  capture_output=True, check=True).stdout
     except subprocess.CalledProcessError as exc:
         raise SystemExit(f"baseline: git archive {revision!r} failed: {exc.stderr.decode().strip()}") from None
@@ -40,7 +44,7 @@ def baseline_library(revision: str, work: Path) -> ctypes.CDLL:
     from tmpjump.fmi.native_fmus import load_physics_library
 
     root = checkout(revision, work)
-    env = dict(os.environ, PYTHONPATH=str(root / "fmu_src"))
+    env = dict(os.environ, PYTHONPATH=str(root / "src" if (root / "src").is_dir() else root / "fmu_src"))
     code = ("import sys; from pathlib import Path; from tmpjump.fmi.native_fmus import build_physics_library; "
             "print(build_physics_library(Path(sys.argv[1])))")
     out = subprocess.run([sys.executable, "-c", code, str(work / "baseline-build")], env=env, cwd=str(root),

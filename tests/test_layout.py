@@ -11,8 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGE = ROOT / "fmu_src" / "tmpjump"
-HARNESS = ROOT / "harness"
+PACKAGE = ROOT / "src" / "tmpjump"
 
 # docs/ARCHITECTURE.md, "Layers": a module may import only from its own layer or below.
 LAYERS: dict[str, int] = {
@@ -31,10 +30,12 @@ KNOWN_CYCLES: list[list[str]] = []
 
 
 def module_files() -> dict[str, Path]:
-    """Every module of the installed package, by dotted name (the harness as tmpjump.harness)."""
+    """Every module of the package, by dotted name (the FMU sources' scripts are package data, not modules)."""
     out = {}
-    for base, prefix in ((PACKAGE, "tmpjump"), (HARNESS, "tmpjump.harness")):
+    for base, prefix in ((PACKAGE, "tmpjump"),):
         for path in base.rglob("*.py"):
+            if "fmu_src" in path.relative_to(base).parts:
+                continue
             parts = path.relative_to(base).with_suffix("").parts
             if parts[-1] == "__init__":
                 parts = parts[:-1]

@@ -277,7 +277,7 @@ def test_fmu_runs_from_its_own_copy_of_tmpjump(python_fmus: dict[str, Path], tmp
         import sys
         # an editable install finds tmpjump through a meta path finder and a path hook: drop both
         sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in getattr(f, "__module__", "")]
-        sys.path[:] = [p for p in sys.path if "editable" not in p and "fmu_src" not in p]
+        sys.path[:] = [p for p in sys.path if "editable" not in p and not p.endswith("src")]
         sys.path_importer_cache.clear()
         try:
             import tmpjump
@@ -299,7 +299,7 @@ def test_fmu_runs_from_its_own_copy_of_tmpjump(python_fmus: dict[str, Path], tmp
                           cwd=tmp_path)
     assert done.returncode == 0, done.stdout + done.stderr
     location, result = done.stdout.strip().splitlines()[-2:]
-    assert "fmu_src" not in location and Path(location).parent.parent.name == "resources"
+    assert "src/tmpjump" not in location and Path(location).parent.parent.name == "resources"
     jumps, t_liftoff = result.split()
     expected = oracle.jump(oracle.PRESETS["nonlinear"])["t_liftoff"]  # the independent oracle
     assert int(jumps) == 1 and float(t_liftoff) == pytest.approx(expected, rel=1e-6)

@@ -13,8 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_mypy_finds_no_errors(tmp_path: Path) -> None:
     pytest.importorskip("mypy", reason="mypy is part of the test extra: pip install -e '.[test]'")
-    # The harness is checked by path: mypy does not follow the editable install that maps it to tmpjump.harness.
     result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "mypy-cache"), "fmu_src/tmpjump", "harness"],
+        [sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "mypy-cache"), "src/tmpjump"],
         cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -2,7 +2,7 @@
 """Mutation testing of the physics, the event logic and the integrators (C and Python).
 
 Each mutation is a small deliberate bug written as a regular-expression edit of one source file
-(found by its file name anywhere under ``fmu_src/`` or ``harness/``, so that the list survives
+(found by its file name anywhere under ``src/tmpjump/``, so that the list survives
 files moving between packages). For each mutation the script applies the edit to a scratch copy
 of the repository, runs the tests that should notice it, and records whether they did:
 
@@ -402,7 +402,7 @@ def prepare(work: Path, rev: str | None, source: Path | None) -> tuple[Path, Pat
 
 def find_file(src: Path, names: tuple[str, ...]) -> Path | None:
     for name in names:
-        hits = sorted(p for root in ("fmu_src", "harness") for p in (src / root).rglob(name)
+        hits = sorted(p for p in (src / "src" / "tmpjump").rglob(name)
                       if "__pycache__" not in p.parts)
         if hits:
             return hits[0]

@@ -12,32 +12,46 @@ from pathlib import Path
 from tmpjump.errors import TMPJumpError
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+FMU_SOURCES_DIR = PACKAGE_DIR / "fmu_src"
 
 
-def repo_root() -> Path:
-    """The source checkout holding this package (``fmu_src/tmpjump`` two levels below it).
+def fmu_src_dir() -> Path:
+    """The FMU sources shipped with the package: ``c/``, ``pythonfmu/`` and ``pythonfmu_export/``.
+
+    They are package data (``src/tmpjump/fmu_src/``; a clone's top-level ``fmu_src`` links to
+    them), so an installed wheel builds the FMUs as a clone does.
 
     Raises
     ------
     TMPJumpError
-        If tmpjump was installed without its source tree (building FMUs needs ``fmu_src/``).
+        If the installation lacks them (a broken or hand-copied install).
+    """
+    if not (FMU_SOURCES_DIR / "c").is_dir():
+        raise TMPJumpError(f"the FMU sources are missing from this installation of tmpjump "
+                           f"(expected {FMU_SOURCES_DIR / 'c'}); reinstall tmpjump")
+    return FMU_SOURCES_DIR
+
+
+def source_checkout() -> Path | None:
+    """The clone this package runs from (``src/tmpjump`` two levels below it), or None if installed.
+
+    Only the default output folders depend on it: a clone keeps its outputs in its own ``build/``.
     """
     root = PACKAGE_DIR.parent.parent
-    if not (root / "fmu_src").is_dir() or not (root / "pyproject.toml").is_file():
-        raise TMPJumpError(
-            f"no source checkout found above {PACKAGE_DIR}: building FMUs needs the repository's "
-            "fmu_src/ tree; install with 'pip install -e .' from a clone")
-    return root
+    if (root / "pyproject.toml").is_file() and (root / "src" / "tmpjump").is_dir():
+        return root
+    return None
 
 
-def fmu_src_dir() -> Path:
-    """``fmu_src/``: the Python package, the pythonfmu slaves and the C sources."""
-    return repo_root() / "fmu_src"
+def output_root() -> Path:
+    """Where default outputs go: the clone's root when run from one, else the current folder."""
+    root = source_checkout()
+    return root if root is not None else Path.cwd()
 
 
 def default_fmu_dir() -> Path:
-    """``build/fmus/``: where ``tmpjump build`` writes the FMUs."""
-    return repo_root() / "build" / "fmus"
+    """``build/fmus/`` of :func:`output_root`: where ``tmpjump build`` writes the FMUs by default."""
+    return output_root() / "build" / "fmus"
 
 
 def environment_tool(name: str) -> list[str] | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -78,7 +79,7 @@ def run_verify(args: argparse.Namespace) -> int:
 
     if (args.result is None) == (args.dir is None):
         raise xc.CrossCheckError("give one RESULT file or --dir FOLDER")
-    band: dict[str, float] = dict(dx=xc.CROSS_CHECK_DX, dy=xc.CROSS_CHECK_DY, num=1000) if args.cross_check_band else {}
+    band: dict[str, Any] = dict(dx=xc.CROSS_CHECK_DX, dy=xc.CROSS_CHECK_DY, num=1000) if args.cross_check_band else {}
     if args.dir is not None:
         folders = xc.result_folders(args.dir)
         if not folders:

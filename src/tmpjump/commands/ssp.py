@@ -9,7 +9,7 @@ from pathlib import Path
 
 from tmpjump.commands.output_files import check_output_file
 from tmpjump.errors import TMPJumpError
-from tmpjump.paths import repo_root
+from tmpjump.paths import output_root
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     step = DEFAULT_STEP if args.step is None else args.step
     if not (step > 0.0 and step < 1.0):
         raise TMPJumpError(f"invalid --step {step!r} s: allowed 0 s < step < 1 s")
-    out = args.out if args.out is not None else repo_root() / "build" / "ssp" / "TMPJumperSystem.ssp"
+    out = args.out if args.out is not None else output_root() / "build" / "ssp" / "TMPJumperSystem.ssp"
     if out.suffix != ".ssp":
         raise TMPJumpError(f"invalid --out {str(out)!r}: an SSP archive's name ends in .ssp")
     check_output_file(out, "--out")

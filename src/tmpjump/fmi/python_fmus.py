@@ -41,7 +41,7 @@ from tmpjump.fmi import interface as fmu_interface
 from tmpjump.fmi import pythonfmu_wrapper
 from tmpjump.fmi.fmu_archive import write_fmu_archive
 from tmpjump.errors import TMPJumpError
-from tmpjump.paths import fmu_src_dir
+from tmpjump.paths import PACKAGE_DIR, fmu_src_dir
 
 SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py")
 BUILD_TIMEOUT_S = 600.0
@@ -121,8 +121,8 @@ def _stage_sources(src: Path, stage: Path) -> Path:
     stage.mkdir(parents=True)
     for path in needed:
         shutil.copy2(path, stage / path.name)
-    shutil.copytree(src / "tmpjump", stage / "tmpjump",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo"))
+    shutil.copytree(PACKAGE_DIR, stage / "tmpjump",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo", "harness", "fmu_src"))
     return stage
 
 

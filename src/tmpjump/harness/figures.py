@@ -148,10 +148,10 @@ def amplitude_figure(label: str, signals: Sequence[SmallSignal], path: Path) -> 
     """|G_FMU/G_TF - 1| at resonance against the response amplitude: where the linear model ends."""
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for j, s in enumerate(signals):
-        pts = [r for r in s.sweep if r.error is None and r.G_fmu is not None]
+        pts = [r for r in s.sweep if r.error is None and r.G_fmu is not None and r.G_tf is not None]
         if not pts:
             continue
-        amp = np.array([abs(r.G_tf[1]) * abs(r.excitation.amplitude) for r in pts])
+        amp = np.array([abs(np.asarray(r.G_tf)[1]) * abs(r.excitation.amplitude) for r in pts])
         err = np.array([r.complex_error for r in pts])
         ax.loglog(amp * 1e3, err, MARKERS[j % len(MARKERS)] + "-", label=f"{s.interface}")
     ax.axhline(0.01, color="r", lw=0.8, ls="--", label="1 %")

@@ -72,7 +72,7 @@ class Instance:
                 out[k] = float(self.fmu.getInteger(vr)[0])
         return out
 
-    def set(self, names: Sequence[str], values: Sequence[float]) -> None:
+    def set(self, names: Sequence[str], values: Sequence[float] | np.ndarray) -> None:
         vrs = self.refs(names)
         if self.fmi3:
             self.fmu.setFloat64(vrs, [float(v) for v in values])
@@ -90,7 +90,7 @@ class Instance:
         self.fmu.getContinuousStates(x.ctypes.data_as(_double_p()), self.n_states)
         return x
 
-    def set_states(self, x: Sequence[float]) -> None:
+    def set_states(self, x: Sequence[float] | np.ndarray) -> None:
         self._need_me()
         self._x[: self.n_states] = x
         self.fmu.setContinuousStates(self._x_ptr, self.n_states)

@@ -157,7 +157,7 @@ def _put_at(inst: Instance, x: np.ndarray, u: np.ndarray, inputs: Sequence[str])
     inst.set_states(x)
 
 
-def directional_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[float],
+def directional_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[float] | np.ndarray,
                          inputs: Sequence[str] = ("F_ext",), outputs: Sequence[str] = OUTPUTS) -> Matrices:
     """[A B; C D] column by column from the FMU's directional derivatives at (x, u).
 
@@ -182,10 +182,10 @@ def _evaluate(inst: Instance, x: np.ndarray, u: np.ndarray, inputs: Sequence[str
     return np.concatenate([inst.derivatives(), inst.get(outputs)])
 
 
-def finite_difference_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[float],
+def finite_difference_matrices(inst: Instance, x: np.ndarray, u: float | Sequence[float] | np.ndarray,
                                inputs: Sequence[str] = ("F_ext",), outputs: Sequence[str] = OUTPUTS,
-                               state_steps: float | Sequence[float] = FD_STEP_STATE,
-                               input_steps: float | Sequence[float] = FD_STEP_INPUT) -> Matrices:
+                               state_steps: float | Sequence[float] | np.ndarray = FD_STEP_STATE,
+                               input_steps: float | Sequence[float] | np.ndarray = FD_STEP_INPUT) -> Matrices:
     """[A B; C D] by central differences of the FMU's derivatives and outputs.
 
     ``state_steps`` and ``input_steps`` are the perturbations, one per state / input (or one

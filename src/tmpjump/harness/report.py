@@ -29,9 +29,9 @@ SUMMARY_NAME = "summary.json"
 
 def default_report_dir() -> Path:
     """``build/validation/`` in the source checkout."""
-    from tmpjump.paths import repo_root
+    from tmpjump.paths import output_root
 
-    return repo_root() / "build" / "validation"
+    return output_root() / "build" / "validation"
 
 
 @dataclass

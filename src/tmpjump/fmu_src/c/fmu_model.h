@@ -3,7 +3,7 @@
  * fmu_fmi3.c) and a model (model_springdamper.c or model_jumper.c; exactly one per FMU).
  *
  * A model provides its generated variable table (<Model>_variables.h, made from
- * fmu_src/tmpjump/fmi/interface.py at build time), one plain data block whose first member is the
+ * src/tmpjump/fmi/interface.py at build time), one plain data block whose first member is the
  * struct of all variable values, and the hooks declared at the end of this file. The glue does
  * everything else: the FMI state machine, get/set by value reference through the table, start
  * values, bounds, logging, FMU state snapshots and serialization, directional derivatives.

@@ -1,7 +1,7 @@
 /*
  * tmp_physics.h -- the TMP origami bellow and the two-mass jumper (MODEL.md), in C.
  *
- * This is the C twin of the Python reference in fmu_src/tmpjump (kinematics.py, crease.py,
+ * This is the C twin of the Python reference in src/tmpjump/model (kinematics.py, crease.py,
  * force.py, damping.py, dynamics.py): the same formulas, written in the same order of
  * operations so that both agree to a few ulps (tests/test_native_physics.py holds them
  * together). It knows nothing of FMI and nothing of integrators.
