@@ -41,11 +41,11 @@ def checkout(revision: str, into: Path) -> Path:
 
 def baseline_library(revision: str, work: Path) -> ctypes.CDLL:
     """The physics library of ``revision``, built by that revision's code, loaded here."""
-    from tmpjump.fmi.native_fmus import load_physics_library
+    from tmpjump.native.physics_library import load_physics_library
 
     root = checkout(revision, work)
     env = dict(os.environ, PYTHONPATH=str(root / "src" if (root / "src").is_dir() else root / "fmu_src"))
-    code = ("import sys; from pathlib import Path; from tmpjump.fmi.native_fmus import build_physics_library; "
+    code = ("import sys; from pathlib import Path; from tmpjump.native.physics_library import build_physics_library; "
             "print(build_physics_library(Path(sys.argv[1])))")
     out = subprocess.run([sys.executable, "-c", code, str(work / "baseline-build")], env=env, cwd=str(root),
                          capture_output=True, text=True, check=True).stdout

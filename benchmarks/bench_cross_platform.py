@@ -35,7 +35,8 @@ from pathlib import Path
 from fmpy import extract
 
 from tmpjump.fmi import native_fmus
-from tmpjump.fmi.native_platforms import BY_NAME, PLATFORMS
+from tmpjump.native import compile as native_compile
+from tmpjump.native.platforms import BY_NAME, PLATFORMS
 from tmpjump.harness.foreign_platforms import Qemu, Wine, compile_host_program, qemu_missing, wine_missing
 
 HOSTS = Path(__file__).resolve().parents[1] / "tests" / "c_host"
@@ -60,7 +61,7 @@ def build_times(work: Path) -> dict[str, float]:
     for platform in PLATFORMS:
         fresh_headers()
         times[platform.name] = timed(lambda: native_fmus.build(work / "out" / platform.name, (platform,)))
-    src = native_fmus.c_source_dir()
+    src = native_compile.c_source_dir()
 
     def gcc_build() -> None:  # as the builder did before: the four binaries in parallel threads
         from concurrent.futures import ThreadPoolExecutor
@@ -69,7 +70,7 @@ def build_times(work: Path) -> dict[str, float]:
 
         gen = native_fmus.generated_header_dir(work)
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-            jobs = [pool.submit(native_fmus.compile_shared, [src / f for f in codegen.source_files(model, fmi)],
+            jobs = [pool.submit(native_compile.compile_shared, [src / f for f in codegen.source_files(model, fmi)],
                                 work / "gcc" / f"{model}{fmi}.so", [gen, src, native_fmus.fmi_header_dir()],
                                 f"{model} (FMI {fmi})") for model in interface.MODELS for fmi in (2, 3)]
             for job in jobs:

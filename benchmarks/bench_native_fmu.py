@@ -41,7 +41,7 @@ from fmu_timing import bare_do_steps, best_of, fmpy_jump
 
 
 def physics_library(work: Path):
-    from tmpjump.fmi.native_fmus import build_physics_library, load_physics_library
+    from tmpjump.native.physics_library import build_physics_library, load_physics_library
 
     return load_physics_library(build_physics_library(work))
 
@@ -112,7 +112,7 @@ def c_host_timing(fmu: Path, work: Path, mode: str, python_fmu: bool = False, na
     import fmpy
     from fmpy import extract
 
-    from tmpjump.fmi.native_fmus import compiler
+    from tmpjump.native.compile import compiler
 
     program = work / "fmu_step_timing"
     if not program.exists():

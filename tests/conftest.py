@@ -32,8 +32,8 @@ def native_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 @pytest.fixture(scope="session")
 def native_physics_library(tmp_path_factory: pytest.TempPathFactory):
-    """The C physics as a shared library (tmpjump.fmi.native_fmus.build_physics_library), ctypes-bound."""
-    from tmpjump.fmi.native_fmus import build_physics_library, load_physics_library
+    """The C physics as a shared library (tmpjump.native.physics_library.build_physics_library), ctypes-bound."""
+    from tmpjump.native.physics_library import build_physics_library, load_physics_library
 
     return load_physics_library(build_physics_library(tmp_path_factory.mktemp("native-lib")))
 

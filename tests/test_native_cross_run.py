@@ -1,7 +1,7 @@
 """The Windows and ARM Linux binaries of the native FMUs, run: under wine and under qemu-user.
 
 The C host programs of tests/c_host are cross-compiled with the same zig toolchain as the FMUs
-(tmpjump.fmi.native_platforms) for x86_64 Linux, x86_64 Windows and aarch64 Linux. Each runs the
+(tmpjump.native.platforms) for x86_64 Linux, x86_64 Windows and aarch64 Linux. Each runs the
 TMPJumper binary of its own platform from the extracted FMU: the release jump in Co-Simulation
 and a short fixed-step Model Exchange run through lift-off (jump_interfaces_host.c, FMI 2 and FMI 3),
 and, on Windows, the FMI 2 master with FMU state, reset and error paths (release_jump_host.c).
@@ -25,7 +25,7 @@ import pytest
 from fmpy import extract
 
 from tmpjump.fmi.native_fmus import fmi_header_dir
-from tmpjump.fmi.native_platforms import BY_NAME
+from tmpjump.native.platforms import BY_NAME
 from tmpjump.harness.foreign_platforms import Qemu, Wine, compile_host_program, qemu_missing, wine_missing
 
 HOSTS = Path(__file__).parent / "c_host"
@@ -139,7 +139,7 @@ def test_aarch64_linux_binary_under_qemu_equals_the_x86_64_binary(qemu, host, fm
 def test_a_gcc_build_of_the_shipped_sources_equals_the_zig_build(host, fmu_dirs, native_runs, tmp_path, fmi) -> None:
     """The result must not depend on the compiler beyond last-bit rounding: gcc (the host's compiler)
     builds the FMU's own sources/ into its Linux binary, and the host program's results are the same."""
-    from tmpjump.fmi.native_fmus import compile_shared
+    from tmpjump.native.compile import compile_shared
 
     unzipped = tmp_path / f"fmi{fmi}"
     shutil.copytree(fmu_dirs / f"fmi{fmi}", unzipped)

@@ -147,7 +147,7 @@ def test_interface_follows_the_architecture(native_fmus, fmi) -> None:
 
 def test_a_missing_compiler_is_a_clear_error(monkeypatch, tmp_path) -> None:
     from tmpjump.errors import TMPJumpError
-    from tmpjump.fmi import native_fmus as builder
+    from tmpjump.native import physics_library as builder
 
     # the host's physics library is compiled by $CC (the FMU binaries by zig: test_native_platforms.py)
     monkeypatch.setenv("CC", "no-such-compiler-tmpjump")

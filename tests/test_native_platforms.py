@@ -142,7 +142,7 @@ def test_universal_macho_is_the_fat_format(tmp_path) -> None:
     """The fat header written by hand (<mach-o/fat.h>): slice order, offsets, alignment, bytes.
 
     The real darwin64 files are read back by macholib in the test above."""
-    from tmpjump.fmi.native_platforms import universal_macho
+    from tmpjump.native.platforms import universal_macho
 
     thin = [bytes.fromhex("cffaedfe") + (cpu).to_bytes(4, "little") + bytes(4) + bytes(range(5)) * 9
             for cpu in (0x01000007, 0x0100000C)]

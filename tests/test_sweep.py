@@ -18,7 +18,7 @@ from tmpjump.errors import InvalidParameterError
 from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.paper.readings import READINGS
 from tmpjump.simulation.solver import release_jump
-from tmpjump.studies.study_io import atomic_path, read_csv_table, StudyInputError, write_text_atomic
+from tmpjump.file_io import atomic_path, read_csv_table, StudyInputError, write_text_atomic
 from tmpjump.studies.sweep import (StudyBase, grid, one_at_a_time_rows, parameter, parse_bounds, parse_values,
                            random_points, run_study, study_bounds)
 from tmpjump.paper.trends import classify

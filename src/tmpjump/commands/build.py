@@ -9,7 +9,7 @@ from pathlib import Path
 from tmpjump.commands.output_files import check_output_folder
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import TARGETS
-from tmpjump.fmi.native_platforms import select as select_platforms
+from tmpjump.native.platforms import select as select_platforms
 from tmpjump.paths import default_fmu_dir
 
 
@@ -30,7 +30,7 @@ def build_fmus(target: str = "all", out_dir: Path | None = None, platforms: str 
     """Build the FMUs of ``target`` ('all' or a key of TARGETS); returns the written paths.
 
     ``platforms`` selects the binaries of the native FMUs ('all', 'host' or a comma-separated list,
-    see :func:`tmpjump.fmi.native_platforms.select`); the pythonfmu FMUs carry their own.
+    see :func:`tmpjump.native.platforms.select`); the pythonfmu FMUs carry their own.
     """
     out_dir = out_dir or default_fmu_dir()
     names = list(TARGETS) if target == "all" else [target]

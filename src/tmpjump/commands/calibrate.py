@@ -10,7 +10,7 @@ from pathlib import Path
 from tmpjump.studies.calibrate import (SPECS, ForceTarget, calibrate, csv_targets, cycle_target, paper_targets,
                                        reproduce_tables)
 from tmpjump.errors import InvalidParameterError
-from tmpjump.studies.study_io import json_text, write_text_atomic
+from tmpjump.file_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from tmpjump.errors import InvalidParameterError
 from tmpjump.paper.readings import READINGS, reading
-from tmpjump.studies.study_io import json_text, write_text_atomic
+from tmpjump.file_io import json_text, write_text_atomic
 from tmpjump.studies.sweep import (MAX_STUDY_POINTS, PARAMETERS, StudyBase, parameter, parse_bounds, parse_values,
                                    study_bounds)
 from tmpjump.units import DEG, MM

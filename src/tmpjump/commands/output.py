@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from typing import Any, Sequence
 
-from tmpjump.studies.study_io import json_text
+from tmpjump.file_io import json_text
 
 
 def print_json(obj: Any) -> None:

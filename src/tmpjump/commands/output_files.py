@@ -12,7 +12,7 @@ with one line (exit status 2), not after minutes of work with a traceback. The c
   read-only or full file system refuses files whatever they say).
 
 A failure later, while writing (the disk fills up meanwhile), is an :class:`OutputPathError` too:
-the atomic writers of :mod:`tmpjump.studies.study_io` raise it.
+the atomic writers of :mod:`tmpjump.file_io` raise it.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ from typing import Any, Sequence
 
 from tmpjump.simulation.batch import METRIC_KEYS
 from tmpjump.errors import InvalidParameterError
-from tmpjump.studies.study_io import csv_text, json_text, write_text_atomic
+from tmpjump.file_io import csv_text, json_text, write_text_atomic
 from tmpjump.studies.checkpoint import Checkpoint
 from tmpjump.studies.distributed import RunReport
 from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, check_grid_size, grid, parameter, parse_bounds, parse_values,

@@ -5,19 +5,16 @@
 ``x86_64-windows``, ``x86_64-linux``, ``aarch64-linux``, ``x86_64-darwin``, ``aarch64-darwin``).
 The model descriptions and the C variable headers are generated from :mod:`tmpjump.fmi.interface`
 (:mod:`.native_codegen`); the binaries are cross-compiled on this machine with zig cc
-(:mod:`.native_platforms`: one set of flags, ``-Wall -Wextra -Werror``, hidden symbols except the
+(:mod:`tmpjump.native.platforms`: one set of flags, ``-Wall -Wextra -Werror``, hidden symbols except the
 FMI API) against the FMI headers that fmpy ships in ``fmpy/c-code``. Every FMU carries its
 ``sources/`` (listed in the FMI 2 model description; ``buildDescription.xml`` for FMI 3) so that
 ``fmpy.build.build_platform_binary`` can rebuild it on yet another platform.
 
-``build_physics_library(out_dir)`` compiles the same C physics, integrator and release jump into
-``out_dir/lib/libtmpphysics.so`` for batch use from Python (see ``fmu_src/c/tmp_batch.h`` for the
-C signatures, and :func:`load_physics_library` for the ctypes binding).
+The same C physics as a library for batch use from Python is :mod:`tmpjump.native.physics_library`.
 """
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import os
 import tempfile
@@ -27,33 +24,15 @@ from pathlib import Path
 from typing import Callable
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.paths import compiler_on_path, fmu_src_dir
 from tmpjump.fmi import interface, native_codegen as codegen
-from tmpjump.fmi import native_platforms as platforms_
+from tmpjump.native import platforms as platforms_
+from tmpjump.native.compile import c_source_dir, compile_shared, compiler
 from tmpjump.fmi.fmu_archive import write_fmu_archive
-from tmpjump.fmi.native_platforms import C_FLAGS, LIBRARIES, Platform
+from tmpjump.native.platforms import Platform
 
 FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 OUR_HEADERS = ("fmu_model.h", "fmu_instance.h", "tmp_physics.h", "tmp_ode.h", "tmp_simulate.h")
-PHYSICS_LIBRARY_SOURCES = ("tmp_physics.c", "tmp_ode.c", "tmp_simulate.c", "tmp_batch.c")
-PHYSICS_LIBRARY_NAME = "libtmpphysics.so"
-
-
-def c_source_dir() -> Path:
-    """``fmu_src/c``: the C sources."""
-    return fmu_src_dir() / "c"
-
-
-def compiler() -> str:
-    """The C compiler: ``$CC`` or gcc.
-
-    Raises
-    ------
-    TMPJumpError
-        If it cannot be found.
-    """
-    return compiler_on_path("CC", "gcc", "building the native FMUs needs a C compiler")
 
 
 def fmi_header_dir() -> Path:
@@ -73,23 +52,6 @@ def fmi_header_dir() -> Path:
     if missing:
         raise TMPJumpError(f"the FMI headers {', '.join(missing)} are missing from {path}")
     return path
-
-
-def compile_shared(sources: list[Path], output: Path, include_dirs: list[Path], what: str,
-                   defines: tuple[str, ...] = ()) -> Path:
-    """Compile C sources into a shared library for this machine with ``$CC`` (gcc); returns ``output``.
-
-    ``defines`` are preprocessor definitions ``NAME=VALUE`` (passed as ``-DNAME=VALUE``). Used for
-    host-only libraries (the physics library for batch use, the harness's test FMU); the FMU
-    binaries are built by :func:`.native_platforms.compile_shared_library` with the same
-    :data:`C_FLAGS`.
-    """
-    command = [compiler(), *C_FLAGS, "-fPIC", "-shared", "-static-libgcc", "-Wl,-z,defs",
-               *[f"-I{d}" for d in include_dirs], *[f"-D{d}" for d in defines], "-o", str(output),
-               *[str(s) for s in sources], *LIBRARIES]
-    output.parent.mkdir(parents=True, exist_ok=True)  # after compiler(): nothing written without one
-    platforms_.run_compiler(command, what)
-    return output
 
 
 Submit = Callable[..., "Future[Path]"]
@@ -155,7 +117,7 @@ def generated_header_dir(work: Path, preset: str = interface.DEFAULT_PRESET) -> 
 def _compile_binaries(model: str, fmi: int, gen: Path, work: Path, targets: tuple[Platform, ...],
                       submit: Submit) -> dict[Platform, "Future[Path]"]:
     """Start compiling one FMU's binary for each target (each in its own directory: see
-    :func:`.native_platforms.compile_shared_library`)."""
+    :func:`tmpjump.native.platforms.compile_shared_library`)."""
     src = c_source_dir()
     sources = [src / f for f in codegen.source_files(model, fmi)]
     includes = [gen, src, fmi_header_dir()]
@@ -226,7 +188,7 @@ def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[
         Output directory; the FMUs go to ``out_dir/fmi2/`` and ``out_dir/fmi3/``.
     platforms : str or tuple of Platform
         ``"all"`` (default), ``"host"``, a comma-separated list of FMI 3 platform names (see
-        :func:`.native_platforms.select`), or the platforms themselves.
+        :func:`tmpjump.native.platforms.select`), or the platforms themselves.
 
     Raises
     ------
@@ -247,43 +209,3 @@ def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[
         futures = {job: _compile_binaries(*job, gen, Path(work), targets, pool.submit) for job in jobs}
         return [_package(model, fmi, out_dir, gen, targets,
                          {t: f.result() for t, f in futures[(model, fmi)].items()}) for model, fmi in jobs]
-
-
-def build_physics_library(out_dir: Path) -> Path:
-    """Compile the C physics, integrator and release jump into ``out_dir/lib/libtmpphysics.so``.
-
-    The library's functions are declared in ``fmu_src/c/tmp_batch.h``; :func:`load_physics_library`
-    binds them with ctypes.
-    """
-    src = c_source_dir()
-    out = Path(out_dir) / "lib" / PHYSICS_LIBRARY_NAME
-    return compile_shared([src / f for f in PHYSICS_LIBRARY_SOURCES], out, [src], "the physics library")
-
-
-def load_physics_library(path: Path) -> ctypes.CDLL:
-    """Load ``libtmpphysics.so`` with the argument and result types of tmp_batch.h set.
-
-    The parameter vector's order is ``lib.tmp_param_names().decode().split(",")``, the result
-    vector's ``lib.tmp_result_names()``. ctypes releases the GIL during each call, so threads
-    run the library in parallel.
-    """
-    lib = ctypes.CDLL(str(path))
-    dp = ctypes.POINTER(ctypes.c_double)
-    ip = ctypes.POINTER(ctypes.c_int)
-    for name in ("tmp_param_names", "tmp_result_names"):
-        getattr(lib, name).restype = ctypes.c_char_p
-        getattr(lib, name).argtypes = []
-    lib.tmp_status_text.restype = ctypes.c_char_p
-    lib.tmp_status_text.argtypes = [ctypes.c_int]
-    lib.tmp_params_check.argtypes = [dp, ctypes.c_char_p, ctypes.c_size_t]
-    lib.tmp_bellow_curve.argtypes = [dp, ctypes.c_size_t, dp, dp, dp, dp, dp, ip, ctypes.c_char_p, ctypes.c_size_t]
-    lib.tmp_jumper_field.argtypes = [dp, ctypes.c_int, ctypes.c_double, dp, dp, dp, dp, dp, ctypes.c_char_p,
-                                     ctypes.c_size_t]
-    lib.tmp_release_jump.argtypes = [dp, ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_double, dp,
-                                     ctypes.c_char_p, ctypes.c_size_t]
-    lib.tmp_release_jump_batch.argtypes = [ctypes.c_size_t, dp, ctypes.c_int, ctypes.c_double, ctypes.c_double,
-                                           ctypes.c_double, dp, ip]
-    for name in ("tmp_params_check", "tmp_bellow_curve", "tmp_jumper_field", "tmp_release_jump",
-                 "tmp_release_jump_batch"):
-        getattr(lib, name).restype = ctypes.c_int
-    return lib

@@ -336,7 +336,8 @@ def _fmi_folder(fmi: int) -> str:
 def case_fmus(fmu_dir: Path, work: Path, platforms: str | None) -> dict[tuple[int, str], Path]:
     """``(fmi, case) -> FMU``: the shipped FMUs of ``fmu_dir`` and, for a case of another preset,
     a variant built into ``work`` for the platforms the shipped FMU carries (or ``platforms``)."""
-    from tmpjump.fmi import native_fmus, native_platforms
+    from tmpjump.fmi import native_fmus
+    from tmpjump.native import platforms as native_platforms
 
     out: dict[tuple[int, str], Path] = {}
     for fmi in (2, 3):

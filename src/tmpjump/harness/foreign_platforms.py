@@ -19,7 +19,7 @@ import subprocess
 from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.fmi.native_platforms import Platform, run_compiler, zig_command
+from tmpjump.native.platforms import Platform, run_compiler, zig_command
 
 AARCH64_SYSROOT = Path("/usr/aarch64-linux-gnu")  # Debian's libc6-arm64-cross: the ARM C library
 WINE_LOADERS = ("wine64", "wine", "/usr/lib/wine/wine64")  # Debian's wine64 package has only the last

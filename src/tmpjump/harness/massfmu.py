@@ -3,7 +3,7 @@
 Two of them with a TMPSpringDamper between them make the jumper as a co-simulated system
 (:mod:`tmpjump.harness.cosim`). The C source is ``harness/mass_fmu/TMPMass.c``; this module writes its
 modelDescription.xml from one table and compiles the binary with the native FMU builder's
-compiler and flags (:func:`tmpjump.fmi.native_fmus.compile_shared`).
+compiler and flags (:func:`tmpjump.native.compile.compile_shared`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from xml.sax.saxutils import quoteattr
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi.fmu_archive import write_fmu_archive
-from tmpjump.fmi.native_fmus import compile_shared, fmi_header_dir
+from tmpjump.fmi.native_fmus import fmi_header_dir
+from tmpjump.native.compile import compile_shared
 from tmpjump.harness.fmus import HarnessError
 
 SOURCE = Path(__file__).resolve().parent / "mass_fmu" / "TMPMass.c"

@@ -1,7 +1,7 @@
 """The figure of a measured load-unload test (the paper's Fig. 2b style; matplotlib, no screen).
 
 Plotting only: the data come from :mod:`tmpjump.measurements.cycle`. Written atomically
-(:func:`tmpjump.studies.study_io.atomic_path`).
+(:func:`tmpjump.file_io.atomic_path`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
 from tmpjump.measurements.cycle import CycleAnalysis  # noqa: E402
-from tmpjump.studies.study_io import atomic_path  # noqa: E402
+from tmpjump.file_io import atomic_path  # noqa: E402
 
 
 def cycle_figure(analysis: CycleAnalysis, path: str | Path, *,

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
 from tmpjump.simulation.solver import JumpResult  # noqa: E402
-from tmpjump.studies.study_io import atomic_path  # noqa: E402
+from tmpjump.file_io import atomic_path  # noqa: E402
 
 
 def force_curve_figure(

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tmpjump.fmi.native_fmus import build_physics_library, load_physics_library
+from tmpjump.native.physics_library import build_physics_library, load_physics_library
 from tmpjump.model.design_batch import JumperBatch
 from tmpjump.simulation.batch_results import BatchJumps
 

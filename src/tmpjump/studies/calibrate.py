@@ -37,7 +37,7 @@ from tmpjump.errors import InvalidParameterError, OutOfRangeError, TMPJumpError
 from tmpjump.model.bellow_force import force
 from tmpjump.paper.published import JUMP_ANALYTICAL, JUMP_EXPERIMENTAL, JumpMeasurement
 from tmpjump.model.presets import preset_jumper
-from tmpjump.studies.study_io import csv_float, read_csv_table
+from tmpjump.file_io import csv_float, read_csv_table
 from tmpjump.units import DEG, MM
 
 if TYPE_CHECKING:  # the measured-cycle analysis is imported where a cycle file is read

@@ -24,7 +24,7 @@ from tmpjump.model.jumper import Jumper
 from tmpjump.simulation import batch_results
 from tmpjump.simulation.batch_options import BatchOptions
 from tmpjump.simulation.batch_results import BatchEvaluation
-from tmpjump.studies.study_io import write_text_atomic
+from tmpjump.file_io import write_text_atomic
 
 FORMAT = "tmpjump-checkpoint-1"
 

@@ -1,7 +1,7 @@
 """Figures of the design studies, in the style of the paper's Fig. 8 and Fig. 9 (matplotlib, no screen).
 
 Plotting only: the data come from :mod:`tmpjump.studies.sweep` (the commands assemble them). Every
-figure is written atomically (:func:`tmpjump.studies.study_io.atomic_path`).
+figure is written atomically (:func:`tmpjump.file_io.atomic_path`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
 from tmpjump.model.bellow_force import force  # noqa: E402
-from tmpjump.studies.study_io import atomic_path  # noqa: E402
+from tmpjump.file_io import atomic_path  # noqa: E402
 from tmpjump.studies.sweep import PARAMETERS, PointResult  # noqa: E402
 
 
