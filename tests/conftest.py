@@ -7,9 +7,27 @@ the exit handlers that can abort a finished process.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+
+PREBUILT_FMUS_VARIABLE = "TMPJUMP_TEST_FMU_DIR"
+"""A developer's shortcut: a folder of FMUs built by ``tmpjump build --out DIR`` from the same
+sources, used instead of building them anew (CI never sets it; after a change to the C sources or
+the code generation, unset it)."""
+
+
+def _prebuilt(target: str) -> list[Path] | None:
+    """The FMUs of ``target`` under $TMPJUMP_TEST_FMU_DIR, or None if it is unset."""
+    root = os.environ.get(PREBUILT_FMUS_VARIABLE)
+    if not root:
+        return None
+    folders = ("python",) if target == "python" else ("fmi2", "fmi3")
+    found = sorted(p for f in folders for p in (Path(root) / f).glob("*.fmu"))
+    if len(found) != 2 * len(folders):
+        raise RuntimeError(f"{PREBUILT_FMUS_VARIABLE}={root} lacks the {target} FMUs")
+    return found
 
 
 @pytest.fixture(scope="session")
@@ -17,8 +35,8 @@ def python_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The pythonfmu FMUs, built by ``tmpjump build --target python``: name -> path."""
     from tmpjump.commands.build import build_fmus
 
-    out = tmp_path_factory.mktemp("fmus")
-    return {p.stem: p for p in build_fmus("python", out)}
+    built = _prebuilt("python") or build_fmus("python", tmp_path_factory.mktemp("fmus"))
+    return {p.stem: p for p in built}
 
 
 @pytest.fixture(scope="session")
@@ -26,8 +44,8 @@ def native_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The native FMUs, built by ``tmpjump build --target native``: 'fmi2/TMPJumper' -> path, ..."""
     from tmpjump.commands.build import build_fmus
 
-    out = tmp_path_factory.mktemp("fmus")
-    return {f"{p.parent.name}/{p.stem}": p for p in build_fmus("native", out)}
+    built = _prebuilt("native") or build_fmus("native", tmp_path_factory.mktemp("fmus"))
+    return {f"{p.parent.name}/{p.stem}": p for p in built}
 
 
 @pytest.fixture(scope="session")

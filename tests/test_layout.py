@@ -15,7 +15,7 @@ PACKAGE = ROOT / "src" / "tmpjump"
 
 # docs/ARCHITECTURE.md, "Layers": a module may import only from its own layer or below.
 LAYERS: dict[str, int] = {
-    "errors": 0, "units": 0, "paths": 0, "process_exit": 0, "file_io": 0,
+    "errors": 0, "units": 0, "paths": 0, "process_exit": 0, "file_io": 0, "input_files": 0,
     "model": 1, "native": 1,
     "fmi": 2, "paper": 2,
     "simulation": 3,
