@@ -116,21 +116,49 @@ def ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(a - b) / np.spacing(np.abs(b))
 
 
+def rounding_bounds(design, u: np.ndarray) -> dict[str, np.ndarray]:
+    """How far two correct evaluations of theta_M, F, k_t and U may differ at ``u`` by rounding alone.
+
+    Both sides run the same algebra, but the maths library's tan/atan/asin may round differently
+    (the C library vs NumPy's ufuncs, whose SIMD kernels are chosen by processor): a few ulps in the
+    fold angles. That moves each value by 4 ulps of itself plus its slope times the compression that
+    a 4-ulp change of theta_M stands for. The energy is also a difference of two crease-energy
+    antiderivatives (crease.Crease.energy), so near its zero it carries 4 ulps of the design's energy
+    scale (the largest U over the reachable range) as an absolute term. Each bound is built from
+    the Python reference alone (slopes by central differences), never from the C values.
+    """
+    lo, hi = design.full_stretch_compression, design.full_fold_compression
+    h = 1e-7 * (hi - lo)
+    theta = kinematics.theta_M(design, u)
+    dtheta_du = (kinematics.theta_M(design, u + h) - kinematics.theta_M(design, u - h)) / (2 * h)
+    dk_du = (py_force.tangent_stiffness(design, u + h) - py_force.tangent_stiffness(design, u - h)) / (2 * h)
+    du = 4 * np.spacing(np.abs(theta)) / np.abs(dtheta_du)
+    span = np.linspace(lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo), 9)
+    energy_scale = float(np.max(np.abs(py_force.stored_energy(design, span))))
+    own = {"F": py_force.force(design, u), "k_t": py_force.tangent_stiffness(design, u),
+           "energy": py_force.stored_energy(design, u), "theta_M": theta}
+    slope = {"F": own["k_t"], "k_t": dk_du, "energy": own["F"], "theta_M": dtheta_du}
+    return {key: 4 * np.spacing(np.abs(own[key])) + np.abs(slope[key]) * du
+            + (4 * np.spacing(energy_scale) if key == "energy" else 0.0) for key in own}
+
+
 def test_force_stiffness_energy_match_python_at_10000_random_points(native_physics_library, sample) -> None:
     # The C and the Python physics perform the same operations (the same closed-form algebra for
     # the fold angles, MODEL.md's formulas, the same order): they may differ only where a maths
-    # library function rounds differently (NumPy's ufuncs vs the C library), by a few ulps.
+    # library function rounds differently, as bounded by rounding_bounds. A planted change of a
+    # formula moves a value by far more (a relative 1e-12 is already ~1e3 of these bounds).
     worst = {"F": 0.0, "k_t": 0.0, "energy": 0.0, "theta_M": 0.0}
     for jumper, u in sample:
         F, k, U, th, status = bellow_curve(native_physics_library, jumper, u)
         assert np.all(status == 0)
         d = jumper.design
+        bounds = rounding_bounds(d, u)
         for key, c_value, py_value in (("F", F, py_force.force(d, u)), ("k_t", k, py_force.tangent_stiffness(d, u)),
                                        ("energy", U, py_force.stored_energy(d, u)),
                                        ("theta_M", th, kinematics.theta_M(d, u))):
-            worst[key] = max(worst[key], float(np.max(ulps(c_value, py_value))))
-    print("max difference C vs Python over 10,000 points, ulps:", worst)
-    assert max(worst.values()) <= 4.0
+            worst[key] = max(worst[key], float(np.max(np.abs(c_value - py_value) / bounds[key])))
+    print("max difference C vs Python over 10,000 points, in units of the rounding bound:", worst)
+    assert max(worst.values()) <= 1.0
 
 
 def test_force_agrees_with_the_independent_oracle(native_physics_library, sample) -> None:
