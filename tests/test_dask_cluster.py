@@ -145,6 +145,6 @@ def test_checkpoint_resume_after_kill_9(tmp_path, serial_csv, monkeypatch, capsy
     assert out.read_text() == serial_csv                      # bit for bit the uninterrupted run
     assert not checkpoint.exists()                            # complete: nothing left to resume
     # a checkpoint of another sweep (other designs: another fingerprint) is refused
-    checkpoint.write_text('{"format": "tmpjump-checkpoint-1", "fingerprint": "0123", "chunks": %d}\n' % CHUNKS)
+    checkpoint.write_text('{"format": "tmpjump-checkpoint-2", "fingerprint": "0123", "chunks": %d}\n' % CHUNKS)
     assert main(SWEEP + ["--serial", "--checkpoint", str(checkpoint), "--resume"]) == 2
     assert "belongs to another run" in capsys.readouterr().err

@@ -166,6 +166,9 @@ class RunReport:
         Addresses of dask workers that left the cluster unexpectedly during the run.
     rescheduled : list of int
         Chunks that were running on a lost worker and were computed again elsewhere.
+    checkpoint_rejected : dict of int or None to str
+        Records of the checkpoint that could not be used (by the chunk they claim, None where they
+        claim none), with the reason; those chunks were computed again.
     """
 
     where: str = ""
@@ -174,12 +177,16 @@ class RunReport:
     computed: int = 0
     workers_lost: list[str] = field(default_factory=list)
     rescheduled: list[int] = field(default_factory=list)
+    checkpoint_rejected: dict[int | None, str] = field(default_factory=dict)
 
     def summary(self) -> str:
         """One line for the final report."""
         text = f"{self.chunks} chunks {self.where}"
         if self.from_checkpoint:
             text += f", {self.from_checkpoint} of them from the checkpoint"
+        if self.checkpoint_rejected:
+            n = len(self.checkpoint_rejected)
+            text += f", {n} record{'s' * (n > 1)} of the checkpoint not used (computed again)"
         if self.workers_lost:
             n = len(self.workers_lost)
             text += (f"; {n} dask worker{'s' * (n > 1)} lost during the run ({', '.join(self.workers_lost)}), "
@@ -189,7 +196,8 @@ class RunReport:
     def to_dict(self) -> dict:
         return {"where": self.where, "chunks": self.chunks, "from_checkpoint": self.from_checkpoint,
                 "computed": self.computed, "workers_lost": list(self.workers_lost),
-                "rescheduled_chunks": sorted(self.rescheduled)}
+                "rescheduled_chunks": sorted(self.rescheduled),
+                "checkpoint_rejected": [{"chunk": i, "reason": r} for i, r in self.checkpoint_rejected.items()]}
 
 
 class _LostWorkers:
@@ -373,7 +381,11 @@ def evaluate(
     report.chunks = len(chunks)
     done: dict[int, BatchEvaluation] = {}
     if checkpoint is not None:
-        done = checkpoint.start(fingerprint(jumpers, options, chunk_size, linear), len(chunks))
+        done = checkpoint.start(fingerprint(jumpers, options, chunk_size, linear), chunks, linear)
+        report.checkpoint_rejected = dict(checkpoint.last_resume.rejected)
+        for line in checkpoint.last_resume.notes():
+            if notice is not None:
+                notice(line)
     report.from_checkpoint = len(done)
     if progress is not None and done:
         progress(sum(len(chunks[i]) for i in done))
