@@ -93,15 +93,15 @@ def test_imports_run_downward() -> None:
     assert not upward, "imports that run upward through the layers:\n" + "\n".join(sorted(upward))
 
 
-def test_no_import_cycles() -> None:
-    graph = import_graph()
+def cycles_of(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan's algorithm), each sorted."""
     index: dict[str, int] = {}
     low: dict[str, int] = {}
     stack: list[str] = []
     on_stack: set[str] = set()
     cycles: list[list[str]] = []
 
-    def visit(v: str) -> None:  # Tarjan's strongly connected components
+    def visit(v: str) -> None:
         index[v] = low[v] = len(index)
         stack.append(v)
         on_stack.add(v)
@@ -121,15 +121,40 @@ def test_no_import_cycles() -> None:
                 component.append(w)
                 if w == v:
                     break
-            # A package's __init__ importing its own submodules is not a cycle of the design.
             if len(component) > 1:
                 cycles.append(sorted(component))
 
     for v in graph:
         if v not in index:
             visit(v)
-    cycles = [c for c in cycles if c not in KNOWN_CYCLES]
+    return cycles
+
+
+def test_no_import_cycles() -> None:
+    cycles = [c for c in cycles_of(import_graph()) if c not in KNOWN_CYCLES]
     assert not cycles, f"import cycles: {cycles}"
+
+
+def subpackage_graph() -> dict[str, set[str]]:
+    """Which layer entries (subpackages and top-level modules) import which others."""
+    graph: dict[str, set[str]] = {name: set() for name in LAYERS}
+    for module, targets in import_graph().items():
+        if layer(module) == "__init__":
+            continue  # the package's public API re-exports from every layer
+        graph[layer(module)].update(layer(t) for t in targets if layer(t) not in ("__init__", layer(module)))
+    return graph
+
+
+def test_no_cycles_between_subpackages() -> None:
+    # Modules of one layer may import each other, but two subpackages importing each other (even
+    # through different modules, so the module graph has no cycle) are one component in two folders.
+    cycles = cycles_of(subpackage_graph())
+    assert not cycles, f"subpackages that import each other: {cycles}"
+
+
+def test_cycle_check_finds_a_cycle_between_subpackages() -> None:
+    graph = {"studies": {"measurements"}, "measurements": {"file_io", "studies"}, "file_io": set()}
+    assert cycles_of(graph) == [["measurements", "studies"]]
 
 
 def tracked_text_files() -> list[Path]:
