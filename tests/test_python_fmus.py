@@ -10,6 +10,7 @@ driven by real importers: fmpy (``simulate_fmu`` and its FMU2Slave wrapper) and 
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 import textwrap
@@ -169,6 +170,33 @@ def test_build_writes_both_fmus_at_their_fixed_names(python_fmus: dict[str, Path
                 "resources/tmpjump_slave.py", "resources/tmpjump_interface.py",
                 "resources/tmpjump/__init__.py", "resources/tmpjump/simulation/solver.py"} <= files
         assert not any("__pycache__" in f or f.endswith(".pyc") for f in files)
+
+
+GLIBC_OLDEST = (2, 17)
+"""The oldest glibc the binaries load on (RHEL/CentOS 7), as the native FMUs' Linux binaries."""
+GLIBC_PARTS = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "ld-linux-x86-64.so.2"}
+
+
+def readelf(*args: str) -> str:
+    return subprocess.run(["readelf", *args], capture_output=True, text=True, check=True).stdout
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_linux_binary_needs_only_glibc_2_17_and_exports_only_the_fmi_api(python_fmus: dict[str, Path],
+                                                                         name: str, tmp_path: Path) -> None:
+    binary = tmp_path / f"{name}.so"
+    with zipfile.ZipFile(python_fmus[name]) as z:
+        binary.write_bytes(z.read(f"binaries/linux64/{name}.so"))
+    needed = set(re.findall(r"\(NEEDED\)\s+Shared library: \[(.+?)\]", readelf("-d", str(binary))))
+    assert needed <= GLIBC_PARTS, needed  # no libstdc++ or libgcc_s of the build machine
+    versions = {tuple(map(int, v)) for v in re.findall(r"GLIBC_(\d+)\.(\d+)", readelf("-V", "-W", str(binary)))}
+    assert versions and max(versions) <= GLIBC_OLDEST, sorted(versions)
+    exported = set()
+    for line in readelf("--dyn-syms", "-W", str(binary)).splitlines():
+        fields = line.split()
+        if len(fields) == 8 and fields[4] in ("GLOBAL", "WEAK") and fields[6] != "UND":
+            exported.add(fields[7].split("@")[0])
+    assert exported and all(symbol.startswith("fmi2") for symbol in exported), sorted(exported)
 
 
 def test_rebuilding_gives_byte_identical_fmus(python_fmus: dict[str, Path], tmp_path: Path) -> None:

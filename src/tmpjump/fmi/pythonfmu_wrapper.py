@@ -5,12 +5,18 @@ embeds CPython and forwards each FMI call to the slave class. The one that pytho
 crashes C and C++ hosts at process exit (``Py_FinalizeEx`` run from a static destructor),
 segfaults on a wrong resource location, accepts any GUID and fmuType and drops error messages
 unless ``loggingOn`` is set. ``fmu_src/pythonfmu_export/`` holds its sources (pythonfmu 0.7.0,
-MIT) with those fixed; its README lists every change. This module compiles them with the host's
-C++ compiler against the running interpreter's headers, offline, into the bytes that replace
-``binaries/linux64/<model>.so`` in the FMUs that ``python -m pythonfmu build`` writes.
+MIT) with those fixed; its README lists every change. This module compiles them, offline, into
+the bytes that replace ``binaries/linux64/<model>.so`` in the FMUs that ``python -m pythonfmu
+build`` writes.
 
-The build is reproducible: the same sources, compiler and flags give byte-identical binaries
-(no absolute paths in the output, ``-ffile-prefix-map``; no time stamps).
+The compiler is zig's C++ compiler (``zig c++``: clang with LLVM's libc++ linked in statically),
+the one that builds the native FMUs' binaries (:mod:`tmpjump.native.platforms`), for the same
+target: x86-64 Linux against zig's glibc 2.17 stubs, so the binary loads on every Linux with
+glibc >= 2.17 (a host g++ build needs the build machine's glibc, 2.36 on Debian 12). The Python
+headers are the running interpreter's, under the stable ABI (CPython >= 3.8): the binary does not
+depend on the interpreter that built it. The build is reproducible: the same sources, compiler
+and flags give byte-identical binaries (no absolute paths in the output, ``-ffile-prefix-map``;
+no time stamps).
 """
 
 from __future__ import annotations
@@ -23,9 +29,12 @@ import tempfile
 from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.paths import compiler_on_path, fmu_src_dir
+from tmpjump.native.platforms import BY_NAME, Platform, zig_command
+from tmpjump.paths import fmu_src_dir
 
 SOURCES: tuple[str, ...] = ("fmi2.cpp", "PySlaveInstance.cpp")
+TARGET: Platform = BY_NAME["x86_64-linux"]
+"""The platform of the binary: zig's target with the glibc 2.17 stubs, as the native FMUs'."""
 PLATFORM_DIR = "linux64"
 """The FMI 2 platform folder this builder makes a binary for."""
 GUID_RESOURCE = "resources/fmu_guid.txt"
@@ -35,10 +44,10 @@ PYTHON_LIMITED_API = "0x03080000"
 COMPILE_TIMEOUT_S = 600.0
 _FLAGS: tuple[str, ...] = (
     "-std=c++17", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Werror", "-Wno-sign-compare",
-    f"-DPy_LIMITED_API={PYTHON_LIMITED_API}",
-    # libstdc++ inside, so the FMU needs only the C library of the importing machine; only the
-    # FMI functions are exported (two pythonfmu FMUs in one process must not share C++ symbols).
-    "-static-libstdc++", "-static-libgcc", "-Wl,--exclude-libs,ALL",
+    f"-DPy_LIMITED_API={PYTHON_LIMITED_API}", "-g0", "-s",
+    # zig links libc++ in statically, so the FMU needs only the C library of the importing machine;
+    # the version script exports only the FMI functions (two pythonfmu FMUs in one process must
+    # not share C++ symbols).
 )
 _EXPORTS = "{\n  global: fmi2*;\n  local: *;\n};\n"
 
@@ -48,15 +57,15 @@ def wrapper_source_dir() -> Path:
     return fmu_src_dir() / "pythonfmu_export" / "src"
 
 
-def cxx_compiler() -> str:
-    """The C++ compiler: ``$CXX`` or g++.
+def cxx_command() -> list[str]:
+    """The C++ compiler: ``zig c++`` (``$ZIG`` or the ``ziglang`` package).
 
     Raises
     ------
     TMPJumpError
-        If it cannot be found.
+        If zig is not available.
     """
-    return compiler_on_path("CXX", "g++", "building the Python FMUs needs a C++ compiler")
+    return [*zig_command(), "c++", "-target", TARGET.zig_target]
 
 
 def python_include_dir() -> Path:
@@ -75,7 +84,8 @@ def python_include_dir() -> Path:
 
 
 def check_platform() -> None:
-    """Raise TMPJumpError unless this is x86-64 Linux, the one platform the wrapper is built for."""
+    """Raise TMPJumpError unless this is x86-64 Linux: the Python headers used are the running
+    interpreter's, and only a Linux interpreter's ``pyconfig.h`` describes the target."""
     if sys.platform != "linux" or platform.machine() not in ("x86_64", "AMD64"):
         raise TMPJumpError(f"the Python FMUs are built on x86-64 Linux only (this is {sys.platform} "
                            f"{platform.machine()})")
@@ -100,7 +110,7 @@ def build_wrapper() -> bytes:
         exports = Path(tmp) / "exports.map"
         exports.write_text(_EXPORTS)
         library = Path(tmp) / "libpythonfmu-export.so"
-        command = [cxx_compiler(), *_FLAGS, f"-Wl,--version-script={exports}",
+        command = [*cxx_command(), *_FLAGS, f"-Wl,--version-script={exports}",
                    f"-ffile-prefix-map={src}=pythonfmu_export",
                    f"-I{src}", f"-I{fmi_header_dir()}", f"-I{python_include_dir()}",
                    "-o", str(library), *[str(src / name) for name in SOURCES]]

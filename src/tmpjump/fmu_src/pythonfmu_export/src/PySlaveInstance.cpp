@@ -1,8 +1,10 @@
+// tmpjump change: Python.h (through PyState.hpp) before any standard header, as the C API requires
+// (it sets feature macros such as _POSIX_C_SOURCE that the C library's headers read).
+#include "PyState.hpp"
 
 #include "fmu_except.hpp"
 
 #include "Logger.hpp"
-#include "PyState.hpp"
 #include "SlaveInstance.hpp"
 
 #include <filesystem>
@@ -519,7 +521,7 @@ public:
 
     void FreeFMUstate(fmi2FMUstate& state) override
     {
-        py_safe_run([this, &state](PyGILState_STATE gilState) {
+        py_safe_run([&state](PyGILState_STATE gilState) {  // tmpjump change: no unused capture (-Werror)
             auto f = reinterpret_cast<PyObject*>(state);
             Py_XDECREF(f);
         });
