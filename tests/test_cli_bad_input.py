@@ -1,7 +1,7 @@
 """Bad input to the ``tmpjump`` command line: one line on stderr, a non-zero exit, never a traceback.
 
-A deterministic matrix of command lines that once gave a traceback, a hang or an exit 0 with
-``F = inf`` (issue 14, item 9), run in-process through :func:`tmpjump.cli.main` (fast: every one
+A deterministic matrix of command lines that could give a traceback, a hang or an exit 0 with
+``F = inf``, run in-process through :func:`tmpjump.cli.main` (fast: every one
 is refused before the expensive work). Each must exit 2 with exactly one stderr line that starts
 with ``error:`` and names what was wrong, and print nothing on stdout. The class itself is
 tested with handlers that raise each kind of exception. The long random version is
@@ -90,11 +90,10 @@ def _raising(exc: BaseException):
     return handler
 
 
-def test_known_error_classes_are_input_errors() -> None:
-    """Numeric failures deep in numpy/scipy come from inputs far outside the model: exit 2."""
-    cases = [ZeroDivisionError("float division by zero"), OverflowError("(34, 'Numerical result out of range')"),
-             np.linalg.LinAlgError("Singular matrix"), MemoryError(), csv.Error("field larger than field limit"),
-             ValueError("expected non-negative integer"), FileNotFoundError(2, "No such file or directory", "x.csv"),
+def test_the_projects_input_errors_are_exit_2() -> None:
+    """TMPJumpError, and the failures of what the user named or asked for: files, CSV, memory."""
+    cases = [MemoryError(), csv.Error("field larger than field limit"),
+             FileNotFoundError(2, "No such file or directory", "x.csv"),
              InvalidParameterError("eta", 2.0, "0 < eta <= 1")]
     for exc in cases:
         status, line = describe(exc)
@@ -103,13 +102,18 @@ def test_known_error_classes_are_input_errors() -> None:
     assert describe(FileNotFoundError(2, "No such file or directory", "x.csv"))[1] == "x.csv: No such file or directory"
 
 
-def test_a_runtime_error_raised_inside_scipy_is_an_input_error() -> None:
+def test_a_library_value_or_numeric_error_is_a_bug_not_bad_input() -> None:
+    """A ValueError or numeric failure that no check of ours turned into a TMPJumpError is exit 1:
+    calling it bad input would hide the missing check or the wrong computation."""
     from scipy.optimize import brentq
 
     with pytest.raises(RuntimeError) as err:
         brentq(lambda x: x - 5.0, 0.0, 10.0, maxiter=1)  # "Failed to converge after 1 iterations"
-    assert describe(err.value)[0] == 2
-    assert describe(RuntimeError("dask went away"))[0] == 1  # raised outside scipy: a bug
+    cases = [ZeroDivisionError("float division by zero"), OverflowError("(34, 'Numerical result out of range')"),
+             np.linalg.LinAlgError("Singular matrix"), ValueError("expected non-negative integer"), err.value]
+    for exc in cases:
+        status, line = describe(exc)
+        assert status == 1 and line.startswith("internal error:"), (exc, line)
 
 
 def test_a_bug_is_one_line_with_exit_1_and_a_way_to_the_traceback(capsys, monkeypatch) -> None:
@@ -127,7 +131,7 @@ def test_a_bug_is_one_line_with_exit_1_and_a_way_to_the_traceback(capsys, monkey
 def test_a_long_message_is_cut_to_one_short_line(capsys) -> None:
     status = run_handler(_raising(ValueError("array([" + ", ".join(["1.0"] * 5000) + "])\nmore")), argparse.Namespace())
     err = capsys.readouterr().err
-    assert status == 2 and err.count("\n") == 1 and len(err) < 500
+    assert status == 1 and err.count("\n") == 1 and len(err) < 500
 
 
 def test_warnings_before_an_error_are_not_printed_but_shown_after_success(capsys) -> None:

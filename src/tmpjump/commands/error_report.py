@@ -3,26 +3,28 @@
 :func:`run_handler` runs a command's handler and turns every exception that escapes it into one
 line starting with ``error:``:
 
-========================================================  ======  =========================================
-exception                                                 status  line
-========================================================  ======  =========================================
-:class:`~tmpjump.errors.TMPJumpError` (bad input)          2       its message
-``ValueError`` of a library (numpy: a negative seed, ...)  2       "invalid value: ..."
-``ArithmeticError`` (division by zero, overflow),          2       "the computation failed for these inputs
-numpy's ``LinAlgError``, a RuntimeError raised in scipy            (...): the values are far outside ..."
-``MemoryError``                                            2       "not enough memory ... (smaller sizes)"
-``csv.Error``                                              2       "cannot read the CSV input: ..."
-``OSError`` (a file that cannot be read or written)        2       "<file>: <reason>"
-anything else (a bug)                                      1       "internal error: <type>: <message>" and
-                                                                   how to see the traceback
-========================================================  ======  =========================================
+==================================================  ======  ===============================================
+exception                                           status  line
+==================================================  ======  ===============================================
+:class:`~tmpjump.errors.TMPJumpError` (bad input)    2       its message
+``MemoryError``                                     2       "not enough memory ... (smaller sizes)"
+``csv.Error``                                       2       "cannot read the CSV input: ..."
+``OSError`` (a file that cannot be read or written)  2       "<file>: <reason>"
+anything else (a bug)                               1       "internal error: <type>: <message>" and how to
+                                                            see the traceback
+==================================================  ======  ===============================================
+
+Only the project's own input errors are exit 2: the library checks its inputs and raises
+TMPJumpError naming the value and what is allowed. A ``ValueError``, ``ArithmeticError`` or
+``LinAlgError`` escaping from numpy, scipy or our own code means an input slipped past those
+checks or a computation is wrong, and either is a bug to report, not the user's mistake.
 
 ``BrokenPipeError`` (the reader went away) and ``KeyboardInterrupt`` pass through to the caller,
 which ends such a run in its own way. ``TMPJUMP_TRACEBACK=1`` prints the traceback as well.
 
 Warnings raised while the command runs (numpy's RuntimeWarnings on overflow, ...) are held back:
 a command that fails prints only its error line, since the warnings are symptoms of the same bad
-input; a command that succeeds shows each distinct warning once, as before.
+input; a command that succeeds shows each distinct warning once, as Python would.
 """
 
 from __future__ import annotations
@@ -50,25 +52,6 @@ def one_line(text: object, limit: int = MAX_MESSAGE_CHARS) -> str:
     return flat if len(flat) <= limit else flat[: limit - 3] + "..."
 
 
-def _raised_in(exc: BaseException, packages: tuple[str, ...]) -> bool:
-    """True if the innermost frame of the exception's traceback is in one of ``packages``."""
-    tb = exc.__traceback__
-    if tb is None:
-        return False
-    while tb.tb_next is not None:
-        tb = tb.tb_next
-    return str(tb.tb_frame.f_globals.get("__name__", "")).startswith(packages)
-
-
-def _is_numeric_failure(exc: BaseException) -> bool:
-    if isinstance(exc, ArithmeticError):  # ZeroDivisionError, OverflowError, FloatingPointError
-        return True
-    if type(exc).__name__ == "LinAlgError":
-        return True
-    # scipy raises plain RuntimeErrors (differential_evolution, root finders) on non-finite values
-    return isinstance(exc, RuntimeError) and _raised_in(exc, ("scipy.", "numpy."))
-
-
 def describe(exc: BaseException) -> tuple[int, str]:
     """The exit status and the one-line message (without ``error: ``) for an exception."""
     text = one_line(exc)
@@ -78,17 +61,12 @@ def describe(exc: BaseException) -> tuple[int, str]:
     if isinstance(exc, MemoryError):
         return EXIT_BAD_INPUT, ("not enough memory for this request (MemoryError): ask for fewer points, "
                                 "samples, workers or a smaller population")
-    if _is_numeric_failure(exc):
-        return EXIT_BAD_INPUT, (f"the computation failed for these inputs ({kind}: {text}): the values are far "
-                                "outside what the model can evaluate")
     if isinstance(exc, csv.Error):
         return EXIT_BAD_INPUT, f"cannot read the CSV input: {text}"
     if isinstance(exc, OSError):
         where = exc.filename if exc.filename is not None else ""
         reason = exc.strerror or text
         return EXIT_BAD_INPUT, f"{where}: {reason}" if where else f"{kind}: {reason}"
-    if isinstance(exc, ValueError):
-        return EXIT_BAD_INPUT, f"invalid value: {text}"
     return EXIT_INTERNAL, (f"internal error: {kind}: {text} (please report it; {TRACEBACK_VARIABLE}=1 shows "
                            "the traceback)")
 
