@@ -185,3 +185,75 @@ def test_no_file_names_what_the_repository_does_not_carry(check: str) -> None:
             for hit in re.findall(r"(?:\.\./shared|/work/|/home/|/root/|/tmp/tmp\w+)[\w./-]*", text):
                 problems.append(f"{path.relative_to(ROOT)} names {hit}")
     assert not problems, "\n".join(sorted(problems))
+
+
+# -- docs/ARCHITECTURE.md against the code -----------------------------------------------------------
+ARCHITECTURE = ROOT / "docs" / "ARCHITECTURE.md"
+
+
+def documented_layers(text: str) -> list[tuple[int, list[str]]]:
+    """The doc's layer block: (level, entries) per line, top to bottom (``model/`` -> ``model``)."""
+    section = text.split("## Layers", 1)[1]
+    block = section.split("```", 2)[1]
+    rows = []
+    for line in block.strip().splitlines():
+        level, *words = line.split()
+        entries = []
+        for word in words:
+            if not (word.endswith("/") or word.endswith(".py")):
+                break  # the description starts
+            entries.append(word.removesuffix("/").removesuffix(".py"))
+        rows.append((int(level), entries))
+    return rows
+
+
+def test_the_documented_layers_are_the_tested_ones() -> None:
+    rows = documented_layers(ARCHITECTURE.read_text())
+    documented = {entry: level for level, entries in rows for entry in entries}
+    expected_lines = "\n".join(f"{level}  " + " ".join(sorted(n for n, v in LAYERS.items() if v == level))
+                               for level in sorted(set(LAYERS.values()), reverse=True))
+    assert documented == LAYERS, f"docs/ARCHITECTURE.md's layer block should list, top to bottom:\n{expected_lines}"
+    levels = [level for level, _ in rows]
+    assert levels == sorted(set(levels), reverse=True), "one line per layer, the highest first"
+
+
+def test_the_documented_layer_block_is_parsed_as_meant() -> None:
+    text = "## Layers\n\n```\n2  fmi/ paper/  builders; the paper\n0  errors.py units.py  shared (no physics)\n```\n"
+    assert documented_layers(text) == [(2, ["fmi", "paper"]), (0, ["errors", "units"])]
+
+
+def documented_paths(text: str) -> set[str]:
+    """Every path the doc names in backticks: a name with a ``/`` or a source/document suffix."""
+    found = set()
+    for span in re.findall(r"`([^`\s]+)`", text):
+        span = span.rstrip(".,;:")
+        if "/" in span or re.search(r"\.(py|md|c|h)$", span):
+            found.add(span)
+    # and in the diagrams (code blocks): source files named with their folder
+    for block in text.split("```")[1::2]:
+        found.update(re.findall(r"[\w*]+(?:/[\w*]+)*/[\w*]+\.(?:py|md|c|h)\b", block))
+    return found
+
+
+def path_exists(name: str) -> bool:
+    """``name`` as the doc means it: from the repository root, the package, docs/ or the C sources
+    (``*`` and ``{a,b}`` as in a shell; outputs under ``build/`` other than its README are not in git)."""
+    if name.startswith("build/") and name != "build/README.md":
+        return (ROOT / "build").is_dir()
+    names = [name]
+    braces = re.search(r"\{([^}]*)\}", name)
+    if braces:
+        names = [name[:braces.start()] + part + name[braces.end():] for part in braces.group(1).split(",")]
+    bases = (ROOT, PACKAGE, ROOT / "docs", PACKAGE / "fmu_src" / "c")
+    return all(any(list(base.glob(n.rstrip("/"))) for base in bases) for n in names)
+
+
+def test_every_path_the_architecture_names_exists() -> None:
+    missing = sorted(n for n in documented_paths(ARCHITECTURE.read_text()) if not path_exists(n))
+    assert not missing, f"docs/ARCHITECTURE.md names paths that do not exist: {missing}"
+
+
+def test_the_path_check_can_fail() -> None:
+    assert documented_paths("see `report/paper.py`, `model/` and `x y`") == {"report/paper.py", "model/"}
+    assert documented_paths("```\nmodel/ ──► model/dynamics.py (x)\n```") == {"model/dynamics.py"}
+    assert not path_exists("report/paper.py") and path_exists("model/") and path_exists("fmu_src/c/*.c")
