@@ -23,7 +23,7 @@ from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.simulation.solver import release_jump
 
 REQUIRED = 1e-6
-"""Agreement of airtime and clearance with the reference solver (the issue's requirement)."""
+"""Agreement of airtime and clearance with the reference solver (the batch engines' promise)."""
 
 
 # -- the physics on a batch of designs --------------------------------------------------------------

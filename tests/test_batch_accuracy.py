@@ -28,7 +28,7 @@ from tmpjump.simulation.batch import BatchOptions, release_jumps
 from tmpjump.simulation.batch_native import release_jumps_native
 from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
 
-# The speed goals' accuracy (issue 10): one release jump within 1e-9 of the reference, a batch
+# The batch engines' promised accuracy (BatchOptions): one release jump within 1e-9 of the reference, a batch
 # within 3e-8 (airtime; the clearance is held to the same bound).
 JUMP_TOLERANCE = 1e-9
 BATCH_TOLERANCE = 3e-8

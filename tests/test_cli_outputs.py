@@ -160,7 +160,7 @@ def test_jump_plot_says_what_it_wrote(tmp_path: Path, capsys: pytest.CaptureFixt
 
 # -- permissions ------------------------------------------------------------------------------------
 def test_sweep_outputs_get_the_permissions_of_the_umask(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """The issue's case: --csv and --plot-dir files were rw------- whatever the umask."""
+    """--csv and --plot-dir files follow the umask (not rw------- whatever it is)."""
     old = os.umask(0o027)
     try:
         status = main(["sweep", "--param", "alpha", "--values", "40,50", "--serial", "--no-progress", "--rtol", "1e-6",
@@ -251,7 +251,7 @@ def test_a_reader_that_leaves_early_ends_every_command_quietly() -> None:
 
 
 def test_head_reads_the_first_lines_and_the_command_ends_quietly() -> None:
-    """The issue's case through a shell: ``tmpjump sweep ... | head -3``."""
+    """Through a shell: ``tmpjump sweep ... | head -3``."""
     command = (f"{sys.executable} -c 'from tmpjump.cli import entry_point; entry_point()' sweep --param alpha "
                "--values 30:70:10 --serial --no-progress --rtol 1e-6 | head -3; echo \"status ${PIPESTATUS[0]}\" >&2")
     done = subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=300)

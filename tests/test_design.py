@@ -65,7 +65,7 @@ def test_design_is_immutable_and_hashable() -> None:
         (dict(main_fold_coefficient=0.0), "main_fold_coefficient", "0.01 <= main_fold_coefficient"),
         (dict(crease_law="cubic"), "crease_law", "'secant', 'tangent'"),
         (dict(alpha="30"), "alpha", "a real number"),
-        # inside the old open intervals, but no TMP design (issue 14: they gave NaN/inf in the FMUs)
+        # positive and finite, but no TMP design: outside MODEL.md's closed limits (they would give NaN/inf)
         (dict(alpha=1e-310), "alpha", "1 deg <= alpha"),
         (dict(kM_hat=1e308), "kM_hat", "<= 1000 N/rad"),
         (dict(c=1e308), "c", "<= 1000 mm"),
@@ -88,7 +88,7 @@ def test_invalid_design_names_parameter_value_and_range(change: dict, name: str,
     [(dict(eta=0.0), "eta"), (dict(eta=1.01), "eta"), (dict(m1=0.0), "m1"), (dict(m2=-1e-3), "m2"),
      (dict(u_max=0.0), "u_max"), (dict(u_max=0.2370), "u_max"), (dict(g=0.0), "g"),
      (dict(liftoff="instant"), "liftoff"), (dict(eta=float("nan")), "eta"),
-     # issue 14: valid under the old open bounds, but a 5e-324 or 1e308 kg mass gave C = inf, F = NaN
+     # positive and finite, but a 5e-324 or 1e308 kg mass would give C = inf, F = NaN: outside the limits
      (dict(m1=5e-324), "m1"), (dict(m1=1e308), "m1"), (dict(m2=1e-310), "m2"), (dict(g=1e308), "g")],
 )
 def test_invalid_jumper(change: dict, name: str) -> None:

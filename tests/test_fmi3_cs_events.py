@@ -10,7 +10,7 @@ A master driven call by call through fmpy's low-level FMI 3 API at 50 ms communi
 - a master that reacts to lift-off by setting F_ext gets the trajectory of Model Exchange with
   the same reaction (the harness's ME master, an independent integrator of the ME equations);
 - with only an intermediate-update callback the master is called at the same events and can
-  ask for an early return; without either, doStep behaves exactly as before (bit for bit the
+  ask for an early return; without either, doStep behaves as without event mode (bit for bit the
   FMI 2 Co-Simulation results);
 - misuse (event mode calls without eventModeUsed, a doStep past a pending event, eventModeUsed
   for the spring-damper, which has no events) is refused with a message.
@@ -33,7 +33,7 @@ import oracle_model as oracle
 
 H = 0.05          # s: the communication step of the issue
 T_END = 0.7       # s: past the first landing (0.608 s) and the next lift-off
-EVENT_TIME_TOL = 1e-9  # s, the issue's bound on the event times
+EVENT_TIME_TOL = 1e-9  # s, the bound the FMUs promise on the event times
 
 STATE = ("y1", "v1", "y2", "v2")
 

@@ -30,7 +30,7 @@ REL = 1e-5
 
 CASES = {
     "printed model": ({}, lambda: preset_jumper("nonlinear")),
-    # the example: this design ends a default-length run on a 14.7 ms hop
+    # a design that ends a default-length run on a 14.7 ms hop
     "tangent law, theta_M0 = 52 deg": (
         {"crease_law": 1, "theta_M0": math.radians(52.0)},
         lambda: preset_jumper("nonlinear", design=preset_design("nonlinear", crease_law="tangent",

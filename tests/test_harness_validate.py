@@ -1,7 +1,7 @@
 """``tmpjump validate`` end to end: every FMU built by the session fixtures, every check, once.
 
 The full harness runs once per session (quick sine set, fewer co-simulation steps); the tests
-below read its summary. What must hold is the issue's acceptance: every check passes on a fresh
+below read its summary. What must hold: every check passes on a fresh
 build, the report and its figures are written, the three linearisations agree to 1e-6, the
 small-signal gain and phase agree to 1 %, and the co-simulation converges with order ~1.
 """

@@ -254,5 +254,5 @@ def test_cli(native_fmus, linear_fmus, tmp_path, capsys) -> None:
         status, _, err = run(*args)
         assert status == 2 and err.startswith("error:") and message in err
         assert len(err.strip().splitlines()) == 1
-    status, out, _ = run("--mode", "flight")  # the built-in jumper as before
+    status, out, _ = run("--mode", "flight")  # without --fmu: the built-in jumper
     assert status == 0 and "operating point (flight)" in out

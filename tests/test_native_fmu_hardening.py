@@ -1,4 +1,4 @@
-"""The native FMUs under hostile use (issue 14): crafted FMU states, deterministic state bytes,
+"""The native FMUs under hostile use: crafted FMU states, deterministic state bytes,
 non-finite results, the work bound of doStep, the state machine after a discarded step, logging.
 
 Driven through fmpy's FMU classes (the ``Instance`` wrapper of test_native_fmu_behaviour). The
@@ -83,7 +83,7 @@ def _edit(blob: bytes, offset: int, fmt: str, value) -> bytes:
     return bytes(data)
 
 
-# (field, struct format, value, a word of the expected message) -- the edits of issue 14 and more
+# (field, struct format, value, a word of the expected message): each field a crafted state can lie about
 CRAFTED = [
     ("sim.ode.n", "i", 8, "sim.ode.n = 8"),
     ("sim.ode.n", "i", -5, "sim.ode.n = -5"),
@@ -214,7 +214,8 @@ def test_a_huge_external_force_is_refused_at_its_bound(unzipped, key, kind) -> N
     inst.free()
 
 
-# (parameter, value): inside the old open intervals, each gave NaN or inf under OK (issue 14)
+# (parameter, value): positive and finite, but outside the closed limits of MODEL.md; such a value
+# would give NaN or inf, so the FMU refuses it
 EXTREMES = [("m1", 5e-324), ("m2", 1e308), ("kM_hat", 1e308), ("kS_hat", 1e308), ("alpha", 1e-310),
             ("c", 1e308), ("d", 1e308), ("main_fold_coefficient", 1e308), ("m1", 1e-310)]
 
@@ -320,7 +321,7 @@ def test_after_a_discarded_step_only_getters_states_terminate_and_reset(unzipped
         status = call_status(inst.step, t, 0.01)
         t += 0.01
     assert status == DISCARD
-    assert call_status(inst.set, F_ext=1.0) == ERROR  # was OK before issue 14
+    assert call_status(inst.set, F_ext=1.0) == ERROR  # no input may be set until the discarded step is dealt with
     assert "Step Discarded" in inst.messages[-1][2]
     assert call_status(inst.step, t, 0.01) == ERROR
     assert finite_outputs(inst)  # getters are allowed

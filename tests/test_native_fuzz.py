@@ -1,4 +1,4 @@
-"""A short deterministic fuzz run of every native FMU (tools/fuzz_native_fmus.py, issue 14).
+"""A short deterministic fuzz run of every native FMU (tools/fuzz_native_fmus.py).
 
 Random FMI call sequences and random values, each FMU binary in a child process: the binary as
 shipped, and the FMU's own sources built with AddressSanitizer and UndefinedBehaviorSanitizer.

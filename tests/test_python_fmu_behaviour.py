@@ -194,7 +194,7 @@ def refused_simulation(fmu: Path, start_values: dict[str, Any]) -> subprocess.Co
 
 
 def test_default_simulate_fmu_raises_and_logs_for_a_bad_parameter(python_fmus: dict[str, Path]) -> None:
-    """The issue's call, with every default of fmpy (debug_logging=False, fmpy's own logger that
+    """A user's first call, with every default of fmpy (debug_logging=False, fmpy's own logger that
     prints): alpha given in degrees by mistake must raise, with the reason printed."""
     done = refused_simulation(python_fmus["TMPJumper"], {"alpha": 52})
     assert done.returncode == 0, done.stderr

@@ -163,7 +163,7 @@ MUTATIONS: list[Mutation] = [
     m("c-liftoff-acceptance", "C events", PHYS_C,
       r"const double liftoff_tolerance = 1e-12 \* j->p\.m1 \* j->p\.g;",
       "const double liftoff_tolerance = 5e-2 * j->p.m1 * j->p.g;", C_EVENTS,
-      "the issue's planted bug: lift-off accepted while R < 5e-2 m1 g"),
+      "a planted bug: lift-off accepted while R < 5e-2 m1 g"),
     m("c-landing-tolerance", "C events", PHYS_C,
       r"const double landing_tolerance = 0\.5 \* TMP_LIFTOFF_NUDGE;", "const double landing_tolerance = 1e-4;",
       C_EVENTS, "a flight event below 0.1 mm with v1 < 0 counts as a landing"),

@@ -29,18 +29,3 @@ def grams(value_g: float) -> float:
 def deg(value_deg: float) -> float:
     """Degrees to radians."""
     return value_deg * DEG
-
-
-def to_mm(value_m: float) -> float:
-    """Metres to millimetres."""
-    return value_m / MM
-
-
-def to_deg(value_rad: float) -> float:
-    """Radians to degrees."""
-    return value_rad / DEG
-
-
-def to_grams(value_kg: float) -> float:
-    """Kilograms to grams."""
-    return value_kg / GRAM

@@ -7,7 +7,6 @@ fail with one line, not exit 0 with ``F = inf`` (:class:`~tmpjump.errors.NonFini
 
 from __future__ import annotations
 
-import math
 from typing import Any, Mapping
 
 import numpy as np
@@ -39,9 +38,3 @@ def require_finite(what: str, values: Mapping[str, Any], where: Any = None) -> N
             i = int(bad[0])
             text = where(name, i) if (where is not None and array.ndim > 0) else ""
             raise NonFiniteResultError(what, name, float(array.reshape(-1)[i]), text)
-
-
-def is_finite_number(value: Any) -> bool:
-    """True for a finite real number (bools and non-numbers are False)."""
-    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) \
-        and math.isfinite(float(value))

@@ -18,7 +18,6 @@ Physics: none here. The references come from :mod:`tmpjump.simulation.solver` an
 from __future__ import annotations
 
 import os
-import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
@@ -660,14 +659,6 @@ def check_case_name(name: str) -> Case:
     if name not in CASES:
         raise CrossCheckError(f"unknown case {name!r}: one of {', '.join(CASES)}")
     return CASES[name]
-
-
-def remove_tree(path: Path) -> None:
-    """Remove an earlier export or results tree before writing a new one (a tree of ours only)."""
-    if path.is_dir():
-        if any(p.suffix not in (".fmu", ".csv", ".opt", ".md", ".png", "") for p in path.rglob("*") if p.is_file()):
-            raise CrossCheckError(f"{path} holds files that are not a cross-check tree's: not removing it")
-        shutil.rmtree(path)
 
 
 __all__ = ["CASES", "Case", "CrossCheckError", "Verdict", "band_figure", "export", "read_csv", "reference_table",

@@ -61,7 +61,7 @@ from tmpjump.harness.me_driver import simulate_me
 GROUP = "linear"
 
 MATRIX_TOLERANCE = 1e-6
-"""Relative agreement of A, B, C, D between the three constructions (the issue's criterion)."""
+"""Relative agreement of A, B, C, D between the three constructions (what the harness promises)."""
 MATRIX_FLOOR = 1e-6
 """Entries below this fraction of a matrix's largest entry are compared against that scale."""
 FD_STEP_STATE = 1e-6  # m and m/s

@@ -44,7 +44,7 @@ ME_OUTPUT_INTERVAL = 1e-3
 
 # Thresholds. The reference itself is accurate to ~5e-9 relative (solver.SolverOptions); the FMUs'
 # integrators are adaptive with their own tolerances. The relative limits on the jump metrics are
-# the ones the FMUs promise (issue 4: native 1e-6 at any communication step; issue 3: pythonfmu
+# the ones the FMUs promise (the README: native 1e-6 at any communication step; pythonfmu
 # 1e-5), still ~1000x below what a 1 % error in a stiffness does to a jump.
 NATIVE_METRIC_TOLERANCE = 1e-6  # relative error of airtime, clearance and t_liftoff
 PYTHONFMU_METRIC_TOLERANCE = 1e-5

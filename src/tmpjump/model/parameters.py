@@ -68,28 +68,3 @@ class BellowParameters(Protocol):
     def full_stretch_compression(self) -> Value: ...  # m (negative)
     @property
     def full_fold_compression(self) -> Value: ...  # m
-
-
-class JumperParameters(Protocol):
-    """A jumping experiment's parameters (MODEL.md "Jump dynamics") and its derived quantities."""
-
-    @property
-    def design(self) -> BellowParameters: ...
-    @property
-    def eta(self) -> Value: ...
-    @property
-    def m1(self) -> Value: ...  # kg
-    @property
-    def m2(self) -> Value: ...  # kg
-    @property
-    def u_max(self) -> Value: ...  # m
-    @property
-    def g(self) -> Value: ...  # m/s^2
-    @property
-    def liftoff(self) -> str: ...
-    @property
-    def H0(self) -> Value: ...  # m
-    @property
-    def k_eq(self) -> Value: ...  # N/m
-    @property
-    def C(self) -> Value: ...  # N s/m

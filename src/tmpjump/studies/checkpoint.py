@@ -70,10 +70,6 @@ def encode_evaluation(ev: BatchEvaluation) -> str:
     return json.dumps(_encode(ev), separators=(",", ":"))
 
 
-def decode_evaluation(text: str) -> BatchEvaluation:
-    return _decode(json.loads(text))
-
-
 def _record(index: int, ev: BatchEvaluation) -> str:
     return '{"chunk":%d,"result":%s}' % (index, encode_evaluation(ev))
 

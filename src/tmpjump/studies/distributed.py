@@ -24,7 +24,6 @@ the chunks it lacks.
 
 from __future__ import annotations
 
-import math
 import os
 import signal
 import threading
@@ -44,7 +43,7 @@ if TYPE_CHECKING:  # dask is imported only when a sweep runs on it
 DEFAULT_CHUNK_SIZE = 1000
 """Designs per chunk. The NumPy batch engine's cost per call is about a fixed 0.75 s plus 0.75 ms
 per design (TMP + linear jump; one core of the 2-core development machine, measured with
-``benchmarks/bench_batch.py --cost-model``; before issue 10's work 1.1 s plus 1.35 ms): its
+``benchmarks/bench_batch.py --cost-model``): its
 lock-step loop runs as many iterations as the slowest design needs, each at a cost that hardly
 depends on the number of designs. Chunks of a thousand keep that fixed part near half of a dask
 task and the dask overhead (milliseconds per task) negligible, and still give a 10,000-design
@@ -425,8 +424,3 @@ def serial_batches(todo: Sequence[int], sizes: Sequence[int], limit: int = SERIA
             groups.append([i])
             total = sizes[i]
     return groups
-
-
-def chunk_count(n: int, chunk_size: int = DEFAULT_CHUNK_SIZE) -> int:
-    """Number of chunks for n designs."""
-    return math.ceil(n / chunk_size)
