@@ -116,7 +116,11 @@ def test_paper_table_fit_command_reports_both_rows(capsys):
 @pytest.mark.parametrize("content, argv, words", [
     (None, ["--fit", "kS_hat"], "does not exist"),
     ("u_mm,F_N\n10,abc\n", ["--fit", "kS_hat"], "not a number"),
-    ("height,force\n1,2\n", ["--fit", "kS_hat"], "needs the columns"),
+    ("height,force\n1,2\n", ["--fit", "kS_hat"], "pass --u-column"),
+    ("u_mm,F_N\n10,1_0\n20,2\n", ["--fit", "kS_hat"], "line 2, column 'F_N': '1_0' is not a number"),
+    ("u_mm,F_N\n0,0\n0,0\n0,0\n", ["--fit", "kS_hat"], "every force is 0 N"),
+    ("u_mm,F_N\n10,1\n10,2\n10,3\n", ["--fit", "kS_hat"], "the displacement never changes"),
+    ("u_mm,F_N\n10,1\n20,1\n30,1\n", ["--fit", "kS_hat"], "the force never changes"),
     ("u_mm,F_N\n10,1.0\n", ["--fit", "eta"], "eta only changes jumps"),
     ("u_mm,F_N\n10,1.0\n", ["--fit", "gamma"], "--fit"),
     ("u_mm,F_N\n500,1.0\n", ["--fit", "kS_hat"], "reachable range"),

@@ -147,7 +147,6 @@ def test_what_tester_exports_contain(tmp_path):
     ("swapped", "releases more energy than it stored"),
     ("buckling", "the force falls"),
     ("reversal", "reverses"),
-    ("negative", "negative work"),
     ("flat", "never"),
 ])
 def test_what_cannot_be_a_cycle_is_refused_in_one_line(case, message):
@@ -166,8 +165,6 @@ def test_what_cannot_be_a_cycle_is_refused_in_one_line(case, message):
         mid = np.linspace(0.06, 0.04, 20)
         u = np.r_[x, x[::-1][1:], x[x < 0.06], mid, x[x > 0.04], x[::-1][1:]]
         F = 5 * (u / U_M) ** 1.0
-    elif case == "negative":
-        F = -F
     elif case == "flat":
         u = np.zeros(50)
         F = np.ones(50)
@@ -184,7 +181,7 @@ def test_bad_files_and_units(tmp_path):
         analyse_cycle_file(write(tmp_path / "b.csv", "u_mm,F_furlong", (u, F)))
     with pytest.raises(CycleFileError, match="states mm but"):
         analyse_cycle_file(write(tmp_path / "c.csv", "u_mm,F_N", (u, F)), u_unit="in")
-    with pytest.raises(CycleFileError, match="needs a force column"):
+    with pytest.raises(CycleFileError, match="none is recognised as the force.*--F-column"):
         analyse_cycle_file(write(tmp_path / "d.csv", "u_mm,time_s", (u, F)))
     with pytest.raises(CycleFileError, match="does not exist"):
         analyse_cycle_file(tmp_path / "missing.csv")

@@ -7,18 +7,22 @@ from typing import Any
 import math
 from pathlib import Path
 
-from tmpjump.studies.calibrate import (SPECS, ForceTarget, calibrate, csv_targets, cycle_target, paper_targets,
-                                       reproduce_tables)
-from tmpjump.errors import InvalidParameterError
+import numpy as np
+
+from tmpjump.studies.calibrate import (JUMP_COLUMNS, SPECS, ForceTarget, calibrate, csv_targets, cycle_target,
+                                       force_points_target, paper_targets, reproduce_tables)
+from tmpjump.errors import InvalidParameterError, TMPJumpError
 from tmpjump.file_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file
 from tmpjump.commands.study_args import add_batch_arguments, batch_options, check_count
-from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
-from tmpjump.measurements.cycle import is_cycle
-from tmpjump.measurements.cycle_file import CycleFileError, read_cycle_file
+from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args, reading_options
+from tmpjump.input_files import read_input_bytes
+from tmpjump.measurements.cycle import DEFAULT_NOISE_FRACTION, CycleAnalysis, apply_sign, check_not_degenerate, is_cycle
+from tmpjump.measurements.cycle_file import read_cycle_file
+from tmpjump.model.bellow_force import nonlinearity_ratio
 
 MAX_EVALUATIONS = 100_000
 """Largest --max-evaluations (each is a batch of jumps or force curves)."""
@@ -70,7 +74,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _targets(args: argparse.Namespace) -> list:
+def _targets(args: argparse.Namespace) -> tuple[list, CycleAnalysis | None]:
+    """The targets of the flags, and the analysis of a load-unload file (None for other data)."""
+    analysis: list[CycleAnalysis] = []
+    targets = _read_targets(args, analysis)
+    return targets, (analysis[0] if analysis else None)
+
+
+def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis]) -> list:
     if args.target is not None:
         given = [f for f in _GEOMETRY_FLAGS if getattr(args, f, None) is not None]
         if given:
@@ -81,13 +92,41 @@ def _targets(args: argparse.Namespace) -> list:
         design = design_from_args(argparse.Namespace(**{**vars(args), "preset": "nonlinear"}))
         options = {f: getattr(design, f) for dest, f in _OPTION_FIELDS.items() if getattr(args, dest, None) is not None}
         return paper_targets(args.target, options)
-    try:
-        data = read_cycle_file(args.csv, u_unit=args.u_unit, F_unit=args.F_unit)
-    except CycleFileError:
-        data = None  # not a displacement-force table: jump metrics, or an error csv_targets names
-    if data is not None and is_cycle(data):
-        return [cycle_target(analyse_from_args(args.csv, args), jumper_from_args(args), args.branch)]
-    return csv_targets(args.csv, jumper_from_args(args))
+    if _is_jump_table(args.csv):
+        return csv_targets(args.csv, jumper_from_args(args))
+    # one reader for force points and load-unload cycles, the same as tmpjump cycle's
+    data = read_cycle_file(args.csv, options=reading_options(args))
+    if is_cycle(data):
+        analysis.append(analyse_from_args(args.csv, args))
+        return [cycle_target(analysis[0], jumper_from_args(args), args.branch)]
+    if data.u.size > 1 or np.all(data.F == 0):
+        check_not_degenerate(data)  # a single nonzero force point may fit one parameter
+    if "F_sd_N" in _first_line(args.csv):
+        return csv_targets(args.csv, jumper_from_args(args))  # force points with their spreads
+    notes: list[str] = []
+    if data.u.size > 1:
+        data = apply_sign(data, "flip" if args.flip_sign else args.sign,
+                          DEFAULT_NOISE_FRACTION * float(np.ptp(data.u)), notes)
+    return [force_points_target("csv", jumper_from_args(args), data.u, data.F)]
+
+
+def _first_line(path: Path) -> str:
+    """The file's first line that is not a comment (its header, for a plain CSV)."""
+    text = read_input_bytes(path, "--csv").decode("latin-1")
+    return next((line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")), "")
+
+
+def _is_jump_table(path: Path) -> bool:
+    """True for a CSV of jump metrics (airtime_s, clearance_m columns), not of forces."""
+    header = [c.strip() for c in _first_line(path).split(",")]
+    return all(c in header for c in JUMP_COLUMNS)
+
+
+def _measured(analysis: CycleAnalysis) -> dict[str, Any]:
+    """What tmpjump cycle reports of the file: eta and R_n, for the calibrate report."""
+    s = analysis.summary()
+    return {"cycles": len(analysis.cycles), "eta": s["eta"]["mean"], "R_n_release": s["R_n_release"]["mean"],
+            "R_n_compress": s["R_n_compress"]["mean"], "u_max_m": analysis.u_max, "notes": list(analysis.notes)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     check_count("--max-evaluations", args.max_evaluations, 1, MAX_EVALUATIONS)
-    targets = _targets(args)
+    targets, analysis = _targets(args)
     options = batch_options(args)
     result = calibrate(targets, names, options=options, max_evaluations=args.max_evaluations)
     # standard errors may be undefined (NaN) without spare data; the fit itself must be finite
@@ -129,6 +168,9 @@ def run(args: argparse.Namespace) -> int:
         "solver": {"method": "scipy.optimize.least_squares (trf)", "evaluations": result.evaluations,
                    "message": result.message},
     }
+    if analysis is not None:
+        payload["measured"] = _measured(analysis)
+        payload["measured"]["model_R_n_at_u_max"] = _fitted_R_n(targets[0], result.fitted(), analysis.u_max)
     if args.out is not None:
         write_text_atomic(args.out, json_text(payload))
     if args.json:
@@ -144,6 +186,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"... {len(data_rows) - len(shown)} more data points")
     print(f"\nresiduals: {payload['residuals']['weighting']}; cost {result.cost:.6g}, {result.dof} degrees of freedom; "
           f"standard errors {payload['standard_errors']}")
+    if analysis is not None:
+        m = payload["measured"]
+        print(f"\nthe file as tmpjump cycle reads it: {m['cycles']} cycles, eta {m['eta']:.4f}, R_n on release "
+              f"{m['R_n_release']:.4f}, on compression {m['R_n_compress']:.4f} (the calibrated model's R_n at "
+              f"u_max = {m['u_max_m'] * 1e3:.4g} mm: {m['model_R_n_at_u_max']:.4f})")
+        for note in m["notes"]:
+            print(f"note: {note}")
     applied = tables[0]["applied"] if tables else []
     if not applied:
         # e.g. kM_hat, kS_hat fitted to a CSV of another design: nothing of the fit applies to the
@@ -163,6 +212,15 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(["prototype", "airtime [s]", "analytical", "diff", "experimental", "in sd",
                         "clearance [mm]", "analytical", "diff", "experimental", "in sd", "note"], rows))
     return 0
+
+
+def _fitted_R_n(target: ForceTarget, fitted: dict[str, dict[str, Any]], u_max: float) -> float:
+    """The nonlinearity ratio at ``u_max`` of the target's design with the fitted values (NaN if invalid)."""
+    try:
+        design = target.design.replace(**{name: f["value_si"] for name, f in fitted.items()})
+        return float(nonlinearity_ratio(design, u_max))
+    except (TMPJumpError, TypeError):
+        return math.nan
 
 
 def _pct(x: float) -> str:

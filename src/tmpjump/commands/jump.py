@@ -41,7 +41,8 @@ def _eta_from(args: argparse.Namespace) -> dict | None:
     s = analysis.summary()
     args.eta = min(analysis.eta, 1.0)  # an elastic specimen's noise may give 1 + a hair; the model needs <= 1
     return {"file": str(args.eta_from), "cycles": len(analysis.cycles), "eta": analysis.eta,
-            "eta_sd": s["eta"]["sd"], "u_max_m": analysis.u_max}
+            "eta_sd": s["eta"]["sd"], "u_max_m": analysis.u_max, "R_n_release": s["R_n_release"]["mean"],
+            "R_n_compress": s["R_n_compress"]["mean"], "notes": list(analysis.notes)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -67,7 +68,9 @@ def run(args: argparse.Namespace) -> int:
     if measured is not None:
         print(f"eta        {jumper.eta:.4f} (sd {measured['eta_sd']:.2g} over {measured['cycles']} cycles) from "
               f"{measured['file']}, measured to u_max = {measured['u_max_m'] * 1e3:.4g} mm; this jump releases "
-              f"from {jumper.u_max * 1e3:.4g} mm")
+              f"from {jumper.u_max * 1e3:.4g} mm (measured R_n on release {measured['R_n_release']:.4f})")
+        for note in measured["notes"]:
+            print(f"note ({measured['file']}): {note}")
     print(f"airtime    {result.airtime:.6f} s   (equivalent linear spring {linear.airtime:.6f} s, "
           f"ratio {result.airtime / linear.airtime:.4f})")
     print(f"clearance  {result.clearance * 1e3:.3f} mm (equivalent linear spring {linear.clearance * 1e3:.3f} mm, "

@@ -15,6 +15,10 @@ What is done to the measured rows (time order, SI; see :mod:`tmpjump.measurement
    displacement are found with a noise tolerance ``delta`` (a reversal smaller than ``delta``
    is noise, a larger one is a turning point) and each rise with the fall after it is a cycle.
    A last cycle that ends before its release returns to its start is left out (with a note).
+   **The turn**: the samples at the largest displacement within the displacement noise (a
+   dwell relaxing the specimen, a damper's force reversing with the velocity) belong to the
+   turn, not to a branch: loading ends on arrival there, release starts on leaving; the turn's
+   length and force drop are reported.
 2. **Offsets.** Displacements are measured from the mean start of loading; with
    ``preload="tare"`` (default) the mean force at the start of loading is taken as a load-cell
    offset and subtracted from every force (``"keep"`` keeps forces as measured).
@@ -30,6 +34,13 @@ What is done to the measured rows (time order, SI; see :mod:`tmpjump.measurement
 5. **Averages**: metrics are computed per cycle, then their mean and sample standard deviation;
    the averaged curves are the cycles' branches interpolated on one displacement grid, with
    their standard deviation at each point.
+
+**Sign convention.** Compression is the end of the displacement range where ``|F|`` is largest
+(the loading branch rises in ``|F|``), and its force is the sign of the force change towards it.
+A file that writes compression as negative displacement, force, or both is flipped with a note;
+when the ends cannot be told apart (a load-cell offset as large as half the force range) the
+file is refused with the ``--sign`` values to pass. A ``--sign`` given that the data contradict
+is refused too.
 
 What cannot be a cycle is refused with :class:`CycleError` (one line): no release branch,
 displacement reversing beyond the noise tolerance (cycles of different amplitude), force
@@ -48,12 +59,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.measurements.cycle_file import CycleData, read_cycle_file
+from tmpjump.measurements.cycle_file import CycleData, ReadingOptions, read_cycle_file
 from tmpjump.units import MM
 
 FloatArray = NDArray[np.float64]
 
 PRELOAD_MODES = ("tare", "keep")
+SIGN_MODES = ("auto", "as-is", "flip", "flip-u", "flip-F")
+"""Sign conventions: detected, as written, both flipped, displacement or force flipped."""
+SIGN_MARGIN = 0.5
+"""The compressed end's ``|F|`` must exceed the rest end's by this fraction of the force range
+for the sign convention to count as detected (a rest force up to a quarter of the range the
+other way still leaves it detected)."""
+TURN_NOISE_SIGMAS = 4.0
+"""Samples within this many displacement-noise sigmas of a cycle's largest displacement belong
+to its turn."""
 
 DEFAULT_NOISE_FRACTION = 0.02
 """Default displacement noise tolerance, as a fraction of the file's displacement range."""
@@ -148,6 +168,7 @@ class Cycle:
     loading: Branch
     release: Branch
     noise_sd: float
+    turn: dict[str, float] = field(default_factory=dict)
 
     @property
     def u_max(self) -> float:
@@ -200,7 +221,8 @@ class Cycle:
         return {"label": self.label, **self.metrics(), "integration_bound": self.bounds(),
                 "noise_sd_J": {"E_compress_J": self.loading.noise_energy_sd(self.noise_sd),
                                "E_release_J": self.release.noise_energy_sd(self.noise_sd)},
-                "points": {"loading": int(self.loading.u.size), "release": int(self.release.u.size)}}
+                "points": {"loading": int(self.loading.u.size), "release": int(self.release.u.size)},
+                "turn": dict(self.turn)}
 
 
 METRICS = ("E_compress_J", "E_release_J", "eta", "R_n_compress", "R_n_release", "F_max_N", "u_max_m")
@@ -334,6 +356,160 @@ def _complete(raw: list[_Raw], u: FloatArray, source: str, notes: list[str]) -> 
     return done
 
 
+# -- the turn ----------------------------------------------------------------------------------------
+def displacement_noise_sd(u: FloatArray) -> float:
+    """Displacement noise, m: the robust sigma of :func:`force_noise_sd` applied to ``u``.
+
+    On a ramp sampled at a constant step the second differences vanish but for the noise (and
+    the few turning points, which the median ignores). Consecutive repeats of a value (a file
+    that writes every row twice, a dwell read without noise) are taken once: they are not noise.
+    """
+    keep = np.r_[True, np.diff(u) != 0]
+    return force_noise_sd(u[keep])
+
+
+def turn_tolerance(u: FloatArray) -> float:
+    """Samples this close to a cycle's largest displacement belong to its turn, m.
+
+    ``TURN_NOISE_SIGMAS`` displacement-noise sigmas, but at most half the median sampling step,
+    so that the end of a loading ramp is never taken for the turn.
+    """
+    steps = np.abs(np.diff(u))
+    steps = steps[steps > 0]
+    half_step = 0.5 * float(np.median(steps)) if steps.size else 0.0
+    return min(TURN_NOISE_SIGMAS * displacement_noise_sd(u), half_step)
+
+
+@dataclass
+class _Turn:
+    """Where a cycle's turn starts and ends (indices into the file's arrays), and its samples."""
+
+    arrival: int
+    departure: int
+    samples: int
+
+
+def _trim_turn(r: _Raw, u: FloatArray, tol: float) -> tuple[_Raw, _Turn]:
+    """The cycle without the samples of its turn: loading ends on arrival, release starts on leaving."""
+    top = float(max(u[r.loading].max(), u[r.release].max()))
+    k = r.loading.size - 1
+    while k > 0 and u[r.loading[k - 1]] >= top - tol:
+        k -= 1
+    j = 0
+    while j < r.release.size - 2 and u[r.release[j + 1]] >= top - tol:
+        j += 1
+    samples = (r.loading.size - k) + j
+    return _Raw(r.label, r.loading[:k + 1], r.release[j:]), _Turn(int(r.loading[k]), int(r.release[j]), samples)
+
+
+def _turn_report(turn: _Turn, data: CycleData) -> dict[str, float]:
+    out = {"samples": float(turn.samples), "force_drop_N": float(data.F[turn.arrival] - data.F[turn.departure])}
+    if data.t is not None:
+        out["duration_s"] = float(data.t[turn.departure] - data.t[turn.arrival])
+    return out
+
+
+def _turn_note(cycles: list[Cycle], tol: float, timed: bool) -> str | None:
+    """One note on the turns of the cycles, if they hold more than the turning sample."""
+    turns = [c.turn for c in cycles if c.turn.get("samples", 1) > 1]
+    if not turns:
+        return None
+    drop = float(np.mean([t["force_drop_N"] for t in turns]))
+    F_max = float(np.mean([c.F_max for c in cycles]))
+    length = f"{np.mean([t['samples'] for t in turns]):.3g} samples"
+    if timed:
+        length += f" over {np.mean([t['duration_s'] for t in turns]):.4g} s"
+    within = f"within {tol / MM:.3g} mm of" if tol > 0 else "at"
+    return (f"turn at u_max: {len(turns)} of {len(cycles)} cycles hold {length} {within} "
+            f"their largest displacement, the force falling by {drop:.4g} N ({100 * drop / F_max:.3g} % of F_max) "
+            "there (a dwell relaxing the specimen, or a damper reversing with the velocity): loading ends on "
+            "arrival, release starts on leaving")
+
+
+# -- sign convention and degenerate data -----------------------------------------------------------------
+def check_not_degenerate(data: CycleData) -> None:
+    """Refuse data without a force-displacement curve: a constant displacement or force (all zero included).
+
+    Raises
+    ------
+    CycleError
+        If every displacement or every force is the same.
+    """
+    if data.u.size == 0:
+        raise CycleError(f"{data.source}: no data rows")
+    if np.all(data.F == 0):
+        raise CycleError(f"{data.source}: every force is 0 N: no force-displacement curve (a wrong column? pick "
+                         "it with --F-column)")
+    for values, what, unit, flag in ((data.u, "displacement", "m", "--u-column"), (data.F, "force", "N", "--F-column")):
+        if np.ptp(values) == 0:
+            raise CycleError(f"{data.source}: the {what} never changes (every row {float(values[0]):g} {unit}): no "
+                             f"force-displacement curve (a wrong column? pick it with {flag})")
+
+
+def detect_sign(data: CycleData, delta: float) -> tuple[bool, bool] | None:
+    """(flip u, flip F) that make compression positive displacement and force; None if undecided.
+
+    The compressed end is the end of the displacement range (samples within ``delta`` of it)
+    where the median ``|F|`` is larger, by at least ``SIGN_MARGIN`` of the force change between
+    the ends; its force is the sign of that change.
+    """
+    u, F = data.u, data.F
+    lo = float(np.median(F[u <= u.min() + delta]))
+    hi = float(np.median(F[u >= u.max() - delta]))
+    change = abs(hi - lo)
+    if change == 0 or abs(abs(hi) - abs(lo)) < SIGN_MARGIN * change:
+        return None
+    compressed_high = abs(hi) > abs(lo)
+    rest, compressed = (lo, hi) if compressed_high else (hi, lo)
+    return (not compressed_high, compressed < rest)
+
+
+_FLIPS = {"as-is": (False, False), "flip": (True, True), "flip-u": (True, False), "flip-F": (False, True)}
+
+
+def _mode_of(flips: tuple[bool, bool]) -> str:
+    return next(mode for mode, f in _FLIPS.items() if f == flips)
+
+
+def apply_sign(data: CycleData, sign: str, delta: float, notes: list[str]) -> CycleData:
+    """``data`` with compression positive in displacement and force (module notes: sign convention).
+
+    Raises
+    ------
+    CycleError
+        For an unknown ``sign``, a convention ``"auto"`` cannot decide, or a given one the data
+        contradict.
+    """
+    if sign not in SIGN_MODES:
+        raise CycleError(f"unknown sign convention {sign!r}: allowed {', '.join(SIGN_MODES)}")
+    detected = detect_sign(data, delta)
+    u_lo, u_hi = float(data.u.min()) / MM, float(data.u.max()) / MM
+    if sign == "auto":
+        if detected is None:
+            raise CycleError(f"{data.source}: cannot tell the sign convention: |F| is about as large at u = "
+                             f"{u_lo:.4g} mm as at u = {u_hi:.4g} mm (a load-cell offset near half the force "
+                             "range?): pass --sign as-is (compression is positive u and F), flip (both "
+                             "negative), flip-u or flip-F")
+        flips = detected
+    else:
+        flips = _FLIPS[sign]
+        # the flips still needed after the given ones
+        if detected is not None and (detected[0] != flips[0] or detected[1] != flips[1]):
+            raise CycleError(f"{data.source}: --sign {sign} contradicts the data (|F| grows towards u = "
+                             f"{u_lo if detected[0] else u_hi:.4g} mm, the force "
+                             f"{'falling' if detected[1] else 'rising'}): pass --sign {_mode_of(detected)} "
+                             "(or auto)")
+    if flips == (False, False):
+        return data
+    if sign == "auto":
+        what = {(True, True): "negative displacement and force", (True, False): "negative displacement",
+                (False, True): "negative force"}[flips]
+        notes.append(f"sign convention: this file writes compression as {what} (|F| grows towards u = "
+                     f"{u_lo if flips[0] else u_hi:.4g} mm): flipped, as --sign {_mode_of(flips)} does")
+    return CycleData(-data.u if flips[0] else data.u, -data.F if flips[1] else data.F, data.cycle, data.units,
+                     data.source, data.t, data.notes)
+
+
 # -- the analysis -------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class CycleAnalysis:
@@ -443,7 +619,7 @@ def _check_cycle(c: Cycle, source: str) -> None:
     if c.E_compress <= 0 or c.E_release <= 0:
         raise CycleError(f"{source}: cycle {c.label} has negative work (E_compress = {c.E_compress:.4g} J, "
                          f"E_release = {c.E_release:.4g} J): compression must be positive displacement and "
-                         "force (if your tester writes compression as negative, use --flip-sign)")
+                         "force (pass --sign auto, flip, flip-u or flip-F for a tester that writes compression as negative)")
     allowance = (c.loading.integration_bound + c.release.integration_bound
                  + 4 * math.hypot(c.loading.noise_energy_sd(c.noise_sd), c.release.noise_energy_sd(c.noise_sd)))
     if c.E_release - c.E_compress > allowance:
@@ -457,7 +633,8 @@ def _check_cycle(c: Cycle, source: str) -> None:
                              "not a spring's monotonic curve (buckling or slipping?)")
 
 
-def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: float | None = None) -> CycleAnalysis:
+def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: float | None = None,
+                   sign: str = "auto") -> CycleAnalysis:
     """The cycles of ``data`` with their metrics, spreads and averaged curves.
 
     Parameters
@@ -468,6 +645,8 @@ def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: f
         ``"tare"``: the mean force at the start of loading is a load-cell offset, subtracted.
     noise_tolerance : float, optional
         Displacement reversals smaller than this are noise, m (default 2 % of the range).
+    sign : str
+        One of ``SIGN_MODES`` (module notes: sign convention).
 
     Raises
     ------
@@ -476,15 +655,20 @@ def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: f
     """
     if preload not in PRELOAD_MODES:
         raise CycleError(f"unknown preload handling {preload!r}: allowed {', '.join(PRELOAD_MODES)}")
+    check_not_degenerate(data)
+    if data.u.size < 5:
+        raise CycleError(f"{data.source} has {data.u.size} data rows: a load-unload cycle needs many more")
     span = float(np.ptp(data.u))
-    if span <= 0:
-        raise CycleError(f"{data.source}: the displacement never changes")
     delta = DEFAULT_NOISE_FRACTION * span if noise_tolerance is None else float(noise_tolerance)
     if not (math.isfinite(delta) and 0 < delta < span):
         raise CycleError(f"invalid noise tolerance {delta / MM:g} mm: allowed 0 < tolerance < the displacement "
                          f"range {span / MM:.4g} mm")
-    notes: list[str] = []
+    notes: list[str] = list(data.notes)
+    data = apply_sign(data, sign, delta, notes)
     raw = _complete(_split(data, delta, notes), data.u, data.source, notes)
+    turn_tol = turn_tolerance(data.u)
+    trimmed = [_trim_turn(r, data.u, turn_tol) for r in raw]
+    raw = [r for r, _ in trimmed]
     offset = float(np.mean([data.u[r.loading].min() for r in raw]))
     # The preload: the force at the start of each loading (repeated points there averaged), and its
     # mean over the cycles (which also averages its noise).
@@ -495,20 +679,31 @@ def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: f
     preload_N = float(np.mean(starts))
     shift = preload_N if preload == "tare" else 0.0
     cycles = []
-    for r in raw:
+    for r, (_, turn) in zip(raw, trimmed):
         rows = np.concatenate([r.loading, r.release])
         sigma = force_noise_sd(data.F[rows])
         c = Cycle(r.label, Branch.from_points(data.u[r.loading] - offset, data.F[r.loading] - shift),
-                  Branch.from_points(data.u[r.release] - offset, data.F[r.release] - shift), sigma)
+                  Branch.from_points(data.u[r.release] - offset, data.F[r.release] - shift), sigma,
+                  _turn_report(turn, data))
         _check_cycle(c, data.source)
         cycles.append(c)
+    note = _turn_note(cycles, turn_tol, data.t is not None)
+    if note:
+        notes.append(note)
     grid = np.linspace(0.0, min(c.u_max for c in cycles), GRID_POINTS)
 
     def on_grid(b: Branch) -> FloatArray:
         return np.interp(grid, b.u, b.F, left=np.nan, right=np.nan)
 
+    def release_curve(c: Cycle) -> Branch:
+        # The release branch's sample at u_max is its turn's last one (the loading's last sample
+        # for a turn of one sample, a dwell's relaxed force, a damper's step): a force of the turn,
+        # not of the release curve, so the averaged release curve ends below it. (The energy keeps
+        # it, within the stated integration bound.)
+        return Branch(c.release.u[:-1], c.release.F[:-1])
+
     loads = np.array([on_grid(c.loading) for c in cycles])
-    releases = np.array([on_grid(c.release) for c in cycles])
+    releases = np.array([on_grid(release_curve(c)) for c in cycles])
     # A cycle starting a hair above the mean start has NaN at the first grid point; grid points no
     # cycle covers stay NaN (NumPy warns about those empty slices: expected here).
     with warnings.catch_warnings():
@@ -522,16 +717,19 @@ def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: f
 
 
 def analyse_cycle_file(path: str | Path, *, u_unit: str | None = None, F_unit: str | None = None,
-                       flip_sign: bool = False, preload: str = "tare",
-                       noise_tolerance: float | None = None) -> CycleAnalysis:
+                       flip_sign: bool = False, preload: str = "tare", noise_tolerance: float | None = None,
+                       sign: str = "auto", reading: ReadingOptions | None = None) -> CycleAnalysis:
     """:func:`analyse_cycles` of a cycle file (see :func:`tmpjump.measurements.cycle_file.read_cycle_file`).
 
-    ``flip_sign``: the tester writes compression as negative displacement and force.
+    ``flip_sign``: the tester writes compression as negative displacement and force (``sign="flip"``).
+    ``reading``: column choice, units and decimal separator for the reader.
     """
-    data = read_cycle_file(path, u_unit=u_unit, F_unit=F_unit)
+    data = read_cycle_file(path, u_unit=u_unit, F_unit=F_unit, options=reading)
     if flip_sign:
-        data = CycleData(-data.u, -data.F, data.cycle, data.units, data.source)
-    return analyse_cycles(data, preload=preload, noise_tolerance=noise_tolerance)
+        if sign not in ("auto", "flip"):
+            raise CycleError(f"--flip-sign and --sign {sign} disagree: give one")
+        sign = "flip"
+    return analyse_cycles(data, preload=preload, noise_tolerance=noise_tolerance, sign=sign)
 
 
 def is_cycle(data: CycleData) -> bool:

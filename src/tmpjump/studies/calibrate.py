@@ -67,7 +67,10 @@ SPECS: dict[str, ParameterSpec] = {s.key: s for s in (
 """The parameters ``--fit`` accepts."""
 
 FAILED_RESIDUAL = 1e3
-"""Residual of a datum whose model cannot be computed (invalid design, fold limit, no lift-off)."""
+"""Least residual of a datum whose model cannot be computed (invalid design, fold limit, no
+lift-off); :func:`calibrate` raises it to 1000 times the largest residual at the start, so that
+a failed point never looks better than a real misfit, however large (precisely measured data
+weighted by a tiny spread has residuals far above 1e3)."""
 
 
 @dataclass(frozen=True)
@@ -174,6 +177,12 @@ def _check_reach(design: TMPDesign, u: np.ndarray) -> None:
                                     f"{lo / MM:.6g} < u < {hi / MM:.6g} mm (the design's reachable range)")
 
 
+def force_points_target(label: str, base: Jumper, u: np.ndarray, F: np.ndarray) -> ForceTarget:
+    """Measured force points (u m, F N) of the base design, within its reachable range."""
+    _check_reach(base.design, u)
+    return ForceTarget(label, base.design, np.asarray(u, float), np.asarray(F, float))
+
+
 def cycle_target(analysis: CycleAnalysis, base: Jumper, branch: str = "mean") -> ForceTarget:
     """The averaged curve of a measured load-unload test as force points of the base design.
 
@@ -262,6 +271,7 @@ class Calibration:
     options: BatchOptions = field(default_factory=BatchOptions)
     relative_step: float = 1e-5
     evaluations: int = 0
+    failed_residual: float = FAILED_RESIDUAL
     _cache: dict = field(default_factory=dict, repr=False)  # parameter vector -> model values
 
     @property
@@ -333,7 +343,7 @@ class Calibration:
     def residuals_of(self, model: np.ndarray) -> np.ndarray:
         data, scale = self.data()
         r = (model - data) / scale
-        return np.where(np.isfinite(r), r, FAILED_RESIDUAL)
+        return np.where(np.isfinite(r), r, self.failed_residual)
 
     def residuals(self, values: np.ndarray) -> np.ndarray:
         return self.residuals_of(self.model(np.atleast_2d(values))[0])
@@ -391,9 +401,14 @@ def calibrate(targets: Sequence[Target], names: Sequence[str], *, options: Batch
     lower = np.array([p.spec.bounds[0] for p in params])
     upper = np.array([p.spec.bounds[1] for p in params])
     x0 = np.clip(start, lower, upper)
-    if not np.all(np.abs(cal.residuals(x0)) < FAILED_RESIDUAL):
-        raise TMPJumpError("the model cannot be evaluated at the starting values (a design fails); "
-                           "change the design or the parameters to fit")
+    start_model = cal.model(x0[None, :])[0]
+    failed = np.flatnonzero(~np.isfinite(start_model))
+    if failed.size:
+        raise TMPJumpError(f"the model cannot be evaluated at the starting values for {failed.size} of "
+                           f"{start_model.size} data (first: datum {failed[0] + 1}, a design fails); change the "
+                           "design or the parameters to fit")
+    data, scale = cal.data()
+    cal.failed_residual = max(FAILED_RESIDUAL, 1e3 * float(np.max(np.abs((start_model - data) / scale))))
     result = least_squares(cal.residuals, x0, jac=cal.jacobian, bounds=(lower, upper), method="trf",
                            x_scale=np.maximum(np.abs(x0), 1e-3), max_nfev=max_evaluations)
     J = cal.jacobian(result.x)
