@@ -5,12 +5,14 @@ Expected values are independent of the code under test:
 * closed-form cycles ``F = F_m (u/u_m)^p`` on loading and ``F_m (u/u_m)^q`` on release, whose
   energies are exact: ``E_compress = F_m u_m/(p+1)``, ``E_release = F_m u_m/(q+1)``, so
   ``eta = (p+1)/(q+1)``, ``R_n = 2/(p+1)`` on compression and ``2/(q+1)`` on release;
-* the synthetic example file, made by tools/make_synthetic_cycle.py with eta = 0.89 by construction;
+* the synthetic example file, made by tools/make_synthetic_cycle.py with eta = 0.89 by construction,
+  and the lab-format files of tools/make_lab_files.py (the model force with a hysteresis factor);
 * the paper's appendix table of PALEO crease stiffnesses.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -22,7 +24,7 @@ import pytest
 from tmpjump.cli import main
 from tmpjump.measurements.crease_test import CreaseTest
 from tmpjump.measurements.cycle import CycleError, analyse_cycle_file, analyse_cycles
-from tmpjump.measurements.cycle_file import CycleData, CycleFileError
+from tmpjump.measurements.cycle_file import CycleData, CycleFileError, ReadingOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "cycle_synthetic.csv"
@@ -269,3 +271,154 @@ def test_crease_stiffness_per_load_and_bad_input(capsys):
     assert main(["crease-stiffness", "--force-N", "-1", "--lever-mm", "30", "--theta-deg", "80",
                  "--length-mm", "60"]) == 2
     assert "F_perp" in capsys.readouterr().err
+
+
+# -- files as testing machines write them (examples/lab_files, tools/make_lab_files.py) ------------------
+# The truth comes from the generator's closed form (model force with a hysteresis factor, its
+# energy the model's antiderivative), not from the reader: eta = (1 - b)/(1 + b) exactly.
+LAB = ROOT / "examples" / "lab_files"
+TOLERANCE = 1e-3   # the issue's requirement on eta and R_n
+
+
+def lab_generator():
+    """tools/make_lab_files.py as a module (the tools folder is not a package)."""
+    if "make_lab_files" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("make_lab_files", ROOT / "tools" / "make_lab_files.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["make_lab_files"] = module  # its dataclass looks its module up there
+        spec.loader.exec_module(module)
+    return sys.modules["make_lab_files"]
+
+
+LAB_FLAGS = json.loads((LAB / "truth.json").read_text())["flags"]
+LAB_NOTES = {"negative_sign.csv": "sign convention", "dwell_at_turn.csv": "turn at u_max",
+             "damper_step.csv": "turn at u_max", "decimal_comma.csv": "decimal comma",
+             "two_row_header.csv": "units row", "preamble.csv": "preamble", "german.csv": "decimal comma",
+             "latin1_um.csv": "Latin-1"}
+
+
+def test_the_lab_files_are_the_scripts_output(tmp_path):
+    subprocess.run([sys.executable, str(ROOT / "tools" / "make_lab_files.py"), "--out", str(tmp_path)],
+                   check=True, capture_output=True)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == sorted(p.name for p in LAB.iterdir())
+    assert set(LAB_NOTES) | {"truth.json"} == set(names)
+    for name in names:
+        assert (tmp_path / name).read_bytes() == (LAB / name).read_bytes(), name
+
+
+@pytest.mark.parametrize("name", sorted(LAB_NOTES))
+def test_each_lab_file_gives_the_true_eta_and_R_n_through_cycle_and_jump(name, capsys):
+    want = lab_generator().truth()
+    path = str(LAB / name)
+    assert main(["cycle", "--csv", path, "--json", *LAB_FLAGS[name]]) == 0
+    out = json.loads(capsys.readouterr().out)
+    s = out["summary"]
+    assert out["cycles_used"] == 4
+    for key in ("eta", "R_n_release", "R_n_compress"):
+        assert abs(s[key]["mean"] - want[key]) <= TOLERANCE, key
+    assert any(LAB_NOTES[name] in note for note in out["notes"]), out["notes"]
+    assert main(["jump", "--eta-from", path, "--json", *LAB_FLAGS[name]]) == 0
+    jump = json.loads(capsys.readouterr().out)["eta_from"]
+    assert abs(jump["eta"] - want["eta"]) <= TOLERANCE and abs(jump["R_n_release"] - want["R_n_release"]) <= TOLERANCE
+    assert jump["eta"] == s["eta"]["mean"]  # one reader, one analysis
+
+
+def test_the_turn_is_reported_with_its_length_and_relaxation():
+    gen = lab_generator()
+    a = analyse_cycle_file(LAB / "dwell_at_turn.csv")
+    t_step = gen.STEP_MM / gen.SPEED_MM_S
+    top = gen.truth()["F_max_N"]
+    for c in a.cycles:
+        # the arrival sample and the dwell's samples; the force relaxes by the generator's law
+        assert c.turn["samples"] == gen.DWELL_SAMPLES + 1
+        assert c.turn["duration_s"] == pytest.approx(gen.DWELL_SAMPLES * t_step)
+        relaxed = top * (1 - gen.DWELL_RELAXATION * (1 - np.exp(-gen.DWELL_SAMPLES / 4.0)))
+        assert c.turn["force_drop_N"] == pytest.approx(top - relaxed, abs=2e-6)  # 6 written decimals
+        assert c.F_max == pytest.approx(top, abs=1e-6)
+
+
+def _sweep_file(tmp_path: Path, test, su: int, sF: int) -> Path:
+    gen = lab_generator()
+    t, u, F = gen.rows(test)
+    lines = ["time_s,u_mm,F_N"] + gen._table(t, su * u, sF * F, ",")
+    path = tmp_path / f"sweep_{su}_{sF}.csv"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_sweep_sign_conventions_turns_and_noise_never_give_a_wrong_value(tmp_path):
+    """u and F each written with either sign, a dwell, a damper step, noise, a load-cell offset,
+    and every --sign: each result is the truth within 1e-3, or a refusal naming --sign."""
+    gen = lab_generator()
+    want = gen.truth()
+    # noise small enough for 1e-3: R_n's F_max is one sample per cycle (sd 0.002 N of 5.1 N over
+    # 4 cycles: 2e-4); larger noise moves R_n by its stated spread, not by a wrong reading
+    tests = {"plain": gen.Test(), "dwell": gen.Test(dwell=12), "damper": gen.Test(damper_step=True),
+             "noise": gen.Test(noise_F=0.002, noise_u=0.001), "all": gen.Test(dwell=8, damper_step=True,
+                                                                                noise_F=0.002, noise_u=0.001),
+             "offset": gen.Test(preload=0.4), "large offset": gen.Test(preload=-2.0)}
+    accepted = 0
+    for label, test in tests.items():
+        for su in (1, -1):
+            for sF in (1, -1):
+                path = _sweep_file(tmp_path, test, su, sF)
+                for sign in ("auto", "as-is", "flip", "flip-u", "flip-F"):
+                    try:
+                        a = analyse_cycle_file(path, sign=sign)
+                    except CycleError as exc:
+                        assert "--sign" in str(exc) and "\n" not in str(exc), (label, su, sF, sign, str(exc))
+                        continue
+                    s = a.summary()
+                    for key in ("eta", "R_n_release", "R_n_compress"):
+                        assert abs(s[key]["mean"] - want[key]) <= TOLERANCE, (label, su, sF, sign, key)
+                    accepted += 1
+                    if sign == "auto" and (su, sF) != (1, 1):
+                        assert any("sign convention" in n for n in a.notes)
+                # the detected convention reads every file but the one whose offset hides which
+                # end is compressed (|F| = 2 N at rest, 3.1 N at u_max)
+                if label != "large offset":
+                    analyse_cycle_file(path)
+    # per file: auto and the one matching --sign
+    assert accepted == 2 * 4 * (len(tests) - 1) + 4
+
+
+@pytest.mark.parametrize("text, argv, words", [
+    # the German file without the column flags: the columns listed and the flag to pass
+    (None, [], "has columns 1 'Prüfzeit [s]', 2 'Standardweg [mm]', 3 'Standardkraft [N]'; none is recognised as "
+               "the displacement"),
+    ("u_mm,F_N\n0,0\n1_0,2\n20,3\n", [], "line 3, column 'u_mm': '1_0' is not a number"),
+    ("u_mm;F_N\n0;0\n1,5;2.5\n", [], "both decimal points and commas: pass --decimal"),
+    ("u;F\n(mm);(lbf)\n0;0\n1;2\n", ["--F-unit", "N"], "column 'F' states lbf but --F-unit says N"),
+    ("u [mm],F [N]\n(mm),(kN)\n0,0\n1,2\n", [], "line 2: column 'F [N]' states N in its name and kN"),
+    ("u_mm,F_N\n0,0\n1,2\n2,3,4\n3,4\n", [], "line 4: 3 cells, the header has 2 (remove the line or mark"),
+    ("u_mm;F_N\n0;0\n1,5;2\n", ["--decimal", "point"], "line 3, column 'u_mm': '1,5' is not a number (a finite "
+                                                     "plain decimal number expected) (a decimal comma: pass "
+                                                     "--decimal comma)"),
+    ("a,b\n0,0\n1,2\n", ["--u-column", "5", "--F-column", "b"], "--u-column 5: cycle file"),
+    ("Weg [mm],Kraft [N],Load [N]\n0,0,0\n1,2,2\n", [], "several force columns (2 'Kraft [N]', 3 'Load [N]'): pass "
+                                                        "--F-column"),
+    ("0,0\n1,2\n", [], "no header line"),
+])
+def test_format_refusals_name_the_line_and_the_flag(tmp_path, capsys, text, argv, words):
+    path = LAB / "german.csv"
+    if text is not None:
+        path = tmp_path / "f.csv"
+        path.write_text(text, encoding="utf-8")
+    assert main(["cycle", "--csv", str(path), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and err.count("\n") == 1
+    assert words in err, err
+
+
+def test_column_flags_by_name_or_number_and_a_units_row_with_unit_flags(tmp_path):
+    want = lab_generator().truth()
+    by_number = analyse_cycle_file(LAB / "german.csv", reading=ReadingOptions(u_column="2", F_column="3"))
+    by_name = analyse_cycle_file(LAB / "german.csv",
+                                 reading=ReadingOptions(u_column="standardweg [mm]", F_column="Standardkraft"))
+    assert by_number.eta == by_name.eta == pytest.approx(want["eta"], abs=TOLERANCE)
+    # a units row fills in what the names do not state; a flag agreeing with it is accepted
+    text = (LAB / "two_row_header.csv").read_text()
+    (tmp_path / "flags.csv").write_text(text)
+    a = analyse_cycle_file(tmp_path / "flags.csv", u_unit="mm")
+    assert a.eta == pytest.approx(want["eta"], abs=TOLERANCE) and a.units["u"] == "mm"

@@ -205,7 +205,8 @@ class Cycle:
 
     def bounds(self) -> dict[str, float]:
         """Integration error bounds of the energies (J) and of eta and R_n (dimensionless)."""
-        bc, br = self.loading.integration_bound, self.release.integration_bound
+        bc = self.loading.integration_bound
+        br = self.release.integration_bound + self.turn.get("release_top_bound_J", 0.0)
         ec, er, lin = self.E_compress, self.E_release, self.linear_energy
         eta_lo = (er - br) / (ec + bc)
         eta_hi = (er + br) / (ec - bc) if ec > bc else math.inf
@@ -402,6 +403,26 @@ def _trim_turn(r: _Raw, u: FloatArray, tol: float) -> tuple[_Raw, _Turn]:
     return _Raw(r.label, r.loading[:k + 1], r.release[j:]), _Turn(int(r.loading[k]), int(r.release[j]), samples)
 
 
+def _release_top(release: Branch) -> tuple[Branch, float]:
+    """The release branch of a one-sample turn with its force at u_max estimated, and the bound, J.
+
+    Its top sample is the loading's last one: the release force there is not measured (the step
+    of a damper reversing with the velocity happens between two samples). It lies between the
+    release's next force and the loading's (the curve is monotone and the release below the
+    loading), so the release's two next samples are extrapolated to u_max, within those two.
+    The last interval's integral then lies within ``du |F_top - F_next|`` of the trapezoid: that
+    bound replaces the interval's term in the branch's integration bound.
+    """
+    if release.u.size < 3:
+        return release, 0.0
+    u, F = release.u, release.F
+    slope = (F[-2] - F[-3]) / (u[-2] - u[-3])
+    estimate = float(np.clip(F[-2] + slope * (u[-1] - u[-2]), min(F[-2], F[-1]), max(F[-2], F[-1])))
+    du = float(u[-1] - u[-2])
+    extra = du * abs(F[-1] - F[-2]) - 0.5 * du * abs(estimate - F[-2])
+    return Branch(u, np.r_[F[:-1], estimate]), extra
+
+
 def _turn_report(turn: _Turn, data: CycleData) -> dict[str, float]:
     out = {"samples": float(turn.samples), "force_drop_N": float(data.F[turn.arrival] - data.F[turn.departure])}
     if data.t is not None:
@@ -499,6 +520,12 @@ def apply_sign(data: CycleData, sign: str, delta: float, notes: list[str]) -> Cy
                              f"{u_lo if detected[0] else u_hi:.4g} mm, the force "
                              f"{'falling' if detected[1] else 'rising'}): pass --sign {_mode_of(detected)} "
                              "(or auto)")
+    if detected is None and (segments := _segments(-data.u if flips[0] else data.u, delta)) and segments[0][2] < 0:
+        # |F| cannot tell the ends apart: the given convention must at least make the test begin
+        # with a compression (from rest), or the tare would hide a loop read backwards
+        raise CycleError(f"{data.source}: with --sign {sign} the test begins with a release (from the compressed "
+                         "end) and |F| does not tell which end is compressed (a load-cell offset near half the "
+                         "force range): pass the --sign that makes compression come first, or remove the offset")
     if flips == (False, False):
         return data
     if sign == "auto":
@@ -620,7 +647,7 @@ def _check_cycle(c: Cycle, source: str) -> None:
         raise CycleError(f"{source}: cycle {c.label} has negative work (E_compress = {c.E_compress:.4g} J, "
                          f"E_release = {c.E_release:.4g} J): compression must be positive displacement and "
                          "force (pass --sign auto, flip, flip-u or flip-F for a tester that writes compression as negative)")
-    allowance = (c.loading.integration_bound + c.release.integration_bound
+    allowance = (c.bounds()["E_compress_J"] + c.bounds()["E_release_J"]
                  + 4 * math.hypot(c.loading.noise_energy_sd(c.noise_sd), c.release.noise_energy_sd(c.noise_sd)))
     if c.E_release - c.E_compress > allowance:
         raise CycleError(f"{source}: cycle {c.label} releases more energy than it stored (eta = {c.eta:.4g}): "
@@ -682,9 +709,12 @@ def analyse_cycles(data: CycleData, *, preload: str = "tare", noise_tolerance: f
     for r, (_, turn) in zip(raw, trimmed):
         rows = np.concatenate([r.loading, r.release])
         sigma = force_noise_sd(data.F[rows])
+        report = _turn_report(turn, data)
+        release = Branch.from_points(data.u[r.release] - offset, data.F[r.release] - shift)
+        if turn.samples == 1:
+            release, report["release_top_bound_J"] = _release_top(release)
         c = Cycle(r.label, Branch.from_points(data.u[r.loading] - offset, data.F[r.loading] - shift),
-                  Branch.from_points(data.u[r.release] - offset, data.F[r.release] - shift), sigma,
-                  _turn_report(turn, data))
+                  release, sigma, report)
         _check_cycle(c, data.source)
         cycles.append(c)
     note = _turn_note(cycles, turn_tol, data.t is not None)

@@ -250,13 +250,15 @@ def _decode(data: bytes) -> tuple[str, str | None]:
         return data.decode("latin-1"), f"not UTF-8 text (byte {exc.start}): read as Latin-1"
 
 
-def _delimiter(lines: list[tuple[int, str]], path: str) -> str:
-    """The separator that splits the file's last lines into equal numbers (>= 2) of cells."""
+def _delimiter(lines: list[tuple[int, str]], path: str) -> tuple[str, int]:
+    """The separator that splits most (4 in 5) of the file's last lines into the same number (>= 2)
+    of cells, and that number (a stray line is refused later, with its line number)."""
     tail = [text for _, text in lines[-50:]]
     for delimiter in ("\t", ";", ","):
-        counts = {len(cells) for cells in csv.reader(tail, delimiter=delimiter)}
-        if len(counts) == 1 and counts.pop() >= 2:
-            return delimiter
+        counts = [len(cells) for cells in csv.reader(tail, delimiter=delimiter)]
+        width = max(set(counts), key=counts.count)
+        if width >= 2 and 5 * counts.count(width) >= 4 * len(counts):
+            return delimiter, width
     raise CycleFileError(f"cycle file {path!r}: no separator splits its last lines (from line {lines[-50:][0][0]}) "
                          "into the same number of columns: a comma, semicolon or tab separated table expected")
 
@@ -285,14 +287,14 @@ def _header_at(rows: list[list[str]], width: int, decimal: str) -> tuple[int, bo
     """(index of the header row, whether a units row follows it), or None.
 
     The header is the first row of the table's width without a number whose next rows (up to
-    three, after a units row if there is one) have the same width and hold numbers.
+    three, after a units row if there is one) hold numbers, the first of them in as many cells.
     """
     for k, cells in enumerate(rows[:-1]):
         if len(cells) != width or _has_number(cells, decimal):
             continue
         units_row = _is_units_row(rows[k + 1])
         below = rows[k + 2 if units_row else k + 1:][:3]
-        if below and all(len(r) == width and _has_number(r, decimal) for r in below):
+        if below and len(below[0]) == width and all(_has_number(r, decimal) for r in below):
             return k, units_row
     return None
 
@@ -331,9 +333,8 @@ def read_cycle_file(path: str | Path, *, u_unit: str | None = None, F_unit: str 
              if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise CycleFileError(f"cycle file {name!r} is empty")
-    delimiter = _delimiter(lines, name)
+    delimiter, width = _delimiter(lines, name)
     rows = [[c.strip() for c in cells] for cells in csv.reader([t for _, t in lines], delimiter=delimiter)]
-    width = len(rows[-1])
     decimal = _decimal([r for r in rows if len(r) == width], delimiter, opts.decimal, name)
     found = _header_at(rows, width, decimal)
     if found is None:
