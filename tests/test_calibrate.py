@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,8 @@ from tmpjump.errors import InvalidParameterError
 from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.simulation.batch import BatchOptions
 from tmpjump.studies.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture()
@@ -139,3 +142,57 @@ def test_calibrate_csv_bad_input(tmp_path, capsys, content, argv, words):
 def test_paper_targets_refuse_design_flags(capsys):
     assert main(["calibrate", "--target", "analytical", "--alpha-deg", "40"]) == 2
     assert "no design flags with --target" in capsys.readouterr().err
+
+
+# -- calibrate --csv of the lab-format example files (tools/make_lab_files.py) -------------------------
+LAB = ROOT / "examples" / "lab_files"
+LAB_FLAGS = json.loads((LAB / "truth.json").read_text())["flags"]
+TOLERANCE = 1e-3
+
+
+def _lab_truth() -> dict:
+    """The generator's closed-form truth (written by the same script that wrote the files)."""
+    return json.loads((LAB / "truth.json").read_text())["truth_every_cycle"]
+
+
+def _calibrate_lab(path, flags, capsys, evaluations: int = 12) -> dict:
+    # 12 evaluations: the start is the preset and the mean branch is its force, so the
+    # least-squares solver converges in a few steps (the smallest honest budget)
+    assert main(["calibrate", "--csv", str(path), "--fit", "kM_hat,kS_hat", "--max-evaluations", str(evaluations),
+                 "--json", *flags]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("name", sorted(LAB_FLAGS))
+def test_calibrate_reads_each_lab_file_as_cycle_does_and_fits_the_true_force(name, capsys):
+    """The mean of loading (1 + b) F and release (1 - b) F is the preset's model force: the fit
+    gives its crease stiffnesses back, and the file's eta and R_n are the truth."""
+    want = _lab_truth()
+    out = _calibrate_lab(LAB / name, LAB_FLAGS[name], capsys)
+    m = out["measured"]
+    for key in ("eta", "R_n_release", "R_n_compress"):
+        assert abs(m[key] - want[key]) <= TOLERANCE, key
+    # the calibrated model's R_n at u_max is the model's own (R_n on compression of the file)
+    assert abs(m["model_R_n_at_u_max"] - want["R_n_compress"]) <= TOLERANCE
+    # kM_hat and kS_hat: within 1 %, the bias of the averaged curve's linear interpolation
+    # between 0.5 mm samples (grid of 201 points)
+    assert out["fitted"]["kM_hat"]["value"] == pytest.approx(want["kM_hat"], rel=0.01)
+    assert out["fitted"]["kS_hat"]["value"] == pytest.approx(want["kS_hat"], rel=0.01)
+
+
+def test_a_clean_file_with_a_tiny_spread_calibrates(tmp_path, capsys):
+    """Cycles that differ by 1e-5 relative, the fit started at kS_hat = 0.06 (the preset 0.0946):
+    the residuals weighted by that spread are ~1e5 at the start, a large real misfit, not a
+    failed design."""
+    lines = (LAB / "two_row_header.csv").read_text().splitlines()
+    head, rows = lines[:2], lines[2:]
+    per_cycle = len(rows) // 4
+    out = []
+    for i, row in enumerate(rows):
+        t, u, F = row.split(",")
+        out.append(f"{t},{u},{float(F) * (1 + 1e-5 * (i // per_cycle)):.9f}")
+    path = tmp_path / "clean.csv"
+    path.write_text("\n".join(head + out) + "\n")
+    result = _calibrate_lab(path, ["--kS-hat", "0.06"], capsys, evaluations=30)
+    assert result["residuals"]["weighting"] == "(model - data) / sd"
+    assert result["fitted"]["kS_hat"]["value"] == pytest.approx(_lab_truth()["kS_hat"], rel=0.01)

@@ -353,11 +353,12 @@ def test_sweep_sign_conventions_turns_and_noise_never_give_a_wrong_value(tmp_pat
     gen = lab_generator()
     want = gen.truth()
     # noise small enough for 1e-3: R_n's F_max is one sample per cycle (sd 0.002 N of 5.1 N over
-    # 4 cycles: 2e-4); larger noise moves R_n by its stated spread, not by a wrong reading
-    tests = {"plain": gen.Test(), "dwell": gen.Test(dwell=12), "damper": gen.Test(damper_step=True),
-             "noise": gen.Test(noise_F=0.002, noise_u=0.001), "all": gen.Test(dwell=8, damper_step=True,
-                                                                                noise_F=0.002, noise_u=0.001),
-             "offset": gen.Test(preload=0.4), "large offset": gen.Test(preload=-2.0)}
+    # 2 cycles: 3e-4); larger noise moves R_n by its stated spread, not by a wrong reading
+    # two cycles each: the truth is per cycle, and the sweep stays fast
+    tests = {"plain": gen.Test(cycles=2), "dwell": gen.Test(cycles=2, dwell=12),
+             "damper": gen.Test(cycles=2, damper_step=True), "noise": gen.Test(cycles=2, noise_F=0.002, noise_u=0.001),
+             "all": gen.Test(cycles=2, dwell=8, damper_step=True, noise_F=0.002, noise_u=0.001),
+             "offset": gen.Test(cycles=2, preload=0.4), "large offset": gen.Test(cycles=2, preload=-2.0)}
     accepted = 0
     for label, test in tests.items():
         for su in (1, -1):
