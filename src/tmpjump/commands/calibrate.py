@@ -74,14 +74,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _targets(args: argparse.Namespace) -> tuple[list, CycleAnalysis | None]:
-    """The targets of the flags, and the analysis of a load-unload file (None for other data)."""
+def _targets(args: argparse.Namespace) -> tuple[list, CycleAnalysis | None, list[str]]:
+    """The targets of the flags, the analysis of a load-unload file (None for other data), and
+    what the reader of a force-points file noted (sign convention, format)."""
     analysis: list[CycleAnalysis] = []
-    targets = _read_targets(args, analysis)
-    return targets, (analysis[0] if analysis else None)
+    notes: list[str] = []
+    targets = _read_targets(args, analysis, notes)
+    return targets, (analysis[0] if analysis else None), notes
 
 
-def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis]) -> list:
+def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis], notes: list[str]) -> list:
     if args.target is not None:
         given = [f for f in _GEOMETRY_FLAGS if getattr(args, f, None) is not None]
         if given:
@@ -103,7 +105,7 @@ def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis]) -> li
         check_not_degenerate(data)  # a single nonzero force point may fit one parameter
     if "F_sd_N" in _first_line(args.csv):
         return csv_targets(args.csv, jumper_from_args(args))  # force points with their spreads
-    notes: list[str] = []
+    notes += data.notes
     if data.u.size > 1:
         data = apply_sign(data, "flip" if args.flip_sign else args.sign,
                           DEFAULT_NOISE_FRACTION * float(np.ptp(data.u)), notes)
@@ -134,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     check_count("--max-evaluations", args.max_evaluations, 1, MAX_EVALUATIONS)
-    targets, analysis = _targets(args)
+    targets, analysis, reading_notes = _targets(args)
     options = batch_options(args)
     result = calibrate(targets, names, options=options, max_evaluations=args.max_evaluations)
     # standard errors may be undefined (NaN) without spare data; the fit itself must be finite
@@ -168,6 +170,8 @@ def run(args: argparse.Namespace) -> int:
         "solver": {"method": "scipy.optimize.least_squares (trf)", "evaluations": result.evaluations,
                    "message": result.message},
     }
+    if reading_notes:
+        payload["reading_notes"] = reading_notes
     if analysis is not None:
         payload["measured"] = _measured(analysis)
         payload["measured"]["model_R_n_at_u_max"] = _fitted_R_n(targets[0], result.fitted(), analysis.u_max)
@@ -186,6 +190,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"... {len(data_rows) - len(shown)} more data points")
     print(f"\nresiduals: {payload['residuals']['weighting']}; cost {result.cost:.6g}, {result.dof} degrees of freedom; "
           f"standard errors {payload['standard_errors']}")
+    for note in reading_notes:
+        print(f"note: {note}")
     if analysis is not None:
         m = payload["measured"]
         print(f"\nthe file as tmpjump cycle reads it: {m['cycles']} cycles, eta {m['eta']:.4f}, R_n on release "

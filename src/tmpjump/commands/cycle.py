@@ -20,9 +20,15 @@ examples:
   tmpjump cycle --csv examples/cycle_synthetic.csv
   tmpjump cycle --csv test.csv --u-unit mm --F-unit lbf --plot loops.png --preset nonlinear
   tmpjump cycle --csv test.csv --json
+  tmpjump cycle --csv examples/lab_files/german.csv --u-column Standardweg --F-column 3
 
-file: columns u (displacement, compression positive) and F (force), unit in the header (u_mm, F_N,
-"u [in]", "Load (kN)") or by flag; optional cycle and t/time columns; '#' lines are comments.
+file: a comma, semicolon or tab separated table; columns u (displacement) and F (force), recognised
+by name (u, displacement, compression, extension, position, deflection, weg; F, force, load, kraft)
+or chosen with --u-column/--F-column (name or number); units in the header (u_mm, "u [in]",
+"Load (kN)"), in a units row under it ("(mm)", "(N)") or by flag; optional cycle and t/time columns.
+Read as well: a preamble above the header (test name, date...), '#' comment lines, a decimal comma
+(detected, or --decimal), Latin-1 text (µm). Compression may be written as negative u, F or both:
+detected from where |F| grows and flipped with a note, or refused with the --sign value to pass.
 """
 
 _LABELS = {"E_compress_J": ("E_compress", "J", 1.0), "E_release_J": ("E_release", "J", 1.0),

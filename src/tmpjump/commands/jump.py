@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     if measured is not None:
         print(f"eta        {jumper.eta:.4f} (sd {measured['eta_sd']:.2g} over {measured['cycles']} cycles) from "
               f"{measured['file']}, measured to u_max = {measured['u_max_m'] * 1e3:.4g} mm; this jump releases "
-              f"from {jumper.u_max * 1e3:.4g} mm (measured R_n on release {measured['R_n_release']:.4f})")
+              f"from {jumper.u_max * 1e3:.4g} mm")
         for note in measured["notes"]:
             print(f"note ({measured['file']}): {note}")
     print(f"airtime    {result.airtime:.6f} s   (equivalent linear spring {linear.airtime:.6f} s, "
