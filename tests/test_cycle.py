@@ -423,3 +423,18 @@ def test_column_flags_by_name_or_number_and_a_units_row_with_unit_flags(tmp_path
     (tmp_path / "flags.csv").write_text(text)
     a = analyse_cycle_file(tmp_path / "flags.csv", u_unit="mm")
     assert a.eta == pytest.approx(want["eta"], abs=TOLERANCE) and a.units["u"] == "mm"
+
+
+def test_an_undecidable_sign_is_refused_by_all_three_commands(tmp_path, capsys):
+    """A load-cell offset of -2 N in a 5 N test: |F| is 2 N at rest and 3.1 N compressed, too
+    close to tell the ends apart. No command turns it into an eta: each names --sign."""
+    path = _sweep_file(tmp_path, lab_generator().Test(cycles=2, preload=-2.0), 1, 1)
+    for argv in (["cycle", "--csv", str(path)], ["jump", "--eta-from", str(path)],
+                 ["calibrate", "--csv", str(path), "--fit", "kS_hat"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "cannot tell the sign convention" in err and "--sign as-is" in err and err.count("\n") == 1
+    # the user's word settles it: the truth within 1e-3 (the offset is tared)
+    assert main(["cycle", "--csv", str(path), "--sign", "as-is", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)["summary"]
+    assert abs(s["eta"]["mean"] - lab_generator().truth()["eta"]) <= TOLERANCE
