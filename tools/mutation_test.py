@@ -1,30 +1,37 @@
 #!/usr/bin/env python3
-"""Mutation testing of the physics, the event logic and the integrators (C and Python).
+"""Mutation testing: small deliberate bugs planted one at a time, each run against its tests.
 
-Each mutation is a small deliberate bug written as a regular-expression edit of one source file
-(found by its file name anywhere under ``src/tmpjump/``, so that the list survives
-files moving between packages). For each mutation the script applies the edit to a scratch copy
-of the repository, runs the tests that should notice it, and records whether they did:
+Each mutation names a snippet of one source file (``anchor``) and what to write instead
+(``replacement``); :mod:`mutation_anchors` finds the snippet by its tokens (comments, layout and
+the spelling of numbers and strings do not matter), optionally only inside one function
+(``within``). The file is found by its name (or the tail of its path, ``"harness/report.py"``)
+anywhere under ``src/tmpjump/``, so the list survives files moving between packages. For each
+mutation the script writes the mutant into a scratch copy of the repository, runs the tests that
+should notice it, restores the file, and records whether they did:
 
 * ``killed``      -- at least one test failed (or the C code no longer compiles);
 * ``survived``    -- every selected test passed: the suite misses this bug;
 * ``timeout``     -- the tests ran longer than ``--timeout`` (counted as killed: a hang is noticed);
-* ``not applied`` -- the pattern no longer matches the source (the code was rewritten; see the
-  note of the mutation for what it meant, and write a new pattern);
-* ``equivalent``  -- listed with ``equivalent=...`` below: a mutation known not to change any
-  result beyond the integrator tolerance; it is run and reported but not scored.
+* ``not applied`` -- the anchor does not occur as listed (the code was rewritten: see the note of
+  the mutation for what it meant, and write a new anchor). ``tests/test_mutation_tool.py`` fails
+  on any such mutation, so the list cannot rot silently;
+* ``equivalent``  -- listed with ``equivalent=...``: a mutation known not to change any result
+  beyond the tolerance; it is run and reported but not scored.
 
-Usage (not part of the default test suite; one mutation at a time, since each one builds the
-native FMUs and runs its tests)::
+Usage (not part of the default test suite)::
 
-    python tools/mutation_test.py --rev main --out build/mutation/main.json
+    python tools/mutation_test.py --rev main --out build/mutation/main.jsonl --report build/mutation/main.md
     python tools/mutation_test.py --source . --only c-liftoff-acceptance    # the working tree
+    python tools/mutation_test.py --source . --layer harness studies --fmu-dir build/fmus
     python tools/mutation_test.py --list
+    python tools/mutation_test.py --check      # every mutation applies to the working tree (no tests run)
 
-The scratch copy (``git archive`` of ``--rev``, or a copy of ``--source``) gets its own virtual
-environment with an editable install, so the tests import the mutated package. Results are
-appended to the JSON-lines file as they come; ``--report`` writes a Markdown table with the
-mutation score (killed / scored) per module.
+The scratch copy (``git archive`` of ``--rev``, or a copy of ``--source``) is made once; the tests
+import it through ``PYTHONPATH`` (no virtual environment, no install), so a mutant costs only its
+tests. ``--fmu-dir`` hands prebuilt FMUs to the mutants of the layers no FMU carries (harness,
+studies, measurements, report, commands), which then skip the FMU builds. Results are appended to
+the JSON-lines file as they come; ``--report`` writes a Markdown table with the kill ratio per
+layer and per part.
 """
 
 from __future__ import annotations
@@ -32,21 +39,23 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mutation_anchors import NotApplied, apply_anchor, language_of  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
 # -- test groups (file names under tests/, run in this order; -x stops at the first failure; a file that
 # does not exist is left out, so the groups survive renames). Each group is the few files that test
 # the part directly (the oracle comparisons first); a surviving mutation costs the whole group's
-# time, about 1-3 minutes on 2 loaded cores. ---------------------------------------------------------
+# time. ---------------------------------------------------------------------------------------------
 C_PHYSICS = ["test_native_oracle.py", "test_native_physics.py", "test_free_run_oracle.py"]
 C_EVENTS = ["test_free_run_oracle.py", "test_native_oracle.py", "test_fmi3_cs_events.py"]
 C_ODE = ["test_native_oracle.py", "test_free_run_oracle.py", "test_native_physics.py"]
@@ -55,321 +64,293 @@ PY_PHYSICS = ["test_force.py", "test_bellow_force.py", "test_kinematics.py", "te
               "test_free_run_oracle.py"]
 PY_DYNAMICS = ["test_free_run_oracle.py", "test_native_physics.py", "test_linearize.py"]
 PY_SOLVER = ["test_free_run_oracle.py", "test_solver.py"]
-PY_BATCH = ["test_free_run_oracle.py", "test_batch.py"]
+PY_BATCH = ["test_batch_lanes.py", "test_free_run_oracle.py", "test_batch.py"]
 NOT_PYTHONFMU = "not pythonfmu"
 """pytest -k of the C mutations: the pythonfmu FMUs carry no C code of ours (and take long to build)."""
+
+PREBUILT_FMU_LAYERS = frozenset({"harness", "studies", "measurements", "report", "commands", "cli"})
+"""Layers no FMU carries or builds from: their mutants may use ``--fmu-dir``'s prebuilt FMUs (the
+pythonfmu FMUs carry a copy of the whole package, but import only the model, simulation and fmi
+layers; the native ones are generated from fmi/, native/, units and the C sources)."""
 
 
 @dataclass(frozen=True)
 class Mutation:
-    """One deliberate bug: in the file named one of ``files``, ``pattern`` -> ``replacement``."""
+    """One deliberate bug: in the file named one of ``files``, ``anchor`` -> ``replacement``."""
 
     name: str
-    module: str
+    module: str  # the part of the code, for the report ("C physics", "harness", ...)
     files: tuple[str, ...]
-    pattern: str
+    anchor: str
     replacement: str
     tests: tuple[str, ...]
     note: str
-    count: int = 1  # how many matches the pattern must have (all are replaced)
+    count: int = 1  # how many times the anchor must occur (inside ``within``); all are replaced
+    within: str = ""  # a Python def/class (qualified name) or a C function the anchor must lie in
     select: str = ""  # pytest -k expression (empty: every test of the files)
     equivalent: str = ""  # why this mutation changes no result beyond the tolerance (not scored)
-    flags: int = field(default=re.MULTILINE)
 
 
-def m(name, module, files, pattern, replacement, tests, note, **kw) -> Mutation:
+def m(name: str, module: str, files: str | tuple[str, ...], anchor: str, replacement: str,
+      tests: list[str], note: str, **kw: object) -> Mutation:
+    """A :class:`Mutation`; the C ones skip the pythonfmu tests unless ``select`` says otherwise."""
     files = (files,) if isinstance(files, str) else tuple(files)
     if module.startswith("C "):
         kw.setdefault("select", NOT_PYTHONFMU)
-    return Mutation(name, module, files, pattern, replacement, tuple(tests), note, **kw)
+    return Mutation(name, module, files, anchor, replacement, tuple(tests), note, **kw)  # type: ignore[arg-type]
 
 
 PHYS_C = "tmp_physics.c"
 MUTATIONS: list[Mutation] = [
     # ---------------- C physics: bellow, crease law, damping ----------------
     m("c-main-fold-N-over-N", "C physics", PHYS_C,
-      r"(^\s*(?:const double )?main = lever \* d->main_fold_coefficient \* )\(double\)\(d->N - 1\)", r"\1(double)d->N",
-      C_PHYSICS, "(N-1)/N -> N/N in the force of the simulation (tmp_bellow_force)"),
+      "const double main = lever * d->main_fold_coefficient * (double)(d->N - 1)",
+      "const double main = lever * d->main_fold_coefficient * (double)d->N",
+      C_PHYSICS, "(N-1)/N -> N/N in the force of the simulation (force_of)"),
     m("c-main-fold-N-over-N-curve", "C physics", PHYS_C,
-      r"(out->F_main = lever \* d->main_fold_coefficient \* )\(double\)\(d->N - 1\)", r"\1(double)d->N",
+      "out->F_main = lever * d->main_fold_coefficient * (double)(d->N - 1)",
+      "out->F_main = lever * d->main_fold_coefficient * (double)d->N",
       C_PHYSICS, "(N-1)/N -> N/N in the force curve (tmp_bellow_evaluate)"),
     m("c-crease-low-exponent", "C physics", PHYS_C,
-      r"M_PI / \(3\.5 \* theta_1\)", "M_PI / (3.0 * theta_1)", C_PHYSICS, "sec^2 low-branch rate 3.5 -> 3"),
+      "M_PI / (3.5 * theta_1)", "M_PI / (3.0 * theta_1)", C_PHYSICS, "sec^2 low-branch rate 3.5 -> 3"),
     m("c-crease-high-exponent", "C physics", PHYS_C,
-      r"2\.0 \* M_PI - 3\.5 \* theta_2", "2.0 * M_PI - 3.0 * theta_2", C_PHYSICS,
-      "sec^2 high-branch rate 3.5 -> 3"),
+      "2.0 * M_PI - 3.5 * theta_2", "2.0 * M_PI - 3.0 * theta_2", C_PHYSICS, "sec^2 high-branch rate 3.5 -> 3"),
     m("c-crease-low-bound", "C physics", PHYS_C,
-      r"\*low = th < c->theta_1;", "*low = th < c->theta_2;", C_PHYSICS,
+      "*low = th < c->theta_1;", "*low = th < c->theta_2;", C_PHYSICS,
       "low stiffening branch below theta_2 instead of theta_1"),
     m("c-crease-high-branch-dropped", "C physics", PHYS_C,
-      r"c->k0 \* \(1\.0 \+ tl \* tl \+ th_ \* th_\)", "c->k0 * (1.0 + tl * tl)", C_PHYSICS,
+      "c->k0 * (1.0 + tl * tl + th_ * th_)", "c->k0 * (1.0 + tl * tl)", C_PHYSICS,
       "k(theta) without the high stiffening branch"),
     m("c-secant-moment-linear", "C physics", PHYS_C,
-      r"return (?:tmp_)?crease_stiffness\(c, th\) \* \(th - c->theta0\);", "return c->k0 * (th - c->theta0);",
+      "return crease_stiffness(c, th) * (th - c->theta0);", "return c->k0 * (th - c->theta0);",
       C_PHYSICS, "secant moment with the base stiffness only"),
     m("c-tangent-moment-offset", "C physics", PHYS_C,
-      r"return crease_stiffness_integral\(c, th\) - c->K_theta0;",
-      "return crease_stiffness_integral(c, th) - 0.5 * c->K_theta0;", C_PHYSICS,
-      "tangent moment not zero at rest"),
-    m("c-lever-sin", "C physics", PHYS_C,
-      r"(lever = -1\.0 / \(d->d \* )cos\(thM\)\);", r"\1sin(thM));", C_PHYSICS,
-      "lever arm 1/(d cos theta_M) -> 1/(d sin theta_M) in tmp_bellow_force"),
-    m("c-theta-S-sin-alpha", "C physics", PHYS_C,
-      r"atan2\(b->cos_alpha \* sin\(thM\), cos\(thM\)\)", "atan2(b->sin_alpha * sin(thM), cos(thM))",
-      C_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
-    m("c-sub-fold-factor-sign", "C physics", PHYS_C,
-      r"return b->cos_alpha / \(1\.0 - s \* s\);", "return b->cos_alpha / (1.0 + s * s);", C_PHYSICS,
-      "d theta_S / d theta_M denominator sign"),
+      "return crease_stiffness_integral(c, th) - c->K_theta0;",
+      "return crease_stiffness_integral(c, th) - 0.5 * c->K_theta0;", C_PHYSICS, "tangent moment not zero at rest"),
+    m("c-lever-sin-curve", "C physics", PHYS_C,
+      "lever = -1.0 / (d->d * f.c);", "lever = -1.0 / (d->d * f.s);", C_PHYSICS,
+      "lever arm 1/(d cos theta_M) -> 1/(d sin theta_M) in the force curve", within="tmp_bellow_evaluate"),
     m("c-sub-fold-coefficient", "C physics", "tmp_physics.h",
-      r"#define TMP_SUB_FOLD_COEFFICIENT 32\.0", "#define TMP_SUB_FOLD_COEFFICIENT 31.0", C_PHYSICS,
+      "#define TMP_SUB_FOLD_COEFFICIENT 32.0", "#define TMP_SUB_FOLD_COEFFICIENT 31.0", C_PHYSICS,
       "A_S = 32 -> 31 (3 %)"),
     m("c-energy-sub-N", "C physics", PHYS_C,
-      r"(\*U = [^;]*TMP_SUB_FOLD_COEFFICIENT \* )\(double\)d->N", r"\1(double)(d->N - 1)", C_PHYSICS,
-      "stored energy: A_S N -> A_S (N-1) (tmp_bellow_energy)"),
+      "+ TMP_SUB_FOLD_COEFFICIENT * (double)d->N", "+ TMP_SUB_FOLD_COEFFICIENT * (double)(d->N - 1)", C_PHYSICS,
+      "stored energy: A_S N -> A_S (N-1) (tmp_bellow_energy)", within="tmp_bellow_energy"),
     m("c-energy-secant-log-term", "C physics", PHYS_C,
-      r"return k0 \* \(d \* tl / a1 \+ lc / \(a1 \* a1\)", "return k0 * (d * tl / a1 + lc / a1", C_PHYSICS,
+      "return k0 * (d * tl / a1 + lc / (a1 * a1)", "return k0 * (d * tl / a1 + lc / a1", C_PHYSICS,
       "secant crease energy, low branch: ln cos / a^2 -> ln cos / a"),
-    m("c-stiffness-dlever-sign", "C physics", PHYS_C,
-      r"const double dlever = -sin_m /", "const double dlever = sin_m /", C_PHYSICS,
-      "tangent stiffness: sign of d(lever)/d theta_M"),
     m("c-H0-cos", "C physics", PHYS_C,
-      r"b->H0 = \(double\)d->N \* d->d \* sin\(d->theta_M0\);", "b->H0 = (double)d->N * d->d * cos(d->theta_M0);",
+      "b->H0 = (double)d->N * d->d * sin(d->theta_M0);", "b->H0 = (double)d->N * d->d * cos(d->theta_M0);",
       C_PHYSICS, "H0 = N d cos(theta_M0)"),
     m("c-damping-ratio", "C physics", PHYS_C,
-      r"const double zeta = 0\.25 \* \(1\.0 - eta\) / M_PI;", "const double zeta = 0.3 * (1.0 - eta) / M_PI;",
+      "const double zeta = 0.25 * (1.0 - eta) / M_PI;", "const double zeta = 0.3 * (1.0 - eta) / M_PI;",
       C_PHYSICS, "zeta = 0.25 (1-eta)/pi -> 0.3 (1-eta)/pi"),
     m("c-damping-omega", "C physics", PHYS_C,
-      r"sqrt\(k_eq \* \(m1 \+ m2\) / \(m1 \* m2\)\)", "sqrt(k_eq * (m1 + m2) / (m1 * m1))", C_PHYSICS,
+      "sqrt(k_eq * (m1 + m2) / (m1 * m2))", "sqrt(k_eq * (m1 + m2) / (m1 * m1))", C_PHYSICS,
       "omega_n with m1 m1 instead of m1 m2 (m1 ~ m2 in the presets: 0.3 %)"),
     m("c-R_n-half", "C physics", "tmp_simulate.c",
-      r"r->R_n = r->stored_energy / \(0\.5 \* r->F_max \* u\);", "r->R_n = r->stored_energy / (r->F_max * u);",
+      "r->R_n = r->stored_energy / (0.5 * r->F_max * u);", "r->R_n = r->stored_energy / (r->F_max * u);",
       C_PHYSICS, "R_n of the release jump without the 1/2"),
+    m("c2-lever-cos", "C physics", PHYS_C,
+      "const double lever = -1.0 / (d->d * f->c);", "const double lever = -1.0 / (d->d * f->s);", C_PHYSICS,
+      "lever arm 1/(d cos theta_M) -> 1/(d sin theta_M) in the simulation's force", within="force_of"),
+    m("c2-cos-theta-M", "C physics", PHYS_C,
+      "f->c = sqrt((1.0 - s) * (1.0 + s));", "f->c = sqrt((1.0 - s) * (1.0 + 0.99 * s));", C_PHYSICS,
+      "cos theta_M slightly wrong (1 - 0.99 s^2 under the root)"),
+    m("c2-theta-S-sin-alpha", "C physics", PHYS_C,
+      "return atan(b->cos_alpha * s / c);", "return atan(b->sin_alpha * s / c);", C_PHYSICS,
+      "tan theta_S = sin(alpha) tan theta_M"),
+    m("c2-sub-fold-factor-sign", "C physics", PHYS_C,
+      "return b->cos_alpha / (1.0 - q * q);", "return b->cos_alpha / (1.0 + q * q);", C_PHYSICS,
+      "d theta_S / d theta_M denominator sign"),
+    m("c2-stiffness-dlever-sign", "C physics", PHYS_C,
+      "const double dlever = -f.s /", "const double dlever = f.s /", C_PHYSICS,
+      "tangent stiffness: sign of d(lever)/d theta_M"),
+    m("c2-curvature", "C physics", PHYS_C,
+      "(2.0 * s * c) / (denom * denom)", "(s * c) / (denom * denom)", C_PHYSICS,
+      "d2 theta_S / d theta_M2 halved (stiffness, Jacobian)"),
     # ---------------- C jumper dynamics and events ----------------
     m("c-damper-sign", "C dynamics", PHYS_C,
-      r"return -j->C \* \(x\[3\] - x\[1\]\);", "return j->C * (x[3] - x[1]);", C_EVENTS, "damper force sign"),
+      "return -j->C * (x[3] - x[1]);", "return j->C * (x[3] - x[1]);", C_EVENTS, "damper force sign"),
     m("c-flight-m1-mass", "C dynamics", PHYS_C,
-      r"dx\[1\] = -f (?:/ j->p\.m1|\* j->inv_m1) - j->p\.g;", "dx[1] = -f / j->p.m2 - j->p.g;", C_EVENTS,
+      "dx[1] = -f * j->inv_m1 - j->p.g;", "dx[1] = -f / j->p.m2 - j->p.g;", C_EVENTS,
       "lower mass accelerated with m2 (m1 = 17.7 g, m2 = 17.6 g)"),
     m("c-external-force-sign", "C dynamics", PHYS_C,
-      r"const double a2 = \(f - F_ext\) (?:/ j->p\.m2|\* j->inv_m2) - j->p\.g;", "const double a2 = (f + F_ext) / j->p.m2 - j->p.g;",
+      "const double a2 = (f - F_ext) * j->inv_m2 - j->p.g;", "const double a2 = (f + F_ext) * j->inv_m2 - j->p.g;",
       C_EVENTS, "F_ext pushes m2 up instead of down"),
     m("c-ground-reaction-no-damper", "C dynamics", PHYS_C,
-      r"return j->p\.m1 \* j->p\.g \+ tmp_jumper_bellow_force\(j, x\);",
-      "return j->p.m1 * j->p.g + tmp_jumper_spring_force(j, tmp_jumper_compression(j, x));", C_EVENTS,
-      "ground reaction without the damper (the paper's criterion silently; ~0.1 % in airtime)"),
+      "return j->p.m1 * j->p.g + bellow_force_of(f);", "return j->p.m1 * j->p.g + f->F_spring;", C_EVENTS,
+      "ground reaction without the damper (the paper's criterion silently; ~0.1 % in airtime)",
+      within="tmp_jumper_ground_reaction_from"),
     m("c-spring-only-m2", "C dynamics", PHYS_C,
-      r"return j->p\.m1 \* j->p\.g \+ tmp_jumper_spring_force", "return j->p.m2 * j->p.g + tmp_jumper_spring_force",
-      C_EVENTS, "spring-only lift-off threshold with m2 g"),
+      "return j->p.m1 * j->p.g + f->F_spring;", "return j->p.m2 * j->p.g + f->F_spring;", C_EVENTS,
+      "spring-only lift-off threshold with m2 g", within="liftoff_indicator_from"),
     m("c-liftoff-acceptance", "C events", PHYS_C,
-      r"const double liftoff_tolerance = 1e-12 \* j->p\.m1 \* j->p\.g;",
+      "const double liftoff_tolerance = 1e-12 * j->p.m1 * j->p.g;",
       "const double liftoff_tolerance = 5e-2 * j->p.m1 * j->p.g;", C_EVENTS,
       "the issue's planted bug: lift-off accepted while R < 5e-2 m1 g"),
     m("c-landing-tolerance", "C events", PHYS_C,
-      r"const double landing_tolerance = 0\.5 \* TMP_LIFTOFF_NUDGE;", "const double landing_tolerance = 1e-4;",
+      "const double landing_tolerance = 0.5 * TMP_LIFTOFF_NUDGE;", "const double landing_tolerance = 1e-4;",
       C_EVENTS, "a flight event below 0.1 mm with v1 < 0 counts as a landing"),
     m("c-no-liftoff-at-landing", "C events", PHYS_C,
-      r"\n(\s*)if \(d->mode == TMP_GROUND && tmp_jumper_liftoff_indicator",
-      r" else if (d->mode == TMP_GROUND && tmp_jumper_liftoff_indicator", C_EVENTS,
-      "landing and lift-off order: no lift-off in the update of a landing (no immediate re-lift-off)"),
+      "} if (d->mode == TMP_GROUND && tmp_jumper_liftoff_indicator",
+      "} else if (d->mode == TMP_GROUND && tmp_jumper_liftoff_indicator", C_EVENTS,
+      "landing and lift-off order: no lift-off in the update of a landing (no immediate re-lift-off)",
+      within="tmp_jumper_event_update"),
     m("c-landing-keeps-v1", "C events", PHYS_C,
-      r"(/\* perfectly inelastic landing of m1 \*/\s*x\[0\] = 0\.0;)\s*x\[1\] = 0\.0;", r"\1", C_EVENTS,
-      "landing does not stop m1 (v1 kept)"),
+      "x[0] = 0.0; x[1] = 0.0; d->mode = TMP_GROUND;", "x[0] = 0.0; d->mode = TMP_GROUND;", C_EVENTS,
+      "landing does not stop m1 (v1 kept)", within="tmp_jumper_event_update"),
     m("c-first-apex-clearance", "C events", PHYS_C,
-      r"if \(x\[0\] > d->clearance\) d->clearance = x\[0\];",
+      "if (x[0] > d->clearance) d->clearance = x[0];",
       "if (d->clearance <= TMP_LIFTOFF_NUDGE && x[0] > d->clearance) d->clearance = x[0];", C_EVENTS,
       "clearance = first apex instead of the highest"),
     m("c-liftoff-nudge-zero", "C events", PHYS_C,
-      r"x\[0\] = TMP_LIFTOFF_NUDGE;", "x[0] = 0.0;", C_EVENTS,
+      "x[0] = TMP_LIFTOFF_NUDGE;", "x[0] = 0.0;", C_EVENTS,
       "no nudge past the landing surface at lift-off (the airtime changes by ~4e-13 s only, but the "
       "state after the event is observable: tests/test_fmi3_cs_events.py)"),
-    m("c-no-event-at-start", "C events", "tmp_simulate.c",
-      r"if \(z0\[i\] <= 0\.0 && !\(i == TMP_Z_APEX\)\)", "if (0 && z0[i] <= 0.0 && !(i == TMP_Z_APEX))",
-      C_EVENTS, "no lift-off at the start of a run whose release already pulls m1 up"),
     m("c-release-clearance-of-next-flight", "C events", "tmp_simulate.c",
-      r"r->clearance = sim\.disc\.landings > 0 \? sim\.disc\.landed_clearance : sim\.disc\.clearance;",
+      "r->clearance = sim.disc.landings > 0 ? sim.disc.landed_clearance : sim.disc.clearance;",
       "r->clearance = sim.disc.clearance;", C_EVENTS,
       "release jump reports the clearance of the flight that started at the landing"),
+    m("c2-no-event-at-start", "C events", "tmp_simulate.c",
+      "if (z[i] <= 0.0 && i != TMP_Z_APEX) due = 1;", "if (0 && z[i] <= 0.0 && i != TMP_Z_APEX) due = 1;",
+      C_EVENTS, "no lift-off at the start of a run whose release already pulls m1 up"),
+    # ---------------- C integrator ----------------
     m("c-event-order-by-index", "C integrator", "tmp_ode.c",
-      r"if \(first < 0 \|\| tr < t_first\)", "if (first < 0)", C_ODE,
+      "if (first < 0 || tr < t_first)", "if (first < 0)", C_ODE,
       "the event of the lowest index wins, not the earliest"),
     m("c-root-bracket-loose", "C integrator", "tmp_ode.c",
-      r"if \(b - a <= 4\.0 \* DBL_EPSILON \*", "if (b - a <= 1e-7 *", C_ODE,
+      "if (b - a <= 4.0 * DBL_EPSILON *", "if (b - a <= 1e-7 *", C_ODE,
       "event times located to 1e-7 relative only"),
-    m("c-dp5-a32", "C integrator", "tmp_ode.c",
-      r"#define A32 \(9\.0 / 40\.0\)", "#define A32 (9.0 / 41.0)", C_ODE, "a wrong Dormand-Prince coefficient"),
-    m("c-dp5-error-estimate", "C integrator", "tmp_ode.c",
-      r"#define E5 \(-17253\.0 / 339200\.0\)", "#define E5 (-17253.0 / 33920.0)", C_ODE,
-      "a wrong error-estimate weight"),
-    m("c-dense-output-third-order", "C integrator", "tmp_ode.c",
-      r"s->rcont\[4\]\[i\] = h \* \(D1", "s->rcont[4][i] = 0.0 * (D1", C_ODE,
-      "dense output without its 4th-order term (events located on a cubic)"),
-    m("c-error-norm-loose", "C integrator", "tmp_ode.c",
-      r"const double sk = o->atol \+ o->rtol \* fmax", "const double sk = o->atol + 1e4 * o->rtol * fmax", C_ODE,
-      "the step control tolerates 1e4 times the requested error"),
-    m("c-step-exponent", "C integrator", "tmp_ode.c",
-      r"SAFETY \* pow\(e, -0\.2\)", "SAFETY * pow(e, -0.25)", C_ODE, "step-size exponent 1/5 -> 1/4",
-      equivalent="only the step sizes change; every result stays within the integrator tolerance"),
-    # ---------------- C FMU glue ----------------
-    m("c-fmu-t_landing-output", "C FMU", "model_jumper.c",
-      r"v->t_landing = disc->t_landing;", "v->t_landing = disc->t_liftoff;", C_FMU, "t_landing output wrong"),
-    m("c-fmu-R_ground-in-flight", "C FMU", "model_jumper.c",
-      r"v->R_ground = disc->mode == TMP_GROUND \? tmp_jumper_ground_reaction\(j, x\) : 0\.0;",
-      "v->R_ground = tmp_jumper_ground_reaction(j, x);", C_FMU, "R_ground output not 0 in flight"),
-    # ---------------- C, the code after the speed work (DOP853 integrator, fold_angles) ----------------
-    m("c2-lever-cos", "C physics", PHYS_C,
-      r"lever = -1\.0 / \(d->d \* (f(?:\.|->))c\);(\s*(?:const double )?main = )", r"lever = -1.0 / (d->d * \1s);\2", C_PHYSICS,
-      "lever arm 1/(d cos theta_M) -> 1/(d sin theta_M) in tmp_bellow_force"),
-    m("c2-cos-theta-M", "C physics", PHYS_C,
-      r"f->c = sqrt\(\(1\.0 - s\) \* \(1\.0 \+ s\)\);", "f->c = sqrt((1.0 - s) * (1.0 + 0.99 * s));", C_PHYSICS,
-      "cos theta_M slightly wrong (1 - 0.99 s^2 under the root)"),
-    m("c2-theta-S-sin-alpha", "C physics", PHYS_C,
-      r"return atan\(b->cos_alpha \* s / c\);", "return atan(b->sin_alpha * s / c);", C_PHYSICS,
-      "tan theta_S = sin(alpha) tan theta_M"),
-    m("c2-sub-fold-factor-sign", "C physics", PHYS_C,
-      r"return b->cos_alpha / \(1\.0 - q \* q\);", "return b->cos_alpha / (1.0 + q * q);", C_PHYSICS,
-      "d theta_S / d theta_M denominator sign"),
-    m("c2-stiffness-dlever-sign", "C physics", PHYS_C,
-      r"const double dlever = -f\.s /", "const double dlever = f.s /", C_PHYSICS,
-      "tangent stiffness: sign of d(lever)/d theta_M"),
-    m("c2-curvature", "C physics", PHYS_C,
-      r"\(2\.0 \* s \* c\) / \(denom \* denom\)", "(s * c) / (denom * denom)", C_PHYSICS,
-      "d2 theta_S / d theta_M2 halved (stiffness, Jacobian)"),
-    m("c2-no-event-at-start", "C events", "tmp_simulate.c",
-      r"if \(z\[i\] <= 0\.0 && i != TMP_Z_APEX\) due = 1;", "if (0 && z[i] <= 0.0 && i != TMP_Z_APEX) due = 1;",
-      C_EVENTS, "no lift-off at the start of a run whose release already pulls m1 up"),
     m("c2-no-kink-cuts", "C integrator", "tmp_simulate.c",
-      r"if \(th > 1e-6 && th < 1\.0 - 1e-6 && th < first\) first = th;",
-      "if (0 && th > 1e-6 && th < 1.0 - 1e-6 && th < first) first = th;", C_ODE,
+      "if (th > KINK_START_FRACTION && th < first) first = th;",
+      "if (0 && th > KINK_START_FRACTION && th < first) first = th;", C_ODE,
       "steps are not cut at the crease-law kinks (the 8th order is lost there)"),
     m("c2-dop853-stage-2", "C integrator", "tmp_ode.c",
-      r"\{5\.26001519587677318785587544488e-2\},", "{5.26001519587677318785587544488e-3},", C_ODE,
+      "{5.26001519587677318785587544488e-2},", "{5.26001519587677318785587544488e-3},", C_ODE,
       "a wrong DOP853 stage coefficient (a21)"),
     m("c2-dop853-error-estimate", "C integrator", "tmp_ode.c",
-      r"static const double ERR5\[13\] = \{0\.1312004499419488073250102996e-1,",
+      "static const double ERR5[13] = {0.1312004499419488073250102996e-1,",
       "static const double ERR5[13] = {0.1312004499419488073250102996e-0,", C_ODE,
       "a wrong weight of the 5th-order error estimate"),
     m("c2-dense-output", "C integrator", "tmp_ode.c",
-      r"s->dense\[2\]\[i\] = 2\.0 \* delta - h \* \(f_new \+ f_old\);",
+      "s->dense[2][i] = 2.0 * delta - h * (f_new + f_old);",
       "s->dense[2][i] = 2.0 * delta - h * (f_new + 0.5 * f_old);", C_ODE,
       "a wrong dense-output coefficient (events located on a wrong interpolant)"),
     m("c2-error-norm-loose", "C integrator", "tmp_ode.c",
-      r"(const double scale = o->atol \+ )o->rtol \*", r"\g<1>1e4 * o->rtol *",
+      "const double scale = o->atol + o->rtol *", "const double scale = o->atol + 1e4 * o->rtol *",
       C_ODE, "the step control tolerates 1e4 times the requested error"),
     m("c2-step-safety", "C integrator", "tmp_ode.c",
-      r"#define SAFETY 0\.9", "#define SAFETY 0.5", C_ODE,
+      "#define SAFETY 0.9", "#define SAFETY 0.5", C_ODE,
       "step-size safety factor 0.9 -> 0.5 (only the steps change; test_native_physics.py's convergence "
       "test notices)"),
-    # ---------------- Python, the code after the speed work ----------------
+    # ---------------- C FMU glue ----------------
+    m("c-fmu-t_landing-output", "C FMU", "model_jumper.c",
+      "v->t_landing = disc->t_landing;", "v->t_landing = disc->t_liftoff;", C_FMU, "t_landing output wrong"),
+    m("c-fmu-R_ground-in-flight", "C FMU", "model_jumper.c",
+      "v->R_ground = mode == TMP_GROUND ? tmp_jumper_ground_reaction_from(j, f) : 0.0;",
+      "v->R_ground = tmp_jumper_ground_reaction_from(j, f);", C_FMU, "R_ground output not 0 in flight"),
+    # ---------------- Python physics ----------------
     m("py2-lever", "Python physics", ("bellow_force.py", "force.py"),
-      r"lever = -1\.0 / \(design\.d \* st\.cos_theta_M\)", "lever = -1.01 / (design.d * st.cos_theta_M)",
+      "lever = -1.0 / (design.d * st.cos_theta_M)", "lever = -1.01 / (design.d * st.cos_theta_M)",
       PY_PHYSICS, "the force 1 % too strong"),
     m("py2-theta-S-sin-alpha", "Python physics", "kinematics.py",
-      r"np\.arctan\(design\.cos_alpha \* np\.asarray\(sin_m",
-      "np.arctan(design.sin_alpha * np.asarray(sin_m", PY_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
+      "np.arctan(design.cos_alpha * np.asarray(sin_m", "np.arctan(design.sin_alpha * np.asarray(sin_m",
+      PY_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
     m("py2-sub-fold-slope-sign", "Python physics", "kinematics.py",
-      r"design\.cos_alpha / \(1\.0 - \(design\.sin_alpha",
-      "design.cos_alpha / (1.0 + (design.sin_alpha", PY_PHYSICS, "d theta_S / d theta_M denominator sign"),
+      "design.cos_alpha / (1.0 - (design.sin_alpha", "design.cos_alpha / (1.0 + (design.sin_alpha",
+      PY_PHYSICS, "d theta_S / d theta_M denominator sign"),
     m("py2-curvature", "Python physics", "kinematics.py",
-      r"\(2\.0 \* s \* c\) / \(denom \* denom\)", "(s * c) / (denom * denom)", PY_PHYSICS,
+      "(2.0 * s * c) / (denom * denom)", "(s * c) / (denom * denom)", PY_PHYSICS,
       "d2 theta_S / d theta_M2 halved (stiffness, Jacobian)"),
-    # ---------------- Python physics ----------------
-    m("py-main-fold-N-over-N", "Python physics", ("force.py", "bellow_force.py"),
-      r"(main = lever \* design\.main_fold_coefficient \* )\(design\.N - 1\)", r"\1design.N", PY_PHYSICS,
-      "(N-1)/N -> N/N"),
-    m("py-lever-sin", "Python physics", ("force.py", "bellow_force.py"),
-      r"lever = -1\.0 / \(design\.d \* np\.cos\(st\.theta_M\)\)", "lever = -1.0 / (design.d * np.sin(st.theta_M))",
-      PY_PHYSICS, "lever arm cos -> sin in force_parts"),
-    m("py-sub-fold-coefficient", "Python physics", ("force.py", "bellow_force.py"),
-      r"^SUB_FOLD_COEFFICIENT = 32\.0", "SUB_FOLD_COEFFICIENT = 31.0", PY_PHYSICS, "A_S = 32 -> 31"),
-    m("py-energy-sub-N", "Python physics", ("force.py", "bellow_force.py"),
-      r"SUB_FOLD_COEFFICIENT \* design\.N \* sub_crease", "SUB_FOLD_COEFFICIENT * (design.N - 1) * sub_crease",
-      PY_PHYSICS, "stored energy A_S N -> A_S (N-1)"),
-    m("py-stiffness-dlever-sign", "Python physics", ("force.py", "bellow_force.py"),
-      r"dlever = -sin_m /", "dlever = sin_m /", PY_PHYSICS, "tangent stiffness: sign of d(lever)/d theta_M"),
+    m("py-main-fold-N-over-N", "Python physics", ("bellow_force.py", "force.py"),
+      "main = lever * design.main_fold_coefficient * (design.N - 1)",
+      "main = lever * design.main_fold_coefficient * design.N", PY_PHYSICS, "(N-1)/N -> N/N"),
+    m("py-sub-fold-coefficient", "Python physics", ("bellow_force.py", "force.py"),
+      "SUB_FOLD_COEFFICIENT = 32.0", "SUB_FOLD_COEFFICIENT = 31.0", PY_PHYSICS, "A_S = 32 -> 31"),
+    m("py-energy-sub-N", "Python physics", ("bellow_force.py", "force.py"),
+      "SUB_FOLD_COEFFICIENT * design.N * sub.energy(st.theta_S)",
+      "SUB_FOLD_COEFFICIENT * (design.N - 1) * sub.energy(st.theta_S)", PY_PHYSICS,
+      "stored energy A_S N -> A_S (N-1)"),
+    m("py-stiffness-dlever-sign", "Python physics", ("bellow_force.py", "force.py"),
+      "dlever = -sin_m /", "dlever = sin_m /", PY_PHYSICS, "tangent stiffness: sign of d(lever)/d theta_M"),
     m("py-kinematics-sin-theta-M-sign", "Python physics", "kinematics.py",
-      r"design\.sin_theta_M0 - np\.asarray\(u, dtype=float\) (?:/ design\.stack_length|\* design\.inverse_stack_length)",
+      "design.sin_theta_M0 - np.asarray(u, dtype=float) * design.inverse_stack_length",
       "design.sin_theta_M0 - np.asarray(u, dtype=float) / ((design.N + 1) * design.d)", PY_PHYSICS,
       "eq. 2 with (N+1) d"),
-    m("py-theta-S-sin-alpha", "Python physics", "kinematics.py",
-      r"np\.arctan2\(ew\.cos\(design\.alpha\) \* np\.sin\(th\), np\.cos\(th\)\)",
-      "np.arctan2(ew.sin(design.alpha) * np.sin(th), np.cos(th))", PY_PHYSICS, "tan theta_S = sin(alpha) tan theta_M"),
-    m("py-sub-fold-factor-sign", "Python physics", "kinematics.py",
-      r"/ \(1\.0 - \(ew\.sin\(design\.alpha\) \* np\.sin\(th\)\) \*\* 2\)",
-      "/ (1.0 + (ew.sin(design.alpha) * np.sin(th)) ** 2)", PY_PHYSICS, "d theta_S / d theta_M denominator sign"),
-    m("py-second-derivative", "Python physics", "kinematics.py",
-      r"np\.sin\(2\.0 \* th\) / denom\*\*2", "np.sin(th) / denom**2", PY_PHYSICS,
-      "d2 theta_S / d theta_M2 wrong (only the stiffness and Jacobians use it)"),
     m("py-crease-low-exponent", "Python physics", "crease.py",
-      r"math\.pi / \(3\.5 \* self\.theta_1\)", "math.pi / (3.0 * self.theta_1)", PY_PHYSICS, "sec^2 low-branch rate"),
+      "math.pi / (3.5 * self.theta_1)", "math.pi / (3.0 * self.theta_1)", PY_PHYSICS, "sec^2 low-branch rate"),
     m("py-crease-high-exponent", "Python physics", "crease.py",
-      r"2\.0 \* math\.pi - 3\.5 \* self\.theta_2", "2.0 * math.pi - 3.0 * self.theta_2", PY_PHYSICS,
+      "2.0 * math.pi - 3.5 * self.theta_2", "2.0 * math.pi - 3.0 * self.theta_2", PY_PHYSICS,
       "sec^2 high-branch rate"),
     m("py-crease-low-bound", "Python physics", "crease.py",
-      r"(def _branches[\s\S]*?)low = th < self\.theta_1", r"\1low = th < self.theta_2", PY_PHYSICS,
-      "low stiffening branch below theta_2"),
+      "low = th < self.theta_1", "low = th < self.theta_2", PY_PHYSICS,
+      "low stiffening branch below theta_2", within="Crease._branches"),
     m("py-crease-low-bound-stiffness", "Python physics", "crease.py",
-      r"np\.minimum\(th - self\.theta_1, 0\.0\)", "np.minimum(th - self.theta_2, 0.0)", PY_PHYSICS,
+      "np.minimum(th - self.theta_1, 0.0)", "np.minimum(th - self.theta_2, 0.0)", PY_PHYSICS,
       "the stiffness's (and the force's) low stiffening branch below theta_2"),
     m("py-secant-moment-linear", "Python physics", "crease.py",
-      r"return self\.stiffness\(th\) \* \(th - self\.theta0\)", "return self.k0 * (th - self.theta0)", PY_PHYSICS,
+      "return self.stiffness(th) * (th - self.theta0)", "return self.k0 * (th - self.theta0)", PY_PHYSICS,
       "secant moment with the base stiffness only"),
     m("py-tangent-moment-offset", "Python physics", "crease.py",
-      r"return self\._stiffness_integral\(th\) - self\._stiffness_integral\(self\.theta0\)",
+      "return self._stiffness_integral(th) - self._stiffness_integral(self.theta0)",
       "return self._stiffness_integral(th) - 0.5 * self._stiffness_integral(self.theta0)", PY_PHYSICS,
       "tangent moment not zero at rest"),
     m("py-energy-secant-log-term", "Python physics", "crease.py",
-      r"lc_low / a1\*\*2 \+ 0\.5", "lc_low / a1 + 0.5", PY_PHYSICS, "secant crease energy: ln cos / a^2 -> / a"),
+      "lc_low / a1**2 + 0.5", "lc_low / a1 + 0.5", PY_PHYSICS, "secant crease energy: ln cos / a^2 -> / a"),
     m("py-damping-ratio", "Python physics", "damping.py",
-      r"return 0\.25 \* \(1\.0 - eta\) / math\.pi", "return 0.3 * (1.0 - eta) / math.pi", PY_PHYSICS,
-      "zeta 0.25 -> 0.3"),
+      "return 0.25 * (1.0 - eta) / math.pi", "return 0.3 * (1.0 - eta) / math.pi", PY_PHYSICS, "zeta 0.25 -> 0.3"),
     m("py-damping-omega", "Python physics", "damping.py",
-      r"ew\.sqrt\(k_eq \* \(m1 \+ m2\) / \(m1 \* m2\)\)", "ew.sqrt(k_eq * (m1 + m2) / (m1 * m1))", PY_PHYSICS,
+      "ew.sqrt(k_eq * (m1 + m2) / (m1 * m2))", "ew.sqrt(k_eq * (m1 + m2) / (m1 * m1))", PY_PHYSICS,
       "omega_n with m1 m1 (0.3 % in the presets)"),
     # ---------------- Python dynamics, solver, batch engine ----------------
     m("py-damper-sign", "Python dynamics", "dynamics.py",
-      r"return -self\.jumper\.C \* \(x\[3\] - x\[1\]\)", "return self.jumper.C * (x[3] - x[1])", PY_DYNAMICS,
+      "return -self.jumper.C * (x[3] - x[1])", "return self.jumper.C * (x[3] - x[1])", PY_DYNAMICS,
       "damper force sign"),
     m("py-flight-m1-mass", "Python dynamics", "dynamics.py",
-      r"return np\.array\(\[x\[1\], -f / j\.m1 - j\.g, x\[3\], a2\]\)",
-      "return np.array([x[1], -f / j.m2 - j.g, x[3], a2])", PY_DYNAMICS, "lower mass accelerated with m2"),
+      "return np.array([x[1], -f / j.m1 - j.g, x[3], a2])", "return np.array([x[1], -f / j.m2 - j.g, x[3], a2])",
+      PY_DYNAMICS, "lower mass accelerated with m2"),
     m("py-external-force-sign", "Python dynamics", "dynamics.py",
-      r"a2 = \(f - F_ext\) / j\.m2 - j\.g", "a2 = (f + F_ext) / j.m2 - j.g", PY_DYNAMICS, "F_ext sign"),
+      "a2 = (f - F_ext) / j.m2 - j.g", "a2 = (f + F_ext) / j.m2 - j.g", PY_DYNAMICS, "F_ext sign"),
     m("py-ground-reaction-no-damper", "Python dynamics", "dynamics.py",
-      r"return self\.jumper\.m1 \* self\.jumper\.g \+ self\.bellow_force\(x\)",
-      "return self.jumper.m1 * self.jumper.g + self.spring_force(x)", PY_DYNAMICS,
-      "ground reaction without the damper"),
+      "return self.jumper.m1 * self.jumper.g + self.bellow_force(x)",
+      "return self.jumper.m1 * self.jumper.g + self.spring_force(x)", PY_DYNAMICS, "ground reaction without the damper"),
     m("py-spring-only-m2", "Python dynamics", "dynamics.py",
-      r"return self\.jumper\.m1 \* self\.jumper\.g \+ self\.spring_force\(x\)",
+      "return self.jumper.m1 * self.jumper.g + self.spring_force(x)",
       "return self.jumper.m2 * self.jumper.g + self.spring_force(x)", PY_DYNAMICS, "spring-only threshold m2 g"),
     m("py-landing-keeps-v1", "Python solver", "solver.py",
-      r"x\[0\], x\[1\] = 0\.0, 0\.0  # perfectly inelastic landing of m1", "x[0] = 0.0", PY_SOLVER,
-      "landing does not stop m1"),
+      "x[0], x[1] = 0.0, 0.0", "x[0] = 0.0", PY_SOLVER, "landing does not stop m1", within="simulate"),
     m("py-liftoff-acceptance-at-landing", "Python solver", "solver.py",
-      r"(break\n\s*if system\.liftoff_indicator\(x\) )<= 0\.0:",
-      r"\1<= 0.05 * system.jumper.m1 * system.jumper.g:", PY_SOLVER,
-      "after a landing, a lift-off is accepted while R < 5e-2 m1 g"),
+      "if system.liftoff_indicator(x) <= 0.0:",
+      "if system.liftoff_indicator(x) <= 0.05 * system.jumper.m1 * system.jumper.g:", PY_SOLVER,
+      "after a landing, a lift-off is accepted while R < 5e-2 m1 g", within="simulate"),
     m("py-no-liftoff-at-landing", "Python solver", "solver.py",
-      r"(break\n\s*)if system\.liftoff_indicator\(x\) <= 0\.0:", r"\1if False:", PY_SOLVER,
-      "no immediate re-lift-off after a landing"),
+      "if system.liftoff_indicator(x) <= 0.0:", "if False:", PY_SOLVER,
+      "no immediate re-lift-off after a landing", within="simulate"),
     m("py-landing-direction", "Python solver", "solver.py",
-      r"landing = _event\(lambda _t, y: y\[0\], -1\.0, True\)", "landing = _event(lambda _t, y: y[0], 1.0, True)",
+      "landing = _event(lambda _t, y: y[0], -1.0, True)", "landing = _event(lambda _t, y: y[0], 1.0, True)",
       PY_SOLVER, "landing event on y1 rising"),
     m("py-first-apex-clearance", "Python solver", "solver.py",
-      r"\*\(apexes or \[", "*(apexes[:1] or [", PY_SOLVER, "clearance = first apex of a segment"),
+      "*(apexes or [", "*(apexes[:1] or [", PY_SOLVER, "clearance = first apex of a segment"),
     m("py-batch-landing-level", "Python batch", ("batch_numpy.py", "batch.py"),
-      r"landing = flight & \(y_new <= 0\.0\) & \(y_old >= 0\.0\)",
-      "landing = flight & (y_new <= 1e-4) & (y_old >= 0.0)", PY_BATCH,
-      "batch engine: a step ending below 0.1 mm in flight is a landing step"),
+      "landing = flight & (y_new <= 0.0) & (y_old >= 0.0)", "landing = flight & (y_new <= 1e-4) & (y_old >= 0.0)",
+      PY_BATCH, "batch engine: a step ending below 0.1 mm in flight is a landing step"),
     m("py-batch-root-tolerance", "Python batch", ("dop853.py", "batch.py"),
-      r"tol: float = 1e-13", "tol: float = 1e-3", PY_BATCH, "batch engine: events located to 1e-3 of a step"),
+      "tol: float = 1e-13", "tol: float = 1e-3", PY_BATCH, "batch engine: events located to 1e-3 of a step"),
     m("py-batch-airtime", "Python batch", ("batch_numpy.py", "batch.py"),
-      r"res\.airtime\[lanes\] = res\.t_landing\[lanes\] - res\.t_liftoff\[lanes\]",
+      "res.airtime[lanes] = res.t_landing[lanes] - res.t_liftoff[lanes]",
       "res.airtime[lanes] = res.t_landing[lanes] - 0.0", PY_BATCH, "batch airtime counts the ground phase"),
 ]
+# Removed with the code they mutated (the C DP5 integrator, the atan2 and cos(theta_M) spellings of
+# the kinematics): c-dp5-a32, c-dp5-error-estimate, c-dense-output-third-order, c-error-norm-loose,
+# c-step-exponent, c-no-event-at-start, c-theta-S-sin-alpha, c-sub-fold-factor-sign,
+# c-stiffness-dlever-sign, c-lever-sin, py-lever-sin, py-theta-S-sin-alpha, py-sub-fold-factor-sign,
+# py-second-derivative: each has its c2-/py2- (or -curve) counterpart on the current code above.
 
 
 # ------------------------------------------------------------------------------------------------
 def run(cmd: list[str], cwd: Path, timeout: float | None = None, env: dict | None = None) -> tuple[int, str]:
+    """Run ``cmd``: (return code, stdout + stderr); -999 if it ran past ``timeout`` seconds."""
     try:
         done = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired as exc:
@@ -378,8 +359,8 @@ def run(cmd: list[str], cwd: Path, timeout: float | None = None, env: dict | Non
     return done.returncode, done.stdout + done.stderr
 
 
-def prepare(work: Path, rev: str | None, source: Path | None) -> tuple[Path, Path]:
-    """A scratch copy of the repository with its own venv (editable install): (src, python)."""
+def prepare(work: Path, rev: str | None, source: Path | None) -> Path:
+    """A scratch copy of the repository (a revision's ``git archive``, or a copy of ``source``)."""
     src = work / "src"
     if src.exists():
         shutil.rmtree(src)
@@ -390,23 +371,35 @@ def prepare(work: Path, rev: str | None, source: Path | None) -> tuple[Path, Pat
     else:
         archive = subprocess.run(["git", "-C", str(REPO), "archive", rev], capture_output=True, check=True).stdout
         subprocess.run(["tar", "-x", "-C", str(src)], input=archive, check=True)
-    venv = work / "venv"
-    if not venv.exists():
-        subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
-    python = venv / "bin" / "python"
-    rc, out = run([str(python), "-m", "pip", "install", "-q", "--no-deps", "-e", str(src)], cwd=work)
-    if rc != 0:
-        raise SystemExit(f"editable install of the scratch copy failed:\n{out}")
-    return src, python
+    return src
 
 
-def find_file(src: Path, names: tuple[str, ...]) -> Path | None:
+def find_file(root: Path, names: tuple[str, ...]) -> Path | None:
+    """The first file under ``root``/src/tmpjump whose path ends with one of ``names``."""
     for name in names:
-        hits = sorted(p for p in (src / "src" / "tmpjump").rglob(name)
-                      if "__pycache__" not in p.parts)
+        tail = Path(name).parts
+        hits = sorted(p for p in (root / "src" / "tmpjump").rglob(tail[-1])
+                      if "__pycache__" not in p.parts and p.parts[-len(tail):] == tail)
         if hits:
             return hits[0]
     return None
+
+
+def layer_of(root: Path, path: Path) -> str:
+    """The package layer of a source file (tests/test_layout.py LAYERS; the FMU sources: ``fmu_src``)."""
+    parts = path.relative_to(root / "src" / "tmpjump").parts
+    return parts[0] if len(parts) > 1 else Path(parts[0]).stem
+
+
+def mutant(root: Path, mu: Mutation) -> tuple[Path, str, str]:
+    """(file, its text, the mutated text) of ``mu`` in the tree at ``root``; :class:`NotApplied` if it does not apply."""
+    target = find_file(root, mu.files)
+    if target is None:
+        raise NotApplied(f"no file named {' or '.join(mu.files)}")
+    text = target.read_text()
+    mutated = apply_anchor(text, language_of(target.name), mu.anchor, mu.replacement,
+                           count=mu.count, within=mu.within)
+    return target, text, mutated
 
 
 def test_paths(src: Path, names: tuple[str, ...]) -> list[str]:
@@ -416,18 +409,44 @@ def test_paths(src: Path, names: tuple[str, ...]) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def pytest_cmd(python: Path, tests: list[str], select: str = "") -> list[str]:
-    return [str(python), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
+def pytest_cmd(tests: list[str], select: str = "") -> list[str]:
+    return [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
             *(["-k", select] if select else []), *tests]
 
 
+def environment(src: Path, layer: str, fmu_dir: Path | None) -> dict[str, str]:
+    """The tests' environment: the scratch copy first on the path; prebuilt FMUs only where no FMU carries the layer."""
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    env["PYTHONPATH"] = os.pathsep.join([str(src / "src"), *filter(None, [os.environ.get("PYTHONPATH", "")])])
+    env.pop("TMPJUMP_TEST_FMU_DIR", None)
+    if fmu_dir is not None and layer in PREBUILT_FMU_LAYERS:
+        env["TMPJUMP_TEST_FMU_DIR"] = str(fmu_dir)
+    return env
+
+
+def check(root: Path, todo: list[Mutation]) -> int:
+    """Print which mutations do not apply to the tree at ``root``; their number."""
+    bad = 0
+    for mu in todo:
+        try:
+            mutant(root, mu)
+        except NotApplied as exc:
+            bad += 1
+            print(f"{mu.name:40s} not applied: {exc}")
+    print(f"{len(todo) - bad} of {len(todo)} mutations apply")
+    return bad
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     ap.add_argument("--rev", default="HEAD", help="git revision to mutate (default HEAD)")
     ap.add_argument("--source", type=Path, help="mutate a copy of this directory instead of a revision")
     ap.add_argument("--work", type=Path, help="scratch directory (default: a new temporary one)")
     ap.add_argument("--only", nargs="*", help="names of the mutations to run")
+    ap.add_argument("--layer", nargs="*", help="run only the mutations of these layers (harness, fmu_src, ...)")
     ap.add_argument("--list", action="store_true", help="list the mutations and exit")
+    ap.add_argument("--check", action="store_true", help="only check that every mutation applies to --source (default .)")
+    ap.add_argument("--fmu-dir", type=Path, help="prebuilt FMUs (tmpjump build --out) for the layers no FMU carries")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per mutation (default 900)")
     ap.add_argument("--out", type=Path, default=REPO / "build" / "mutation" / "results.jsonl",
                     help="JSON lines, one per mutation (appended)")
@@ -435,20 +454,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run of each test group")
     args = ap.parse_args(argv)
 
+    unknown = set(args.only or ()) - {mu.name for mu in MUTATIONS}
+    if unknown:
+        ap.error("unknown mutation(s): " + ", ".join(sorted(unknown)))
     todo = [mu for mu in MUTATIONS if not args.only or mu.name in args.only]
     if args.list:
         for mu in todo:
             print(f"{mu.name:40s} {mu.module:16s} {'[equivalent] ' if mu.equivalent else ''}{mu.note}")
         return 0
-    unknown = set(args.only or ()) - {mu.name for mu in MUTATIONS}
-    if unknown:
-        ap.error("unknown mutation(s): " + ", ".join(sorted(unknown)))
+    if args.check:
+        return min(check((args.source or REPO).resolve(), todo), 1)
+    if args.layer:
+        todo = [mu for mu in todo if (t := find_file(REPO, mu.files)) is None or layer_of(REPO, t) in args.layer]
     work = args.work or Path(tempfile.mkdtemp(prefix="tmpjump-mutation-"))
     work.mkdir(parents=True, exist_ok=True)
-    src, python = prepare(work, args.rev, args.source.resolve() if args.source else None)
+    src = prepare(work, args.rev, args.source.resolve() if args.source else None)
+    fmu_dir = args.fmu_dir.resolve() if args.fmu_dir else None
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    env.pop("VIRTUAL_ENV", None)
     label = str(args.source) if args.source else subprocess.run(
         ["git", "-C", str(REPO), "rev-parse", "--short", args.rev], capture_output=True, text=True).stdout.strip()
     print(f"mutating {label} in {src}", flush=True)
@@ -456,81 +478,96 @@ def main(argv: list[str] | None = None) -> int:
     baseline_ok: dict[tuple[str, ...], bool] = {}
     results = []
     for mu in todo:
-        tests = test_paths(src, mu.tests)
-        record = dict(name=mu.name, module=mu.module, note=mu.note, revision=label, tests=tests,
-                      equivalent=mu.equivalent)
-        target = find_file(src, mu.files)
-        if target is None:
-            record.update(status="not applied", detail=f"no file named {' or '.join(mu.files)}")
-        else:
-            text = target.read_text()
-            matches = len(re.findall(mu.pattern, text, mu.flags))
-            record["file"] = str(target.relative_to(src))
-            if matches != mu.count:
-                record.update(status="not applied", detail=f"pattern matches {matches} times, expected {mu.count}")
-            elif not tests:
-                record.update(status="not applied", detail="none of the test files exists")
-            else:
-                key = (*tests, mu.select)
-                if not args.no_baseline and key not in baseline_ok:
-                    t0 = time.time()
-                    rc, out = run(pytest_cmd(python, tests, mu.select), src, args.timeout, env)
-                    baseline_ok[key] = rc == 0
-                    print(f"  baseline {' '.join(tests)}: {'ok' if rc == 0 else 'FAILS'} ({time.time() - t0:.0f} s)",
-                          flush=True)
-                    if rc != 0:
-                        print(out[-3000:], flush=True)
-                if not args.no_baseline and not baseline_ok[key]:
-                    record.update(status="not applied", detail="the unmutated tests fail")
-                else:
-                    mutated = re.sub(mu.pattern, mu.replacement, text, flags=mu.flags)
-                    target.write_text(mutated)
-                    t0 = time.time()
-                    try:
-                        rc, out = run(pytest_cmd(python, tests, mu.select), src, args.timeout, env)
-                    finally:
-                        target.write_text(text)
-                    elapsed = time.time() - t0
-                    failed = [line for line in out.splitlines() if line.startswith(("FAILED", "ERROR"))]
-                    status = {0: "survived", 1: "killed", -999: "timeout"}.get(rc, "killed")
-                    record.update(status=status, seconds=round(elapsed, 1), returncode=rc,
-                                  caught_by=failed[:5], tail=out.strip().splitlines()[-1:] if out.strip() else [])
+        record = run_one(mu, src, label, args, fmu_dir, baseline_ok)
         results.append(record)
         with args.out.open("a") as fh:
             fh.write(json.dumps(record) + "\n")
         print(f"{mu.name:40s} {record['status']:12s} {record.get('seconds', '')} "
-              f"{(record.get('caught_by') or [''])[0][:100]}", flush=True)
+              f"{(record.get('caught_by') or [record.get('detail', '')])[0][:100]}", flush=True)
 
     text = report(results)
     print(text)
     if args.report:
         args.report.parent.mkdir(parents=True, exist_ok=True)
         args.report.write_text(text)
-    return sum(r["status"] == "survived" and not r["equivalent"] for r in results)
+    return sum(r["status"] in ("survived", "not applied") and not r["equivalent"] for r in results)
 
 
-def report(results: list[dict]) -> str:
-    """Markdown: the mutation score per module and every mutation's outcome."""
-    modules: dict[str, dict[str, int]] = {}
+def run_one(mu: Mutation, src: Path, label: str, args: argparse.Namespace, fmu_dir: Path | None,
+            baseline_ok: dict[tuple[str, ...], bool]) -> dict:
+    """Apply ``mu`` to the scratch copy ``src``, run its tests, restore the file: the JSON record."""
+    tests = test_paths(src, mu.tests)
+    record: dict = dict(name=mu.name, module=mu.module, note=mu.note, revision=label, tests=tests,
+                        equivalent=mu.equivalent, layer="")
+    try:
+        target, text, mutated = mutant(src, mu)
+    except NotApplied as exc:
+        record.update(status="not applied", detail=str(exc))
+        return record
+    layer = layer_of(src, target)
+    record.update(file=str(target.relative_to(src)), layer=layer)
+    if not tests:
+        record.update(status="not applied", detail="none of the test files exists")
+        return record
+    env = environment(src, layer, fmu_dir)
+    key = (*tests, mu.select, env.get("TMPJUMP_TEST_FMU_DIR", ""))
+    if not args.no_baseline and key not in baseline_ok:
+        t0 = time.time()
+        rc, out = run(pytest_cmd(tests, mu.select), src, args.timeout, env)
+        baseline_ok[key] = rc == 0
+        print(f"  baseline {' '.join(tests)}: {'ok' if rc == 0 else 'FAILS'} ({time.time() - t0:.0f} s)", flush=True)
+        if rc != 0:
+            print(out[-3000:], flush=True)
+    if not args.no_baseline and not baseline_ok[key]:
+        record.update(status="not applied", detail="the unmutated tests fail")
+        return record
+    target.write_text(mutated)
+    t0 = time.time()
+    try:
+        rc, out = run(pytest_cmd(tests, mu.select), src, args.timeout, env)
+    finally:
+        target.write_text(text)
+    failed = [line for line in out.splitlines() if line.startswith(("FAILED", "ERROR"))]
+    status = {0: "survived", 1: "killed", -999: "timeout"}.get(rc, "killed")
+    if rc == 5:  # pytest: no test collected (a -k that selects nothing) is no verdict
+        status = "not applied"
+        record["detail"] = "no test selected"
+    record.update(status=status, seconds=round(time.time() - t0, 1), returncode=rc,
+                  caught_by=failed[:5], tail=out.strip().splitlines()[-1:] if out.strip() else [])
+    return record
+
+
+def _tally(results: list[dict], key: str) -> dict[str, dict[str, int]]:
+    groups: dict[str, dict[str, int]] = {}
     for r in results:
-        s = modules.setdefault(r["module"], {"killed": 0, "survived": 0, "not applied": 0, "equivalent": 0})
+        s = groups.setdefault(r.get(key) or "?", {"killed": 0, "survived": 0, "not applied": 0, "equivalent": 0})
         if r["equivalent"]:
             s["equivalent"] += 1
         elif r["status"] in ("killed", "timeout"):
             s["killed"] += 1
         else:
             s[r["status"]] += 1
-    lines = ["| module | killed | survived | score | not applied | equivalent (not scored) |",
+    return groups
+
+
+def _table(title: str, groups: dict[str, dict[str, int]]) -> list[str]:
+    lines = [f"| {title} | killed | survived | kill ratio | not applied | equivalent (not scored) |",
              "|---|---|---|---|---|---|"]
-    for name, s in modules.items():
+    for name, s in groups.items():
         scored = s["killed"] + s["survived"]
         score = f"{s['killed']}/{scored}" if scored else "-"
         lines.append(f"| {name} | {s['killed']} | {s['survived']} | {score} | {s['not applied']} | {s['equivalent']} |")
-    lines += ["", "| mutation | module | result | caught by / detail |", "|---|---|---|---|"]
+    return lines
+
+
+def report(results: list[dict]) -> str:
+    """Markdown: the kill ratio per layer and per part, and every mutation's outcome."""
+    lines = _table("layer", _tally(results, "layer")) + [""] + _table("part", _tally(results, "module"))
+    lines += ["", "| mutation | layer | result | caught by / detail |", "|---|---|---|---|"]
     for r in results:
         detail = (r.get("caught_by") or [r.get("detail", "")])[0]
         status = r["status"] + (" (equivalent)" if r["equivalent"] else "")
-        lines.append(f"| {r['name']} | {r['module']} | {status} | {detail[:120]} |")
+        lines.append(f"| {r['name']} | {r.get('layer', '')} | {status} | {detail[:120]} |")
     return "\n".join(lines) + "\n"
 
 
