@@ -380,3 +380,130 @@ def test_fmpy_simulate_fmu_in_event_mode(jumper3, reference) -> None:
     assert abs(lift["time"] - reference["t_liftoff"]) < EVENT_TIME_TOL
     before = result[result["time"] == lift["time"]]
     assert list(before["airborne"]) == [False, True]
+
+
+# ---- every (eventModeUsed, earlyReturnAllowed) combination against the plain run ---------------------
+
+@dataclass
+class FlagRun:
+    """What a master saw of the FMI 3 CS flags, call by call."""
+
+    steps: list[tuple[bool, bool, bool, float, float]] = field(default_factory=list)  # event, terminate, early, last, target
+    samples: dict[float, dict[str, float]] = field(default_factory=dict)  # at the 50 ms points reached
+    can_return_early: list[bool] = field(default_factory=list)  # the callback's canReturnEarly, call by call
+    event_times: list[float] = field(default_factory=list)
+
+
+def run_flags(fmu: Path, unzipped: str, *, event_mode: bool, early_return: bool, intermediate: bool = False,
+              ask_early_return: bool = False) -> FlagRun:
+    """The release jump at 50 ms steps, recording every doStep's flags; events handled as they come.
+
+    ``ask_early_return``: the intermediate-update callback asks for an early return at every call
+    (at its own time), which the FMU must ignore unless the master allowed early returns."""
+    run = FlagRun()
+
+    def callback(env, t, set_requested, get_allowed, finished, can_return_early, requested, return_time):  # noqa: ANN001
+        run.can_return_early.append(bool(can_return_early))
+        if ask_early_return:
+            requested[0] = True
+            return_time[0] = t
+
+    m = Master(fmu, unzipped, required=STATE if intermediate else (), eventModeUsed=event_mode,
+               earlyReturnAllowed=early_return, intermediateUpdate=callback if intermediate else None)
+    s = m.slave
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+    if event_mode:
+        s.updateDiscreteStates()
+        s.enterStepMode()
+    t, k = 0.0, 0
+    while t < T_END - 1e-12 and len(run.steps) < 200:
+        target = min((k + 1) * H, T_END)   # the same arithmetic as run_cs
+        event, terminate, early, last = s.doStep(t, target - t)
+        run.steps.append((bool(event), bool(terminate), bool(early), last, target))
+        t = last
+        if event:
+            run.event_times.append(t)
+            s.enterEventMode()
+            s.updateDiscreteStates()
+            s.enterStepMode()
+        if t == target:
+            k += 1
+            run.samples[round(t, 9)] = m.values()
+    m.close()
+    return run
+
+
+GRID = [round((k + 1) * H, 9) for k in range(int(round(T_END / H)))]
+
+
+@pytest.fixture(scope="module")
+def plain_run(jumper3) -> FlagRun:
+    """No event mode, no early return, no callback: the plain Co-Simulation run."""
+    return run_flags(*jumper3, event_mode=False, early_return=False)
+
+
+def assert_same_trajectory(run: FlagRun, plain: FlagRun) -> None:
+    for t in GRID:
+        for name in STATE:
+            assert run.samples[t][name] == pytest.approx(plain.samples[t][name],
+                                                         abs=1e-9 if name[0] == "y" else 1e-8), (t, name)
+
+
+def test_the_plain_run_steps_on_the_grid(plain_run, reference) -> None:
+    assert list(plain_run.samples) == GRID
+    assert all(not event and not terminate and not early and last == target
+               for event, terminate, early, last, target in plain_run.steps)
+    assert T_END > reference["t_landing"]  # the run crosses lift-off, the apexes and the landing
+
+
+@pytest.mark.parametrize("event_mode, early_return, intermediate, ask",
+                         [(False, True, False, False), (True, False, False, False),
+                          (False, False, True, True), (True, False, True, True)],
+                         ids=["F-T", "T-F", "F-F+callback-asking", "T-F+callback-asking"])
+def test_without_event_mode_in_force_the_run_is_the_plain_one(jumper3, plain_run, event_mode, early_return,
+                                                                intermediate, ask) -> None:
+    """Event mode is in force only with eventModeUsed *and* earlyReturnAllowed. Otherwise the FMU
+    handles every event inside doStep: no earlyReturn (never where it is not allowed, even when the
+    callback asks for one), no eventHandlingNeeded, and the outputs bit for bit those of the plain run."""
+    run = run_flags(*jumper3, event_mode=event_mode, early_return=early_return, intermediate=intermediate,
+                    ask_early_return=ask)
+    assert all(not early for _, _, early, _, _ in run.steps), "earlyReturn without earlyReturnAllowed" \
+        if not early_return else "earlyReturn without a reason"
+    assert all(not event for event, _, _, _, _ in run.steps), "eventHandlingNeeded outside event mode"
+    assert [last for _, _, _, last, _ in run.steps] == [target for *_, target in run.steps]
+    assert list(run.samples) == GRID
+    if not intermediate:
+        assert run.samples == plain_run.samples  # bit for bit, at every communication point
+    else:
+        # the callback makes the engine stop at each event (to call it there) and restart: the
+        # same trajectory, to round-off (1e-9 m / 1e-8 m/s as above)
+        assert_same_trajectory(run, plain_run)
+        # lift-off, the apexes, the landing and the next lift-off: the callback is called, but may not return early
+        assert len(run.can_return_early) >= 4 and not any(run.can_return_early)
+
+
+def test_event_mode_with_early_return_is_the_plain_run_between_events(jumper3, plain_run, reference) -> None:
+    """(T, T): early returns at the events only (with eventHandlingNeeded), and on the grid the
+    plain run's trajectory (the event mode restarts the integrator at each event: round-off,
+    1e-9 m / 1e-8 m/s as above; the first event comes before the first grid point)."""
+    run = run_flags(*jumper3, event_mode=True, early_return=True)
+    events = [(last, target) for event, _, early, last, target in run.steps if event]
+    assert all(early for event, _, early, _, _ in run.steps if event)
+    assert all(last < target for last, target in events)
+    assert len(events) >= 2 + len(reference["apex_times"])
+    assert abs(run.event_times[0] - reference["t_liftoff"]) < EVENT_TIME_TOL
+    assert list(run.samples) == GRID
+    assert_same_trajectory(run, plain_run)
+
+
+def test_a_callback_early_return_needs_earlyreturnallowed(jumper3, plain_run) -> None:
+    """(F, T) with a callback that asks at every event: each ask is honoured (an early return at the
+    event's time, no eventHandlingNeeded); the grid points still come, on the plain run's trajectory."""
+    run = run_flags(*jumper3, event_mode=False, early_return=True, intermediate=True, ask_early_return=True)
+    early = [(last, target) for event, _, e, last, target in run.steps if e]
+    assert early and all(last < target for last, target in early)
+    assert not any(event for event, *_ in run.steps)
+    assert run.can_return_early and all(run.can_return_early)
+    assert list(run.samples) == GRID
+    assert_same_trajectory(run, plain_run)
