@@ -130,7 +130,7 @@ def test_batch_jumps_of_the_two_prototypes_match_the_independent_oracle(study):
 
 def test_batch_jump_matches_the_independent_oracle():
     j = preset_jumper("parametric-base")
-    expected = om.jump(oracle_params(j.design, j))
+    expected = om.jump(oracle_params("parametric-base"))
     got = evaluate_jumpers([j], linear=False)
     assert relative_error(got.tmp.airtime[0], expected["airtime"]) < REQUIRED
     assert relative_error(got.tmp.clearance[0], expected["clearance"]) < REQUIRED

@@ -16,7 +16,7 @@ import oracle_model as om
 from helpers import oracle_params
 from tmpjump.cli import main
 from tmpjump.errors import InvalidParameterError
-from tmpjump.model.presets import preset_design, preset_jumper
+from tmpjump.model.presets import preset_jumper
 from tmpjump.simulation.batch import BatchOptions
 from tmpjump.studies.calibrate import JumpTarget, calibrate, csv_targets, fit_parameters, paper_targets
 
@@ -24,8 +24,7 @@ from tmpjump.studies.calibrate import JumpTarget, calibrate, csv_targets, fit_pa
 @pytest.fixture()
 def force_csv(tmp_path):
     """F(u) of the nonlinear geometry with kM_hat = 0.025, kS_hat = 0.08, computed by the oracle."""
-    design = preset_design("nonlinear").replace(kM_hat=0.025, kS_hat=0.08)
-    p = oracle_params(design)
+    p = oracle_params("nonlinear", kM_hat=0.025, kS_hat=0.08)
     path = tmp_path / "curve.csv"
     lines = ["u_mm,F_N"] + [f"{float(u)!r},{om.force(p, float(u) * 1e-3)!r}" for u in np.linspace(5.0, 110.0, 15)]
     path.write_text("\n".join(lines) + "\n")

@@ -18,7 +18,6 @@ from fmpy import simulate_fmu
 
 import oracle_model as oracle
 from helpers import oracle_params
-from tmpjump.model.presets import preset_design, preset_jumper
 
 LAUNCH = ("launch_airtime", "launch_clearance", "launch_t_liftoff", "launch_t_landing")
 OUTPUTS = LAUNCH + ("best_airtime", "best_clearance", "airtime", "clearance", "jumps", "airborne")
@@ -28,19 +27,18 @@ STOP = 1.0  # s: past the release jump (landing at ~0.61 s) and into the hops af
 # integrator every step, the harness's tolerance for it is 1e-5 relative, used here for all.
 REL = 1e-5
 
+# start values of the FMU, and the same jumper for the oracle in the user's units (the nonlinear
+# preset with these overrides, converted by tests/helpers.py, not by the package)
 CASES = {
-    "printed model": ({}, lambda: preset_jumper("nonlinear")),
+    "printed model": ({}, {}),
     # the example: this design ends a default-length run on a 14.7 ms hop
     "tangent law, theta_M0 = 52 deg": (
-        {"crease_law": 1, "theta_M0": math.radians(52.0)},
-        lambda: preset_jumper("nonlinear", design=preset_design("nonlinear", crease_law="tangent",
-                                                                  theta_M0_deg=52.0))),
+        {"crease_law": 1, "theta_M0": math.radians(52.0)}, {"crease_law": "tangent", "theta_M0_deg": 52.0}),
 }
 
 
-def _oracle_first_flight(jumper_factory) -> dict:
-    jumper = jumper_factory()
-    return oracle.jump(oracle_params(jumper.design, jumper))
+def _oracle_first_flight(user: dict) -> dict:
+    return oracle.jump(oracle_params("nonlinear", **user))
 
 
 def _check(result: np.ndarray, ref: dict, where: str) -> None:

@@ -15,10 +15,13 @@ from tmpjump.units import DEG
 from helpers import oracle_params, random_designs
 import oracle_model as oracle
 
-DESIGNS = ([preset_design(n) for n in ("nonlinear", "linear", "baseline", "parametric-base")]
-           + [preset_design("nonlinear", crease_law="tangent", theta_M0_deg=52),
-              preset_design("linear", main_fold_coefficient=8)]
-           + random_designs(8, seed=11))
+# Each design with the oracle's inputs: a preset's name and overrides in the user's units (converted
+# by tests/helpers.py, not by the package), or the random design itself (built in SI by the test).
+_PRESET_CASES = [(n, {}) for n in ("nonlinear", "linear", "baseline", "parametric-base")] + [
+    ("nonlinear", {"crease_law": "tangent", "theta_M0_deg": 52}), ("linear", {"main_fold_coefficient": 8})]
+ORACLE_CASES = ([(preset_design(n, **user), (n, user)) for n, user in _PRESET_CASES]
+                + [(d, (d, {})) for d in random_designs(8, seed=11)])
+DESIGNS = [design for design, _ in ORACLE_CASES]
 
 
 def _grid(design, n: int = 31, margin: float = 0.02) -> np.ndarray:
@@ -55,10 +58,11 @@ def test_tangent_stiffness_is_derivative_of_force(design) -> None:
     assert np.allclose(kt, fd, rtol=1e-5, atol=1e-6 * np.max(np.abs(kt)))
 
 
-@pytest.mark.parametrize("design", DESIGNS)
-def test_force_and_energy_against_oracle(design) -> None:
+@pytest.mark.parametrize("design, oracle_input", ORACLE_CASES)
+def test_force_and_energy_against_oracle(design, oracle_input) -> None:
     """The independent implementation: force to 1e-12 relative, energy to 1e-10."""
-    p = oracle_params(design)
+    source, user = oracle_input
+    p = oracle_params(source, **user)
     u = _grid(design, 15)
     F = fm.force(design, u)
     U = fm.stored_energy(design, u)

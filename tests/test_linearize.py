@@ -46,7 +46,7 @@ def _central_jacobian(p: dict, x: np.ndarray, mode: str) -> tuple[np.ndarray, np
 def test_matrices_match_finite_differences_of_the_oracle(preset: str, mode: str) -> None:
     jumper = preset_jumper(preset)
     model = linearize(jumper, mode)
-    p = oracle_params(jumper.design, jumper)
+    p = oracle_params(preset)
     A, B = _central_jacobian(p, model.operating_point.x, mode)
     scale = np.max(np.abs(A))
     # Central differences with h = 1e-6 m: truncation ~h^2 F'''/F' < 1e-9, round-off ~1e-9 of max|A|.
@@ -63,8 +63,8 @@ def test_matrices_match_finite_differences_of_the_oracle(preset: str, mode: str)
 def test_ground_point_is_the_static_equilibrium(preset: str) -> None:
     jumper = preset_jumper(preset)
     point = operating_point(jumper, 0)
-    p = oracle_params(jumper.design, jumper)
-    assert oracle.force(p, point.u) == pytest.approx(jumper.m2 * jumper.g, rel=1e-10)
+    p = oracle_params(preset)
+    assert oracle.force(p, point.u) == pytest.approx(p["m2"] * p["g"], rel=1e-10)
     assert 0.0 < point.u < jumper.u_max
     assert np.allclose(point.x_dot, 0.0, atol=1e-12)  # at rest: nothing moves
     assert point.x[0] == 0.0 and point.x[2] == pytest.approx(p["N"] * p["d"] * math.sin(p["theta_M0"]) - point.u)
@@ -73,7 +73,7 @@ def test_ground_point_is_the_static_equilibrium(preset: str) -> None:
 @pytest.mark.parametrize("preset", PRESETS)
 def test_poles_are_those_of_the_spring_mass_damper(preset: str) -> None:
     jumper = preset_jumper(preset)
-    p = oracle_params(jumper.design, jumper)
+    p = oracle_params(preset)
     C = oracle.damping(p)
     for mode, mass, u in (("ground", jumper.m2, operating_point(jumper, 0).u),
                           ("flight", jumper.m1 * jumper.m2 / (jumper.m1 + jumper.m2), 0.0)):

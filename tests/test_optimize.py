@@ -35,18 +35,18 @@ def test_objective_of_the_papers_design_equals_an_independent_evaluation(problem
     row = LINEAR_TMP_OPTIMA[0]
     values = dict(alpha_deg=row.alpha_deg, c_mm=row.c_mm, d_mm=row.d_mm, l_mm=row.l_mm, m_mm=row.m_mm)
     design = problem.design(values)
-    p = oracle_params(design)
+    p = oracle_design(problem, values)
     u = np.linspace(0.0, 0.110, 2000)
-    F_target = om.force(oracle_params(nonlinear_design()), 0.110)
+    F_target = om.force(oracle_params("nonlinear", **MAIN_FOLD_8.overrides), 0.110)
     assert problem.target.F_target == pytest.approx(F_target, rel=1e-10)
     expected = sum(abs(om.force(p, x) - F_target * x / 0.110) for x in u)
     assert problem.error(design) == pytest.approx(expected, rel=1e-9)
 
 
-def nonlinear_design():
-    from tmpjump.model.presets import preset_design
-
-    return preset_design("nonlinear").replace(**MAIN_FOLD_8.overrides)
+def oracle_design(problem: Problem, values: dict) -> dict:
+    """The oracle's parameters of the problem's design of ``values`` (user units, converted by tests/helpers.py)."""
+    return oracle_params("nonlinear", N=problem.N, kM_hat=problem.kM_hat, kS_hat=problem.kS_hat, **values,
+                         **problem.reading.overrides)
 
 
 def test_scaling_meets_the_force_constraint_exactly(problem):
@@ -55,7 +55,7 @@ def test_scaling_meets_the_force_constraint_exactly(problem):
         values = dict(alpha_deg=rng.uniform(30, 70), c_mm=rng.uniform(20, 40), d_mm=rng.uniform(20, 40),
                       l_mm=rng.uniform(20, 40), m_mm=rng.uniform(20, 40))
         scaled, _ = problem.constrained(values)
-        F_end = om.force(oracle_params(problem.design(scaled)), 0.110)
+        F_end = om.force(oracle_design(problem, scaled), 0.110)
         assert F_end == pytest.approx(problem.target.F_target, rel=1e-9)
         # only c, l, m change, by one common factor
         ratios = [scaled[k] / values[k] for k in ("c_mm", "l_mm", "m_mm")]
@@ -77,8 +77,8 @@ def test_powell_and_nelder_mead_agree_on_the_error_and_on_c_plus_l_plus_m(proble
 
 def _oracle_error(problem: Problem, values: dict) -> tuple[float, float]:
     """The appendix error sum |F - F_ideal| at 2000 points and F(u_max), both by the oracle, N."""
-    p = oracle_params(problem.design(values))
-    F_target = om.force(oracle_params(nonlinear_design()), 0.110)
+    p = oracle_design(problem, values)
+    F_target = om.force(oracle_params("nonlinear", **MAIN_FOLD_8.overrides), 0.110)
     u = np.linspace(0.0, 0.110, 2000)
     return sum(abs(om.force(p, x) - F_target * x / 0.110) for x in u), om.force(p, 0.110)
 
@@ -114,7 +114,7 @@ def test_linear_equivalent_command(capsys):
     design = {k: optimum["design"][k] for k in ("N", "alpha", "c", "d", "l", "m")}
     assert design["N"] == 8
     p = {**om.PRESETS["nonlinear"], **design, **MAIN_FOLD_8.overrides, "kM_hat": 0.0946, "kS_hat": 0.0186}
-    F_target = om.force(oracle_params(nonlinear_design()), 0.110)
+    F_target = om.force(oracle_params("nonlinear", **MAIN_FOLD_8.overrides), 0.110)
     error = sum(abs(om.force(p, x) - F_target * x / 0.110) for x in np.linspace(0.0, 0.110, 2000))
     assert optimum["error_N"] == pytest.approx(error, rel=1e-9)
 
@@ -137,9 +137,9 @@ def test_release_limits_compress_to_the_first_limit():
     assert free.compression(design) == pytest.approx(0.110)
     by_force = ReleaseLimits(("compression", 110.0), max_force=3.0)
     u = by_force.compression(design)
-    assert u < 0.110 and om.force(oracle_params(design), u) == pytest.approx(3.0, rel=1e-9)
+    assert u < 0.110 and om.force(oracle_params("nonlinear"), u) == pytest.approx(3.0, rel=1e-9)
     by_ratio = ReleaseLimits(("compression", 110.0), max_folding_ratio=0.6)
-    assert by_ratio.compression(design) == pytest.approx(om.u_max_from_folding_ratio(oracle_params(design), 0.6))
+    assert by_ratio.compression(design) == pytest.approx(om.u_max_from_folding_ratio(oracle_params("nonlinear"), 0.6))
 
 
 def test_jump_optimum_over_alpha_sits_at_the_small_alpha_bound_and_respects_the_force_limit():

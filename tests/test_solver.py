@@ -25,6 +25,14 @@ CASES = {
         theta_M0=math.radians(52), crease_law="tangent")),
     "spring-only": preset_jumper("nonlinear", liftoff="spring-only"),
 }
+# The same cases in the user's units, for the oracle (tests/helpers.py converts them itself).
+ORACLE_CASES = {
+    "nonlinear": ("nonlinear", {}),
+    "linear": ("linear", {}),
+    "parametric-base": ("parametric-base", {}),
+    "tangent-52": ("nonlinear", {"theta_M0_deg": 52.0, "crease_law": "tangent"}),
+    "spring-only": ("nonlinear", {"liftoff": "spring-only"}),
+}
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +44,8 @@ def reference_jumps() -> dict[str, tuple]:
 def test_release_jump_against_oracle(case: str, reference_jumps) -> None:
     """Jump metrics agree with the independent implementation to 1e-6 relative (TMP and linear)."""
     jumper = CASES[case]
-    p = oracle_params(jumper.design, jumper)
+    name, user = ORACLE_CASES[case]
+    p = oracle_params(name, **user)
     for linear, ours in zip((False, True), reference_jumps[case]):
         ref = oracle.jump(p, linear=linear)
         for key in ("airtime", "clearance", "t_liftoff", "t_landing", "F_max", "stored_energy", "k_eq", "C", "H0"):
