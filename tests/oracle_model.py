@@ -477,7 +477,10 @@ def jump(p: dict, linear: bool = False, t_max: float = 20.0, return_solution: bo
         stored = 0.5 * keq * u_max * u_max
         Rn = 1.0
     else:
-        s_lo, s_hi = 1e-12, 1.0 - 1e-12
+        # the lower clamp 1e-6, not 1e-12: at theta_M = 1e-12 rad, theta_G rounds to 2 alpha and
+        # the printed sub-fold factor divides by sin(theta_S) = 0 (a trial stage of the first
+        # flight step of a lane released near full stretch overshoots to the folded side)
+        s_lo, s_hi = 1e-6, 1.0 - 1e-12
 
         def spring(u):
             # clamp trial states into the asin domain; the limit events stop a real excursion
