@@ -26,7 +26,7 @@ from helpers import oracle_params, random_designs, relative_error
 from tmpjump.model.design import TMPDesign
 from tmpjump.model.design_batch import JumperBatch
 from tmpjump.model.jumper import Jumper
-from tmpjump.simulation.batch import evaluate_jumpers, release_jumps
+from tmpjump.simulation.batch import BatchOptions, evaluate_jumpers, release_jumps
 from tmpjump.simulation.batch_results import JUMP_ARRAYS
 
 REQUIRED = 1e-6  # as tests/test_batch.py: the batch engine against an rtol 1e-12 reference
@@ -153,3 +153,17 @@ def test_evaluate_jumpers_puts_every_option_group_back_in_its_rows() -> None:
         for name in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max"):
             assert getattr(together, name)[i] == getattr(alone, name)[0], (i, name)
         assert together.error[i] == alone.error[0]
+
+
+def test_a_lane_failing_after_others_have_left_keeps_its_row() -> None:
+    """With t_end = 1 s the long flights fail late ("did not land within 1 s"), after the short
+    jumps have left the batch: the reason lands in their own rows, as in their solo runs."""
+    options = BatchOptions(t_end=1.0)
+    jumpers = [_long_flight()] + _random_jumpers(3, seed=2706, liftoff="contact-force") + [_long_flight()]
+    together = release_jumps(JumperBatch.from_jumpers(jumpers), options=options)
+    late = [i for i, e in enumerate(together.error) if "did not land within 1.0 s" in e]
+    assert late == [0, len(jumpers) - 1]
+    assert all(not together.error[i] for i in range(1, len(jumpers) - 1))
+    for i, jumper in enumerate(jumpers):
+        alone = release_jumps(JumperBatch.from_jumpers([jumper]), options=options)
+        assert _same(_row(together, i), _row(alone, 0)), (i, _row(together, i), _row(alone, 0))

@@ -47,11 +47,22 @@ KINDS = ["fmi2/TMPJumper", "fmi2/TMPSpringDamper", "fmi3/TMPJumper", "fmi3/TMPSp
          "python/TMPJumper", "python/TMPSpringDamper"]
 
 
-@pytest.fixture(scope="module")
-def fmus(native_fmus, python_fmus) -> dict[str, Path]:
-    out = dict(native_fmus)
-    out.update({f"python/{name}": path for name, path in python_fmus.items()})
-    return out
+class _FMUs:
+    """The FMU of a kind; the pythonfmu ones are built only when a test asks for one."""
+
+    def __init__(self, request: pytest.FixtureRequest) -> None:
+        self.request = request
+
+    def __getitem__(self, kind: str) -> Path:
+        folder, name = kind.split("/")
+        if folder == "python":
+            return self.request.getfixturevalue("python_fmus")[name]
+        return self.request.getfixturevalue("native_fmus")[kind]
+
+
+@pytest.fixture()
+def fmus(request: pytest.FixtureRequest) -> _FMUs:
+    return _FMUs(request)
 
 
 def _unit_definitions(fmu: Path) -> ET.Element:

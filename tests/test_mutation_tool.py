@@ -38,6 +38,18 @@ def test_mutant_names_are_unique() -> None:
     assert len(names) == len(set(names))
 
 
+PHYSICS_PARTS = {"C physics", "C dynamics", "C events", "C integrator", "C FMU", "Python physics",
+                 "Python dynamics", "Python solver", "Python batch", "Python batch lanes"}
+
+
+def test_at_least_forty_mutants_outside_the_physics() -> None:
+    """The harness, the cross-check kit, the studies, the measurements, the units and the FMI 3 CS flags."""
+    outside = [mu for mu in tool.MUTATIONS if mu.module not in PHYSICS_PARTS]
+    assert len(outside) >= 40, [mu.name for mu in outside]
+    assert {"cross-check kit", "harness", "studies", "measurements", "units", "display units",
+            "FMI 3 CS flags"} <= {mu.module for mu in outside}
+
+
 PY_SOURCE = '''
 def force(x, k):
     """Spring force."""
