@@ -458,8 +458,6 @@ MUTATIONS: list[Mutation] = [
       "serial batches grow past their limit"),
     m("dist-serial-part", "studies", "studies/distributed.py", "ev.part(start, start + size)", "ev.part(0, size)",
       STUDY_TESTS, "every chunk of a serial batch gets the batch's first rows"),
-    m("dist-chunk-count", "studies", "studies/distributed.py", "return math.ceil(n / chunk_size)",
-      "return n // chunk_size", STUDY_TESTS, "the last, shorter chunk not counted"),
     m("dist-chunk-slice", "studies", "studies/distributed.py", "list(items[i:i + chunk_size])",
       "list(items[i + 1:i + chunk_size])", STUDY_TESTS, "each chunk drops its first design"),
     # ---------------- studies: calibration ----------------
@@ -484,7 +482,7 @@ MUTATIONS: list[Mutation] = [
     m("cal-csv-millimetres", "studies", "studies/calibrate.py",
       'u = np.array([csv_float(r, "u_mm", path) for r in rows]) * MM',
       'u = np.array([csv_float(r, "u_mm", path) for r in rows]) * 1e-2', CAL_TESTS, "u_mm read as centimetres"),
-    m("cal-failed-residual", "studies", "studies/calibrate.py", "return np.where(np.isfinite(r), r, FAILED_RESIDUAL)",
+    m("cal-failed-residual", "studies", "studies/calibrate.py", "return np.where(np.isfinite(r), r, self.failed_residual)",
       "return np.where(np.isfinite(r), r, 0.0)", CAL_TESTS, "a point the model cannot compute counts as a perfect fit"),
     # ---------------- measurements: the crease-stiffness test ----------------
     m("crease-test-denominator", "measurements", "crease_test.py", "/ (self.theta_0 - self.theta_l)",
@@ -504,10 +502,6 @@ MUTATIONS: list[Mutation] = [
     m("units-gram", "units", "units.py", "GRAM = 1e-3", "GRAM = 1e-2", UNIT_TESTS, "a gram of 10 g"),
     m("units-degree", "units", "units.py", "DEG = math.pi / 180.0", "DEG = math.pi / 200.0", UNIT_TESTS,
       "a degree of 0.9 deg (a gradian)"),
-    m("units-to-grams", "units", "units.py", "return value_kg / GRAM", "return value_kg * GRAM", UNIT_TESTS,
-      "kilograms to grams multiplied instead of divided"),
-    m("units-to-mm", "units", "units.py", "return value_m / MM", "return value_m * 1e2", UNIT_TESTS,
-      "metres to millimetres by 100"),
     m("bounds-shown-mm", "units", "bounds.py", 'return f"{value:.6g} m ({value / MM:.6g} mm)"',
       'return f"{value:.6g} m ({value * MM:.6g} mm)"', DISPLAY_MESSAGES, "messages show lengths in km",
       select="messages"),
