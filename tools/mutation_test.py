@@ -72,6 +72,7 @@ XC_TESTS = ["test_crosscheck_kit.py", "test_crosscheck.py"]
 CHECK_ROWS = ["test_check_rows.py", "test_harness_checks.py"]
 STUDY_TESTS = ["test_study_internals.py", "test_dask.py"]
 CAL_TESTS = ["test_study_internals.py", "test_calibrate.py"]
+CHECKPOINT_TESTS = ["test_checkpoint.py"]
 UNIT_TESTS = ["test_measurement_units.py", "test_cli_outputs.py"]
 DISPLAY_MESSAGES = ["test_display_units.py"]
 DISPLAY_FMU = ["test_display_units.py"]
@@ -460,6 +461,33 @@ MUTATIONS: list[Mutation] = [
       STUDY_TESTS, "every chunk of a serial batch gets the batch's first rows"),
     m("dist-chunk-slice", "studies", "studies/distributed.py", "list(items[i:i + chunk_size])",
       "list(items[i + 1:i + chunk_size])", STUDY_TESTS, "each chunk drops its first design"),
+    # ---------------- studies: checkpoint records ----------------
+    m("ckpt-inputs-unchecked", "studies", "studies/checkpoint.py", 'if record["inputs"] != expected[index].inputs:',
+      "if False:", CHECKPOINT_TESTS, "a record computed for another chunk's designs is taken"),
+    m("ckpt-digest-unchecked", "studies", "studies/checkpoint.py",
+      'if record["digest"] != _record_digest(record["inputs"], text):', "if False:", CHECKPOINT_TESTS,
+      "an edited or swapped result is taken"),
+    m("ckpt-digest-without-inputs", "studies", "studies/checkpoint.py",
+      'return hashlib.sha256(f"{inputs}\\n{result_text}".encode()).hexdigest()',
+      "return hashlib.sha256(result_text.encode()).hexdigest()", CHECKPOINT_TESTS,
+      "the record digest does not bind the result to its chunk's inputs"),
+    m("ckpt-float-index", "studies", "studies/checkpoint.py", "if type(index) is not int or not 0 <= index < len(expected):",
+      "if not isinstance(index, (int, float)) or not 0 <= index < len(expected):", CHECKPOINT_TESTS,
+      "a float or bool chunk index is taken"),
+    m("ckpt-index-range", "studies", "studies/checkpoint.py", "if type(index) is not int or not 0 <= index < len(expected):",
+      "if type(index) is not int or not 0 <= index <= len(expected):", CHECKPOINT_TESTS,
+      "an index one past the last chunk is taken (IndexError)"),
+    m("ckpt-nan-allowed", "studies", "studies/checkpoint.py",
+      "elif math.isinf(v) or (math.isnan(v) and not errors[k]):", "elif math.isinf(v):", CHECKPOINT_TESTS,
+      "a NaN in a lane without an error is taken"),
+    m("ckpt-length-unchecked", "studies", "studies/checkpoint.py", "if not isinstance(values, list) or len(values) != n:",
+      "if not isinstance(values, list):", CHECKPOINT_TESTS, "a longer or shorter array is taken"),
+    m("ckpt-dtype-unchecked", "studies", "studies/checkpoint.py",
+      'or value["__array__"] != dtype.str:', 'or value["__array__"] == "":', CHECKPOINT_TESTS,
+      "an array of another dtype is taken"),
+    m("ckpt-gap-resume", "studies", "studies/distributed.py", "todo = [i for i in range(len(chunks)) if i not in done]",
+      "todo = [i for i in range(max(done, default=-1) + 1, len(chunks))]", CHECKPOINT_TESTS,
+      "resume computes only the chunks after the highest finished one"),
     # ---------------- studies: calibration ----------------
     m("cal-start-value-units", "studies", "studies/calibrate.py", "return getattr(design, p.spec.key) / p.spec.to_si",
       "return getattr(design, p.spec.key) * p.spec.to_si", CAL_TESTS, "start values in SI squared, not user units"),
