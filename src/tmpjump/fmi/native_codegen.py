@@ -24,6 +24,7 @@ from typing import Any
 from xml.sax.saxutils import quoteattr
 
 from tmpjump.fmi import interface as interface
+from tmpjump.fmi import terminals
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi.interface import Variable
 
@@ -37,12 +38,17 @@ def check_table() -> None:
     Raises
     ------
     TMPJumpError
-        Listing :func:`tmpjump.fmi.interface.table_problems`, or if the log categories do not
+        Listing :func:`tmpjump.fmi.interface.table_problems` (and
+        :func:`tmpjump.fmi.terminals.terminal_problems`), or if the log categories do not
         begin with the five that the C glue indexes by number (fmu_model.h, TMP_LOG_*).
     """
     problems = interface.table_problems()
     if problems:
         raise TMPJumpError("the FMU interface table tmpjump.fmi.interface is inconsistent: " + "; ".join(problems))
+    problems = terminals.terminal_problems()
+    if problems:
+        raise TMPJumpError("the FMI 3 terminals of tmpjump.fmi.terminals do not fit the interface table: "
+                           + "; ".join(problems))
     expected = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logCalls"]
     names = [name for name, _ in interface.LOG_CATEGORIES]
     if names[:len(expected)] != expected:

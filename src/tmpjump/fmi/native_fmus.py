@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Callable
 
 from tmpjump.errors import TMPJumpError
-from tmpjump.fmi import interface, native_codegen as codegen
+from tmpjump.fmi import icons, interface, native_codegen as codegen
 from tmpjump.native import platforms as platforms_
 from tmpjump.native.compile import c_source_dir, compile_shared, compiler
 from tmpjump.fmi.fmu_archive import write_fmu_archive
@@ -146,6 +146,9 @@ def _package(model: str, fmi: int, out_dir: Path, gen: Path, targets: tuple[Plat
         files[f"sources/{name}"] = (fmi_header_dir() / name).read_bytes()
     if fmi == 3:
         files["sources/buildDescription.xml"] = codegen.build_description_fmi3(mt).encode()
+        files.update(icons.terminals_and_icons_entries(model))
+    else:
+        files.update(icons.icon_entries(model, 2))
     files["documentation/index.html"] = _documentation(mt, fmi).encode()
     path = out_dir / f"fmi{fmi}" / f"{model}.fmu"
     write_fmu_archive(path, files)

@@ -37,6 +37,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, Iterable
 
+from tmpjump.fmi import icons
 from tmpjump.fmi import interface as fmu_interface
 from tmpjump.fmi import pythonfmu_wrapper
 from tmpjump.fmi.fmu_archive import write_fmu_archive
@@ -83,7 +84,8 @@ def build(out_dir: Path) -> list[Path]:
             raw = _run_pythonfmu(stage, name, Path(tmp) / "raw")
             fmu = target / f"{name}.fmu"
             binaries = {f"binaries/{pythonfmu_wrapper.PLATFORM_DIR}/{name}.so": wrapper}
-            write_fmu_archive(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS, binaries))
+            write_fmu_archive(fmu, _finished_entries(raw, name, interface.VARIABLES[name], interface.UNITS,
+                                                       binaries))
             _validate(fmu)
             written.append(fmu)
     return written
@@ -273,10 +275,10 @@ def _xml_bytes(root: ET.Element) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
-def _finished_entries(raw_fmu: Path, variables: list[Any], units: dict[str, Any],
+def _finished_entries(raw_fmu: Path, model: str, variables: list[Any], units: dict[str, Any],
                       binaries: dict[str, bytes]) -> dict[str, bytes]:
-    """The archive members of the finished FMU: pythonfmu's files with our ``binaries`` in place
-    of its own (:mod:`tmpjump.fmi.pythonfmu_wrapper`), and the completed description."""
+    """The archive members of the finished FMU of ``model``: pythonfmu's files with our ``binaries``
+    in place of its own (:mod:`tmpjump.fmi.pythonfmu_wrapper`), the icon, and the completed description."""
     with zipfile.ZipFile(raw_fmu) as archive:
         entries = {i.filename: archive.read(i) for i in archive.infolist()
                    if not i.is_dir() and "__pycache__" not in i.filename and not i.filename.endswith(".pyc")}
@@ -284,6 +286,7 @@ def _finished_entries(raw_fmu: Path, variables: list[Any], units: dict[str, Any]
     if unknown:
         raise TMPJumpError(f"pythonfmu wrote no {', '.join(unknown)} to replace in {raw_fmu.name}")
     entries.update(binaries)
+    entries.update(icons.icon_entries(model, 2))  # FMI 2 importers read the icon from model.png
     root = finish_model_description(entries.pop("modelDescription.xml"), variables, units)
     # GUID from the content: the same sources give the same GUID, any change gives another.
     root.set("guid", "{00000000-0000-0000-0000-000000000000}")

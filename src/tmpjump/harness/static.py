@@ -1,4 +1,5 @@
-"""Static checks: fmpy's validator, ``fmutool -check``, and the interface of docs/ARCHITECTURE.md.
+"""Static checks: fmpy's validator, ``fmutool -check``, the interface of docs/ARCHITECTURE.md, and the
+FMI 3 terminals and icons (:mod:`tmpjump.harness.terminal_files`).
 
 The expected interface below is docs/ARCHITECTURE.md ("FMU interface") written as data: every
 variable's name, causality and SI dimension. Units are compared by their base-unit exponents
@@ -20,6 +21,9 @@ from tmpjump.model.design import CREASE_LAWS
 from tmpjump.model.presets import preset_jumper
 from tmpjump.paths import environment_tool
 
+from tmpjump.fmi import interface as fmu_interface
+from tmpjump.fmi.terminals import claimed_causalities
+from tmpjump.harness import terminal_files
 from tmpjump.harness.checks import Check, at_most
 from tmpjump.harness.fmus import FMUInfo, crease_law_value, parameter_values
 
@@ -226,7 +230,28 @@ def directional_derivative_check(info: FMUInfo) -> list[Check]:
                     detail=f"{attribute}=\"{'true' if provides else 'false'}\"")]
 
 
+def _joined(problems: list[str], first: int = 5) -> str:
+    return "; ".join(problems[:first]) + (" ..." if len(problems) > first else "")
+
+
+def terminals_checks(info: FMUInfo) -> list[Check]:
+    """FMI 3: terminalsAndIcons.xml against fmpy's XSD, and its members and pictures against the FMU;
+    FMI 2: ``model.png`` is a PNG. Every FMU of ours has the file; the claimed causalities are the
+    interface table's (:func:`tmpjump.fmi.terminals.claimed_causalities`)."""
+    if info.fmi_major < 3:
+        problems = terminal_files.fmi2_icon_problems(info.unzipdir)
+        return [at_most(info.label, GROUP, "model.png icon: problems", len(problems), 0, detail=_joined(problems))]
+    causalities = {name: str(v.causality) for name, v in info.variables.items()}
+    claimed = claimed_causalities(info.model) if info.model in fmu_interface.MODELS else None
+    schema, content = terminal_files.terminals_and_icons_problems(
+        info.unzipdir, str(info.description.fmiVersion), causalities, claimed)
+    return [at_most(info.label, GROUP, "terminalsAndIcons.xml vs fmi3TerminalsAndIcons.xsd: errors", len(schema), 0,
+                    detail=_joined(schema)),
+            at_most(info.label, GROUP, "terminal members and icons vs the FMU: mismatches", len(content), 0,
+                    detail=_joined(content))]
+
+
 def static_checks(info: FMUInfo) -> list[Check]:
     """All static checks of one FMU."""
     return [fmpy_validation(info), fmutool_check(info), interface_check(info), start_values_check(info),
-            *directional_derivative_check(info)]
+            *directional_derivative_check(info), *terminals_checks(info)]
