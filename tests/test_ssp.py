@@ -7,6 +7,8 @@
   the last bit: the same FMUs, connections and start values.
 - The parameter sets are the paper's prototypes (the independent oracle's preset table), and
   FMPy's SSP reader opens the archive.
+- The bellow's connectors are grouped by its FMI 3 terminals: listed terminal by terminal, the
+  connectors of a terminal at one place, and the terminals as a component annotation.
 """
 
 from __future__ import annotations
@@ -69,6 +71,35 @@ def test_parameter_sets_are_the_papers_prototypes(archive) -> None:
         assert float(sets["upper"]["offset"]) == pytest.approx(H0, rel=1e-14)
         assert float(sets["upper"]["y0"]) == pytest.approx(H0 - ref["u_max"], rel=1e-13)
         assert sets["lower"]["ground"] in (True, "true", 1) and sets["upper"]["ground"] in (False, "false", 0)
+
+
+def test_bellow_connectors_are_grouped_by_terminal(archive) -> None:
+    from xml.etree import ElementTree
+
+    from tmpjump.fmi.terminals import TERMINALS, terminal_of
+    from tmpjump.harness.ssp import SSC_NS, SSD_NAME, SSD_NS, TERMINALS_ANNOTATION
+
+    with zipfile.ZipFile(archive[0]) as z:
+        root = ElementTree.fromstring(z.read(SSD_NAME))
+    bellow = next(c for c in root.iter(f"{{{SSD_NS}}}Component") if c.get("name") == "bellow")
+    connectors = bellow.findall(f"{{{SSD_NS}}}Connectors/{{{SSD_NS}}}Connector")
+    names = [c.get("name") for c in connectors]
+    assert set(names) == {"u", "u_dot", "F", "F_spring", "F_damper", "theta_M", "folding_ratio", "energy"}
+    group = terminal_of("TMPSpringDamper")
+    order = [t.name for t in TERMINALS["TMPSpringDamper"]]
+    assert [order.index(group[n]) for n in names] == sorted(order.index(group[n]) for n in names)
+    places: dict[str, set] = {}
+    for c in connectors:
+        geometry = c.find(f"{{{SSD_NS}}}ConnectorGeometry")
+        places.setdefault(group[c.get("name")], set()).add((geometry.get("x"), geometry.get("y")))
+    assert all(len(p) == 1 for p in places.values())
+    assert places["compression"] == {("0.0", "0.5")}  # the left edge, where the icon draws the input
+    annotation = bellow.find(f"{{{SSD_NS}}}Annotations/{{{SSC_NS}}}Annotation")
+    assert annotation.get("type") == TERMINALS_ANNOTATION
+    members = {(t.get("name"), m.get("memberName"), m.get("variableName"), m.get("variableKind"))
+               for t in annotation.find("Terminals") for m in t}
+    assert ("flange_a", "f", "F", "inflow") in members and ("flange_b", "f", "F", "outflow") in members
+    assert {m[2] for m in members} == set(names)
 
 
 def test_fmpy_reads_the_system(archive) -> None:

@@ -16,6 +16,14 @@ engine that selects a configuration by name (libcosim's parameter-set names) pic
 enumeration ``crease_law`` is left at the FMU's start value (secant, as in both presets): libcosim
 cannot set enumerations. The upper mass's ``F_down`` is free: the external force on the system.
 
+The bellow's connectors are grouped by its FMI 3 terminals (:mod:`tmpjump.fmi.terminals`; the
+FMI 2 FMU in the archive has the same variables). SSP 1.0 has no connector groups, so the grouping
+is written with what it does have: the connectors are listed terminal by terminal, each with a
+``ConnectorGeometry`` at its terminal's place on the icon (the connectors of one terminal share
+it), and the component carries an annotation of type :data:`TERMINALS_ANNOTATION` holding the FMI 3
+``<Terminals>`` element itself, limited to the members that are connectors, so that a tool that
+reads FMI 3 terminals reads these with the same code.
+
 :func:`validate_ssp` checks the archive against the SSP 1.0 XML schemas that FMPy ships
 (``fmpy/ssp/schema``), with lxml.
 """
@@ -30,6 +38,7 @@ from xml.sax.saxutils import quoteattr
 
 from fmpy import read_model_description
 
+from tmpjump.fmi import terminals as fmi_terminals
 from tmpjump.fmi.fmu_archive import archive_bytes
 from tmpjump.harness.cosim import SYSTEM_CONNECTIONS, SystemSetup, _mass_starts
 from tmpjump.harness.fmus import HarnessError, inspect_fmu, parameter_values
@@ -39,6 +48,8 @@ SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+TERMINALS_ANNOTATION = "tmpjump.fmi3.terminals"
+"""The annotation type of a component's FMI 3 terminals (a project-scoped name: tmpjump owns no domain)."""
 
 PRESETS: tuple[str, ...] = ("nonlinear", "linear")
 SSD_NAME = "SystemStructure.ssd"
@@ -95,17 +106,59 @@ def _units_xml(md_list: Sequence[Any], prefix: str, indent: str) -> list[str]:
     return lines
 
 
+def _connector_variables(md: Any) -> list[Any]:
+    """The inputs and outputs of an FMU with a type SSP engines connect (Real, Integer, Boolean), in
+    the order of its terminals (:func:`tmpjump.fmi.terminals.terminal_of`) where it has some."""
+    variables = [v for v in md.modelVariables if v.causality in ("input", "output") and v.type in _SSC_TYPE]
+    if md.modelName not in fmi_terminals.TERMINALS:
+        return variables
+    order = {t.name: i for i, t in enumerate(fmi_terminals.TERMINALS[md.modelName])}
+    group = fmi_terminals.terminal_of(md.modelName)
+    return sorted(variables, key=lambda v: order.get(group.get(v.name, ""), len(order)))
+
+
+def _connector_geometry(model: str, name: str) -> str:
+    """``ConnectorGeometry`` at the centre of the connector's terminal on the icon (SSP: 0..1, y up)."""
+    group = fmi_terminals.terminal_of(model).get(name) if model in fmi_terminals.TERMINALS else None
+    if group is None:
+        return ""
+    t = next(t for t in fmi_terminals.TERMINALS[model] if t.name == group)
+    x1, y1, x2, y2 = fmi_terminals.COORDINATES
+    cx, cy = (t.extent[0] + t.extent[2]) / 2.0, (t.extent[1] + t.extent[3]) / 2.0
+    x = min(1.0, max(0.0, (cx - x1) / (x2 - x1)))
+    y = min(1.0, max(0.0, (cy - y1) / (y2 - y1)))
+    return f'<ssd:ConnectorGeometry x="{_number(x)}" y="{_number(y)}"/>'
+
+
 def _connectors(md: Any, indent: str) -> list[str]:
-    """Every input and output of an FMU with a type SSP engines connect (Real, Integer, Boolean)."""
+    """Every connectable input and output of an FMU, grouped by terminal (module docstring)."""
     lines = [f"{indent}<ssd:Connectors>"]
-    for v in md.modelVariables:
-        if v.causality not in ("input", "output") or v.type not in _SSC_TYPE:
-            continue
+    for v in _connector_variables(md):
         unit = f" unit={quoteattr(v.unit)}" if v.type == "Real" and v.unit else ""
         lines.append(f'{indent}  <ssd:Connector name={quoteattr(v.name)} kind="{v.causality}">'
-                     f'<ssc:{_SSC_TYPE[v.type]}{unit}/></ssd:Connector>')
+                     f'<ssc:{_SSC_TYPE[v.type]}{unit}/>{_connector_geometry(md.modelName, v.name)}</ssd:Connector>')
     lines.append(f"{indent}</ssd:Connectors>")
     return lines
+
+
+def _terminals_annotation(md: Any, indent: str) -> list[str]:
+    """The component's FMI 3 ``<Terminals>``, members limited to its connectors, as an SSP annotation."""
+    if md.modelName not in fmi_terminals.TERMINALS:
+        return []
+    connectors = {v.name for v in _connector_variables(md)}
+    body = []
+    for t in fmi_terminals.TERMINALS[md.modelName]:
+        members = [m for m in t.members if m.variable in connectors]
+        if not members:
+            continue
+        body.append(f"{indent}      <Terminal name={quoteattr(t.name)} matchingRule={quoteattr(t.matching_rule)} "
+                    f"terminalKind={quoteattr(t.kind)} description={quoteattr(t.description)}>")
+        body += [f"{indent}        <TerminalMemberVariable variableName={quoteattr(m.variable)} "
+                 f"memberName={quoteattr(m.member_name)} variableKind={quoteattr(m.kind)}/>" for m in members]
+        body.append(f"{indent}      </Terminal>")
+    return [f"{indent}<ssd:Annotations>", f"{indent}  <ssc:Annotation type={quoteattr(TERMINALS_ANNOTATION)}>",
+            f"{indent}    <Terminals>", *body, f"{indent}    </Terminals>",
+            f"{indent}  </ssc:Annotation>", f"{indent}</ssd:Annotations>"]
 
 
 def ssv_text(preset: str, component: str, values: dict[str, Any], md: Any) -> str:
@@ -149,7 +202,9 @@ def ssd_text(spring_md: Any, mass_md: Any, step: float = DEFAULT_STEP, stop_time
         lines.append("        <ssd:ParameterBindings>")
         for preset in PRESETS:
             lines.append(f'          <ssd:ParameterBinding source="resources/{preset}/{name}.ssv"/>')
-        lines += ["        </ssd:ParameterBindings>", "      </ssd:Component>"]
+        lines.append("        </ssd:ParameterBindings>")
+        lines += _terminals_annotation(mds[source], "        ")
+        lines.append("      </ssd:Component>")
     lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
     for src, out, dst, inp in SYSTEM_CONNECTIONS:
         lines.append(f'      <ssd:Connection startElement="{src}" startConnector="{out}" endElement="{dst}" '
