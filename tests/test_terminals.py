@@ -86,6 +86,35 @@ def test_flanges_carry_the_bellow_force_with_modelicas_sign() -> None:
     assert {m.variable for m in jumper["lower_mass"].members} == {"y1", "v1"}
 
 
+def _force_on_body(kind: str, value: float) -> float:
+    """The force on the body connected at a flange, along the axis, from a force member's value:
+    the body feels the reaction of the cut force on the FMU (an inflow is that cut force)."""
+    return -value if kind == "inflow" else value
+
+
+def test_the_built_fmus_follow_their_terminals_signs(native_fmus) -> None:
+    """Run the FMI 3 FMUs: a compressed bellow pushes the body at flange_a down and the one at flange_b
+    up (as a compressed spring must), and a positive F_ext pushes m2 down (MODEL.md)."""
+    from fmpy import simulate_fmu
+
+    spring = {t.name: t for t in terminals.TERMINALS[interface.SPRING]}
+    F = simulate_fmu(str(native_fmus["fmi3/TMPSpringDamper"]), fmi_type="CoSimulation", start_values={"u": 0.005},
+                     stop_time=0.01, output=["F"])["F"][-1]
+    assert F > 0.0
+    assert _force_on_body(spring["flange_a"].members[0].kind, F) < 0.0  # the lower body, pushed down
+    assert _force_on_body(spring["flange_b"].members[0].kind, F) > 0.0  # the upper body, pushed up
+
+    def v2_after(F_ext: float) -> float:
+        return float(simulate_fmu(str(native_fmus["fmi3/TMPJumper"]), fmi_type="CoSimulation",
+                                  start_values={"F_ext": F_ext, "u0": 0.0}, stop_time=0.01,
+                                  output=["v2"])["v2"][-1])
+
+    upper = {m.member_name: m for m in {t.name: t for t in terminals.TERMINALS[interface.JUMPER]}["upper_mass"].members}
+    # the cut force on the jumper along the upward axis, from the member's kind: -F_ext for an outflow
+    cut = -0.5 if upper["f"].kind == "outflow" else 0.5
+    assert math.copysign(1.0, v2_after(0.5) - v2_after(0.0)) == math.copysign(1.0, cut)
+
+
 def test_fmu_manipulation_toolbox_matches_the_flanges() -> None:
     """Its bus rule pairs members by memberName: the bellow's upper flange's f (F) with the jumper's F_ext."""
     from xml.etree import ElementTree
@@ -105,9 +134,12 @@ def test_fmu_manipulation_toolbox_matches_the_flanges() -> None:
     assert spring["compression"].connect(spring["compression"]) == [("u", "u"), ("u_dot", "u_dot")]
 
 
-def _members(fmu: Path) -> list[tuple[str, str, str, str]]:
+def _member_variables(fmu: Path) -> list[str]:
+    from xml.etree import ElementTree
+
     with zipfile.ZipFile(fmu) as z:
-        return terminal_files.member_variables(z.read(terminals.XML_PATH))
+        root = ElementTree.fromstring(z.read(terminals.XML_PATH))
+    return [m.get("variableName", "") for m in root.iter("TerminalMemberVariable")]
 
 
 @pytest.mark.parametrize("model", list(interface.MODELS))
@@ -126,7 +158,7 @@ def test_built_fmi3_fmus_carry_terminals_and_icons(native_fmus, model: str, tmp_
         checks = terminals_checks(info)
         assert [c.measured for c in checks] == [0, 0], [c.detail for c in checks]
         # every member exists in the FMU's own model description with the table's causality
-        for _, _, variable, _ in _members(fmu):
+        for variable in _member_variables(fmu):
             assert info.variables[variable].causality == terminals.claimed_causalities(model)[variable]
     finally:
         info.cleanup()

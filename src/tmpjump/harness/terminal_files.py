@@ -18,6 +18,7 @@ For an FMI 2 FMU the optional ``model.png`` is checked to be a PNG.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path, PurePosixPath
 from typing import Any
 from xml.etree import ElementTree
@@ -37,11 +38,16 @@ def schema_path() -> Path:
     return Path(fmpy.__file__).resolve().parent / "schema" / "fmi3" / "fmi3TerminalsAndIcons.xsd"
 
 
-def schema_problems(xml_path: Path) -> list[str]:
-    """The XSD errors of one terminalsAndIcons.xml (empty: valid), by xmlschema."""
+@lru_cache(maxsize=1)
+def _schema() -> Any:
     import xmlschema
 
-    schema = xmlschema.XMLSchema(str(schema_path()))
+    return xmlschema.XMLSchema(str(schema_path()))
+
+
+def schema_problems(xml_path: Path) -> list[str]:
+    """The XSD errors of one terminalsAndIcons.xml (empty: valid), by xmlschema."""
+    schema = _schema()
     return [f"{xml_path.name}: {error.reason} (at {error.path})" for error in schema.iter_errors(str(xml_path))]
 
 
@@ -145,23 +151,6 @@ def terminals_and_icons_problems(unzipdir: Path, fmi_version: str, causalities: 
     if terminals is not None:
         problems += _terminal_problems(terminals, "", folder, causalities, claimed)
     return schema, problems
-
-
-def member_variables(xml: str | bytes) -> list[tuple[str, str, str, str]]:
-    """(terminal path, memberName, variableName, variableKind) of every member, nested terminals as ``a.b``."""
-    out: list[tuple[str, str, str, str]] = []
-
-    def walk(parent: Any, path: str) -> None:
-        for terminal in parent.findall("Terminal"):
-            here = f"{path}.{terminal.get('name')}" if path else str(terminal.get("name"))
-            for m in terminal.findall("TerminalMemberVariable"):
-                out.append((here, m.get("memberName", ""), m.get("variableName", ""), m.get("variableKind", "")))
-            walk(terminal, here)
-
-    terminals = ElementTree.fromstring(xml).find("Terminals")
-    if terminals is not None:
-        walk(terminals, "")
-    return out
 
 
 def fmi2_icon_problems(unzipdir: Path) -> list[str]:
