@@ -561,10 +561,27 @@ def table_problems() -> list[str]:
                 problems.append(f"{model}.{v.name}: derivative of unknown state {v.derivative_of!r}")
             if v.causality in ("parameter", "input") and v.start is None:
                 problems.append(f"{model}.{v.name}: a {v.causality} needs a start value")
+    problems += _order_problems()
     for name, enumeration in ENUMERATIONS.items():
         choices = tuple(item.choice for item in sorted(enumeration.items, key=lambda i: i.value))
         values = [item.value for item in enumeration.items]
         if choices != ENUMERATION_CHOICES.get(name) or sorted(values) != list(range(len(values))):
             problems.append(f"enumeration {name}: items {choices} with values {values}, expected "
                             f"{ENUMERATION_CHOICES.get(name)} numbered from 0 (tmpjump.model.design)")
+    return problems
+
+
+def _order_problems() -> list[str]:
+    """The parameter rows of each model must follow the one parameter order (the design's and the
+    experiment's fields, :data:`tmpjump.model.jumper.PARAMETER_ORDER`); rows the order does not
+    know (``u0``) may sit anywhere."""
+    from tmpjump.model.jumper import PARAMETER_ORDER  # the slaves at run time never need it
+
+    problems = []
+    for model in MODELS:
+        rows = [v.name for v in model_variables(model) if v.causality == "parameter" and v.name in PARAMETER_ORDER]
+        expected = [name for name in PARAMETER_ORDER if name in rows]
+        if rows != expected:
+            problems.append(f"{model}: parameters in the order {rows}, expected {expected} "
+                            "(tmpjump.model.jumper.PARAMETER_ORDER)")
     return problems

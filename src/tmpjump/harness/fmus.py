@@ -28,9 +28,9 @@ MODELS: tuple[str, ...] = tuple(interface.MODELS)
 PRESETS: tuple[str, ...] = ("nonlinear", "linear")
 """The two prototypes of the paper; the FMUs' start values are the first."""
 
-DESIGN_PARAMETERS: tuple[str, ...] = (
-    "N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1", "theta_2",
-    "main_fold_coefficient", "crease_law", "eta", "m1", "m2", "u_max")
+DESIGN_PARAMETERS: tuple[str, ...] = tuple(
+    v.name for v in interface.VARIABLES if v.causality == "parameter" and v.models == interface.BOTH)
+"""The parameters both FMUs have, in the one parameter order (the interface table follows it)."""
 JUMPER_PARAMETERS: tuple[str, ...] = ("u0", "g")
 
 

@@ -77,8 +77,7 @@ class TMPDesign:
         set_ = object.__setattr__  # frozen: normalise the validated values once
         # each value inside its physical bounds (tmpjump.model.bounds), then the relations
         set_(self, "N", int(check_bound("N", cell_count(self.N))))
-        for name in ("alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1", "theta_2",
-                     "main_fold_coefficient"):
+        for name in DESIGN_REALS:
             set_(self, name, check_bound(name, getattr(self, name)))
         if not self.theta_2 > self.theta_1:
             raise InvalidParameterError("theta_2", show(self.theta_2, "deg"),
@@ -204,3 +203,10 @@ class TMPDesign:
     def full_fold_compression(self) -> float:
         """Compression when fully folded (theta_M = 0 deg), N d sin(theta_M0), m."""
         return self.resting_height
+
+
+DESIGN_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TMPDesign))
+"""The design's parameters in their one order, the dataclass's fields: the design part of the
+parameter vector (:data:`tmpjump.model.jumper.PARAMETER_ORDER`)."""
+DESIGN_REALS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TMPDesign) if f.type == "float")
+"""The real-valued design parameters (all but the cell count ``N`` and the ``crease_law`` choice)."""

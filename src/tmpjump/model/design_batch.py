@@ -23,17 +23,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tmpjump.model.damping import damping_coefficient
-from tmpjump.model.design import TMPDesign
-from tmpjump.model.jumper import Jumper
+from tmpjump.model.design import DESIGN_REALS, TMPDesign
+from tmpjump.model.jumper import EXPERIMENT_REALS, Jumper
 from tmpjump.errors import InvalidParameterError
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
 
-_DESIGN_ARRAYS = ("N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1", "theta_2",
-                  "main_fold_coefficient")
-_JUMPER_ARRAYS = ("eta", "m1", "m2", "u_max", "g")
+# the numeric parameters, one array each, in the one parameter order (tmpjump.model.jumper.PARAMETER_ORDER)
+_DESIGN_ARRAYS = ("N",) + DESIGN_REALS
+_JUMPER_ARRAYS = EXPERIMENT_REALS
 
 
 # eq=False: compared and hashed by identity, so that the physics' per-design caches

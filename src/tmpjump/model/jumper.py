@@ -16,7 +16,7 @@ from tmpjump.errors import InvalidParameterError
 from tmpjump.model import kinematics
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 from tmpjump.model.damping import damping_coefficient
-from tmpjump.model.design import LIFTOFF_CRITERIA, STANDARD_GRAVITY, LiftoffCriterion, TMPDesign
+from tmpjump.model.design import DESIGN_FIELDS, LIFTOFF_CRITERIA, STANDARD_GRAVITY, LiftoffCriterion, TMPDesign
 from tmpjump.model.bounds import check_bound
 from tmpjump.model.parameter_checks import choice, finite, open_interval
 from tmpjump.units import GRAM, MM
@@ -56,7 +56,7 @@ class Jumper:
         if not isinstance(self.design, TMPDesign):
             raise InvalidParameterError("design", self.design, "a TMPDesign")
         # each value inside its physical bounds (tmpjump.model.bounds), then u_max < N d sin(theta_M0)
-        for name in ("eta", "m1", "m2", "g", "u_max"):
+        for name in EXPERIMENT_REALS:
             set_(self, name, check_bound(name, getattr(self, name)))
         top = self.design.full_fold_compression
         set_(self, "u_max", open_interval(
@@ -160,3 +160,13 @@ def compression_from(
     if compression_mm is not None:
         return finite("u_max", compression_mm) * MM
     return kinematics.compression_for_folding_ratio(design, finite("folding_ratio", folding_ratio))
+
+
+EXPERIMENT_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Jumper) if f.name != "design")
+"""The experiment's parameters in the order of the dataclass's fields."""
+EXPERIMENT_REALS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Jumper) if f.type == "float")
+"""The real-valued experiment parameters (all but the ``liftoff`` choice)."""
+PARAMETER_ORDER: tuple[str, ...] = DESIGN_FIELDS + EXPERIMENT_FIELDS
+"""The one order of a jumper's parameters: the design's fields, then the experiment's. The batch
+arrays, the C library's parameter vector (its enum ``TMP_P_*`` is generated from this list by
+:mod:`tmpjump.native.parameter_header`) and the FMUs' parameter rows follow it."""

@@ -10,6 +10,7 @@ import ctypes
 from pathlib import Path
 
 from tmpjump.native.compile import c_source_dir, compile_shared
+from tmpjump.native.parameter_header import write_parameters_header
 
 PHYSICS_LIBRARY_SOURCES = ("tmp_physics.c", "tmp_ode.c", "tmp_simulate.c", "tmp_batch.c")
 PHYSICS_LIBRARY_NAME = "libtmpphysics.so"
@@ -23,7 +24,8 @@ def build_physics_library(out_dir: Path) -> Path:
     """
     src = c_source_dir()
     out = Path(out_dir) / "lib" / PHYSICS_LIBRARY_NAME
-    return compile_shared([src / f for f in PHYSICS_LIBRARY_SOURCES], out, [src], "the physics library")
+    generated = write_parameters_header(Path(out_dir) / "include").parent  # the parameter vector's enum
+    return compile_shared([src / f for f in PHYSICS_LIBRARY_SOURCES], out, [generated, src], "the physics library")
 
 
 def load_physics_library(path: Path) -> ctypes.CDLL:

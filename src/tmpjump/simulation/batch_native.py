@@ -20,7 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from tmpjump.native.physics_library import build_physics_library, load_physics_library
+from tmpjump.model.design import DESIGN_FIELDS
 from tmpjump.model.design_batch import JumperBatch
+from tmpjump.model.jumper import PARAMETER_ORDER
 from tmpjump.simulation.batch_results import BatchJumps
 
 # Codes of the C library's enumerations (fmu_src/c/README.md).
@@ -43,17 +45,16 @@ def result_names(lib: ctypes.CDLL) -> list[str]:
 
 
 def parameter_matrix(jumpers: JumperBatch, lib: ctypes.CDLL) -> np.ndarray:
-    """The n x 19 parameter matrix of the C library, columns in ``tmp_param_names()`` order, SI."""
+    """The n x 19 parameter matrix of the C library, SI, columns in the one parameter order
+    (:data:`tmpjump.model.jumper.PARAMETER_ORDER`, from which the library's enum is generated)."""
     n = len(jumpers)
-    columns = {
-        **{name: getattr(jumpers.design, name) for name in (
-            "N", "alpha", "c", "d", "l", "m", "kM_hat", "kS_hat", "theta_M0", "theta_1", "theta_2",
-            "main_fold_coefficient")},
-        "crease_law": np.full(n, _CREASE_LAW_CODES[jumpers.design.crease_law]),
-        "liftoff": np.full(n, _LIFTOFF_CODES[jumpers.liftoff]),
-        **{name: getattr(jumpers, name) for name in ("eta", "m1", "m2", "u_max", "g")},
-    }
+    codes = {"crease_law": np.full(n, _CREASE_LAW_CODES[jumpers.design.crease_law]),
+             "liftoff": np.full(n, _LIFTOFF_CODES[jumpers.liftoff])}
+    columns = {name: codes[name] if name in codes else getattr(jumpers.design if name in DESIGN_FIELDS else jumpers, name)
+               for name in PARAMETER_ORDER}
     names = lib.tmp_param_names().decode().split(",")
+    if names != list(PARAMETER_ORDER):  # a library compiled from other sources
+        raise RuntimeError(f"the physics library's parameters {names} are not {list(PARAMETER_ORDER)}")
     return np.ascontiguousarray(np.column_stack([np.broadcast_to(columns[k], (n,)) for k in names]), dtype=float)
 
 

@@ -9,8 +9,7 @@
 #include "tmp_simulate.h"
 
 TMP_API const char *tmp_param_names(void) {
-    return "N,alpha,c,d,l,m,kM_hat,kS_hat,theta_M0,theta_1,theta_2,main_fold_coefficient,crease_law,"
-           "eta,m1,m2,u_max,g,liftoff";
+    return TMP_PARAM_NAMES;
 }
 
 TMP_API const char *tmp_result_names(void) {

@@ -1,7 +1,7 @@
 /*
  * tmp_batch.h -- a flat C interface to the physics and the release jump, made for foreign
  * callers (Python ctypes, batch design sweeps): plain arrays of doubles in and out, no structs.
- * Built into the shared library libtmpphysics.so by tmpjump.fmi.native_fmus.
+ * Built into the shared library libtmpphysics.so by tmpjump.native.physics_library.
  * build_physics_library(); not part of the FMUs.
  *
  * A jumper is a parameter vector of TMP_NUMBER_OF_PARAMS doubles in SI units, in the order of
@@ -20,6 +20,9 @@
 #include <stddef.h>
 
 #include "tmp_physics.h"
+/* TMP_P_* and TMP_NUMBER_OF_PARAMS, generated from the parameter order of tmpjump.model.jumper
+ * (tmpjump.native.parameter_header) into the build's include folder */
+#include "tmp_parameters.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -31,12 +34,6 @@ extern "C" {
 #define TMP_API
 #endif
 
-enum {
-    TMP_P_N, TMP_P_ALPHA, TMP_P_C, TMP_P_D, TMP_P_L, TMP_P_M, TMP_P_KM_HAT, TMP_P_KS_HAT,
-    TMP_P_THETA_M0, TMP_P_THETA_1, TMP_P_THETA_2, TMP_P_MAIN_FOLD_COEFFICIENT, TMP_P_CREASE_LAW,
-    TMP_P_ETA, TMP_P_M1, TMP_P_M2, TMP_P_U_MAX, TMP_P_G, TMP_P_LIFTOFF,
-    TMP_NUMBER_OF_PARAMS
-};
 
 /* Results of tmp_release_jump, in this order. */
 enum {
