@@ -9,7 +9,8 @@ FMUs are made from the same rows). From it this module writes, for each model,
   variable table the generic FMI glue uses for get/set, bounds and start values, the state,
   derivative and event-indicator lists, the log categories and the instantiation token.
 
-Start values come from the ``nonlinear`` preset of :mod:`tmpjump.model.presets`
+The XML is written with the project's one model-description writer (:mod:`tmpjump.fmi.description_xml`),
+which the pythonfmu builder uses too. Start values come from the ``nonlinear`` preset of :mod:`tmpjump.model.presets`
 (:func:`tmpjump.fmi.interface.start_value`), so nothing is typed twice. Output is deterministic
 (no time stamps): building twice gives identical files.
 """
@@ -20,9 +21,8 @@ import hashlib
 import math
 import uuid
 from dataclasses import dataclass
-from typing import Any
-from xml.sax.saxutils import quoteattr
 
+from tmpjump.fmi import description_xml as xml
 from tmpjump.fmi import interface as interface
 from tmpjump.fmi import terminals
 from tmpjump.errors import TMPJumpError
@@ -123,27 +123,7 @@ def model_table(model: str, preset: str = interface.DEFAULT_PRESET) -> ModelTabl
     return ModelTable(model, variables, starts)
 
 
-# ---- formatting helpers ----------------------------------------------------------------------
-
-def _num(x: float) -> str:
-    """A float as the shortest text that reads back to the same double."""
-    if float(x).is_integer() and abs(x) < 1e15:
-        return str(int(x))
-    return repr(float(x))
-
-
-def _attrs(**kw: Any) -> str:
-    parts = []
-    for key, value in kw.items():
-        if value is None:
-            continue
-        if isinstance(value, bool):
-            value = "true" if value else "false"
-        elif isinstance(value, float):
-            value = _num(value)
-        parts.append(f"{key.rstrip('_')}={quoteattr(str(value))}")
-    return " ".join(parts)
-
+# ---- formatting helpers of the C header ----------------------------------------------------------
 
 def _c_string(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
@@ -166,26 +146,14 @@ def _c_double(x: float | None) -> str:
 
 # ---- modelDescription.xml ----------------------------------------------------------------------
 
-def _unit_definitions(mt: ModelTable, fmi: int) -> list[str]:
-    lines = ["  <UnitDefinitions>"]
-    for unit, displays in interface.used_units(mt.variables):
-        lines.append(f"    <Unit {_attrs(name=unit.name)}>")
-        lines.append(f"      <BaseUnit {_attrs(**{k: str(e) for k, e in unit.base})}/>")
-        for dname, factor in displays:
-            lines.append(f"      <DisplayUnit {_attrs(name=dname, factor=float(factor))}/>")
-        lines.append("    </Unit>")
-    lines.append("  </UnitDefinitions>")
-    return lines
-
-
 def _type_definitions(mt: ModelTable, fmi: int) -> list[str]:
     used = [e for name, e in interface.ENUMERATIONS.items() if any(v.declared_type == name for v in mt.variables)]
     if not used:
         return []
     lines = ["  <TypeDefinitions>"]
     for enumeration in used:
-        head = _attrs(name=enumeration.name, description=enumeration.description)
-        items = [_attrs(name=i.name, value=str(i.value), description=i.description) for i in enumeration.items]
+        head = xml.attrs(name=enumeration.name, description=enumeration.description)
+        items = [xml.attrs(name=i.name, value=str(i.value), description=i.description) for i in enumeration.items]
         if fmi == 2:
             lines.append(f"    <SimpleType {head}>")
             lines.append("      <Enumeration>")
@@ -200,50 +168,21 @@ def _type_definitions(mt: ModelTable, fmi: int) -> list[str]:
     return lines
 
 
-def _log_categories(mt: ModelTable) -> list[str]:
-    lines = ["  <LogCategories>"]
-    for name, description in interface.LOG_CATEGORIES:
-        lines.append(f"    <Category {_attrs(name=name, description=description)}/>")
-    lines.append("  </LogCategories>")
-    return lines
-
-
-def _default_experiment(mt: ModelTable) -> str:
-    info = mt.info
-    return "  <DefaultExperiment " + _attrs(startTime=float(info.start_time), stopTime=float(info.stop_time),
-                                            tolerance=float(info.tolerance), stepSize=float(info.step_size)) + "/>"
-
-
-def _start_text(v: Variable, value: float | None) -> str | None:
-    if value is None:
-        return None
-    if v.type == "Boolean":
-        return "true" if value else "false"
-    if v.type in ("Integer", "Enumeration"):
-        return str(int(value))
-    return _num(value)
-
-
 def _fmi2_variable(mt: ModelTable, v: Variable) -> list[str]:
-    head = _attrs(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
-                  causality=v.causality, variability=v.variability, initial=v.fmi_initial)
-    start = _start_text(v, mt.starts[v.name])
+    head = dict(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
+                causality=v.causality, variability=v.variability, initial=v.fmi_initial)
+    start = xml.start_text(v.type, mt.starts[v.name])
     if v.type == "Real":
-        body = _attrs(declaredType=None, unit=v.unit, displayUnit=v.display_unit,
-                      min=None if v.min is None else float(v.min), max=None if v.max is None else float(v.max),
-                      nominal=None if v.nominal is None else float(v.nominal), start=start,
-                      derivative=str(mt.index[v.derivative_of]) if v.derivative_of else None)
-        element = f"<Real {body}/>" if body else "<Real/>"
+        typed = dict(unit=v.unit, displayUnit=v.display_unit, min=xml.bound_text(v.type, v.min),
+                     max=xml.bound_text(v.type, v.max), nominal=None if v.nominal is None else float(v.nominal),
+                     start=start, derivative=str(mt.index[v.derivative_of]) if v.derivative_of else None)
     elif v.type == "Integer":
-        body = _attrs(min=None if v.min is None else str(int(v.min)),
-                      max=None if v.max is None else str(int(v.max)), start=start)
-        element = f"<Integer {body}/>" if body else "<Integer/>"
+        typed = dict(min=xml.bound_text(v.type, v.min), max=xml.bound_text(v.type, v.max), start=start)
     elif v.type == "Boolean":
-        element = f"<Boolean {_attrs(start=start)}/>" if start is not None else "<Boolean/>"
+        typed = dict(start=start)
     else:
-        element = f"<Enumeration {_attrs(declaredType=v.declared_type, start=start)}/>"
-    return [f"    <!-- index {mt.index[v.name]} -->",
-            f"    <ScalarVariable {head}>", f"      {element}", "    </ScalarVariable>"]
+        typed = dict(declaredType=v.declared_type, start=start)
+    return xml.scalar_variable_fmi2(mt.index[v.name], head, v.type, typed)
 
 
 def _has_cs_events(mt: ModelTable) -> bool:
@@ -254,23 +193,21 @@ def _has_cs_events(mt: ModelTable) -> bool:
 
 def _fmi3_variable(mt: ModelTable, v: Variable) -> str:
     tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}[v.type]
-    start = _start_text(v, mt.starts[v.name])
+    start = xml.start_text(v.type, mt.starts[v.name])
     common = dict(name=v.name, valueReference=str(mt.vr[v.name]), description=v.description,
                   causality=v.causality, variability=v.variability, initial=v.fmi_initial,
                   intermediateUpdate=True if _has_cs_events(mt) and v.causality == "output" else None)
     if v.type == "Real":
-        extra = dict(unit=v.unit, displayUnit=v.display_unit,
-                     min=None if v.min is None else float(v.min), max=None if v.max is None else float(v.max),
-                     nominal=None if v.nominal is None else float(v.nominal), start=start,
-                     derivative=str(mt.vr[v.derivative_of]) if v.derivative_of else None)
+        extra = dict(unit=v.unit, displayUnit=v.display_unit, min=xml.bound_text(v.type, v.min),
+                     max=xml.bound_text(v.type, v.max), nominal=None if v.nominal is None else float(v.nominal),
+                     start=start, derivative=str(mt.vr[v.derivative_of]) if v.derivative_of else None)
     elif v.type == "Integer":
-        extra = dict(min=None if v.min is None else str(int(v.min)),
-                     max=None if v.max is None else str(int(v.max)), start=start)
+        extra = dict(min=xml.bound_text(v.type, v.min), max=xml.bound_text(v.type, v.max), start=start)
     elif v.type == "Enumeration":
         extra = dict(declaredType=v.declared_type, start=start)
     else:
         extra = dict(start=start)
-    return f"    <{tag} {_attrs(**common, **extra)}/>"
+    return f"    <{tag} {xml.attrs(**common, **extra)}/>"
 
 
 def _dependencies(mt: ModelTable, v: Variable, key: dict[str, int]) -> str | None:
@@ -310,47 +247,30 @@ def model_description_fmi2(mt: ModelTable) -> str:
     """The FMI 2.0 modelDescription.xml of one model (ME and CS)."""
     info = mt.info
     caps = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True, providesDirectionalDerivative=True)
-    sources = ["      <File " + _attrs(name=f) + "/>" for f in source_files(mt.model, 2)]
+    sources = ["      <File " + xml.attrs(name=f) + "/>" for f in source_files(mt.model, 2)]
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             "<fmiModelDescription " + _attrs(
+             "<fmiModelDescription " + xml.attrs(
                  fmiVersion="2.0", modelName=mt.model, guid=mt.token, description=info.description,
                  generationTool=GENERATION_TOOL, variableNamingConvention="structured",
                  numberOfEventIndicators=str(len(mt.event_indicators))) + ">",
-             "  <ModelExchange " + _attrs(modelIdentifier=mt.model, completedIntegratorStepNotNeeded=True,
+             "  <ModelExchange " + xml.attrs(modelIdentifier=mt.model, completedIntegratorStepNotNeeded=True,
                                           **caps) + ">",
              "    <SourceFiles>", *sources, "    </SourceFiles>",
              "  </ModelExchange>",
-             "  <CoSimulation " + _attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
+             "  <CoSimulation " + xml.attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
                                          canInterpolateInputs=False, maxOutputDerivativeOrder="0", **caps) + ">",
              "    <SourceFiles>", *sources, "    </SourceFiles>",
              "  </CoSimulation>"]
-    lines += _unit_definitions(mt, 2) + _type_definitions(mt, 2) + _log_categories(mt)
-    lines.append(_default_experiment(mt))
+    lines += xml.unit_definitions(mt.variables) + _type_definitions(mt, 2) + xml.log_categories(interface.LOG_CATEGORIES)
+    lines.append(xml.default_experiment(mt.info))
     lines.append("  <ModelVariables>")
     for v in mt.fmi2_variables:
         lines += _fmi2_variable(mt, v)
     lines.append("  </ModelVariables>")
-    lines.append("  <ModelStructure>")
-    outputs = [v for v in mt.variables if v.causality == "output"]
-    if outputs:
-        lines.append("    <Outputs>")
-        for v in outputs:
-            lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name]),
-                                                   dependencies=_dependencies(mt, v, mt.index)) + "/>")
-        lines.append("    </Outputs>")
-    if mt.derivatives:
-        lines.append("    <Derivatives>")
-        for v in mt.derivatives:
-            lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name]),
-                                                   dependencies=_dependencies(mt, v, mt.index)) + "/>")
-        lines.append("    </Derivatives>")
-    initial = sorted((v for v in _initial_unknowns(mt) if v.name in mt.index), key=lambda v: mt.index[v.name])
-    if initial:
-        lines.append("    <InitialUnknowns>")
-        for v in initial:
-            lines.append("      <Unknown " + _attrs(index=str(mt.index[v.name])) + "/>")
-        lines.append("    </InitialUnknowns>")
-    lines.append("  </ModelStructure>")
+    lines += xml.model_structure_fmi2(
+        [(mt.index[v.name], _dependencies(mt, v, mt.index)) for v in mt.variables if v.causality == "output"],
+        [(mt.index[v.name], _dependencies(mt, v, mt.index)) for v in mt.derivatives],
+        [mt.index[v.name] for v in _initial_unknowns(mt) if v.name in mt.index])
     lines.append("</fmiModelDescription>")
     return "\n".join(lines) + "\n"
 
@@ -361,33 +281,33 @@ def model_description_fmi3(mt: ModelTable) -> str:
     caps = dict(canGetAndSetFMUState=True, canSerializeFMUState=True, providesDirectionalDerivatives=True,
                 providesAdjointDerivatives=True)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             "<fmiModelDescription " + _attrs(
+             "<fmiModelDescription " + xml.attrs(
                  fmiVersion="3.0", modelName=mt.model, instantiationToken=mt.token, description=info.description,
                  generationTool=GENERATION_TOOL, variableNamingConvention="structured") + ">",
-             "  <ModelExchange " + _attrs(modelIdentifier=mt.model, needsCompletedIntegratorStep=False, **caps) + "/>",
-             "  <CoSimulation " + _attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
+             "  <ModelExchange " + xml.attrs(modelIdentifier=mt.model, needsCompletedIntegratorStep=False, **caps) + "/>",
+             "  <CoSimulation " + xml.attrs(modelIdentifier=mt.model, canHandleVariableCommunicationStepSize=True,
                                          maxOutputDerivativeOrder="0", hasEventMode=_has_cs_events(mt),
                                          providesIntermediateUpdate=_has_cs_events(mt),
                                          mightReturnEarlyFromDoStep=_has_cs_events(mt),
                                          canReturnEarlyAfterIntermediateUpdate=_has_cs_events(mt),
                                          **caps) + "/>"]
-    lines += _unit_definitions(mt, 3) + _type_definitions(mt, 3) + _log_categories(mt)
-    lines.append(_default_experiment(mt))
+    lines += xml.unit_definitions(mt.variables) + _type_definitions(mt, 3) + xml.log_categories(interface.LOG_CATEGORIES)
+    lines.append(xml.default_experiment(mt.info))
     lines.append("  <ModelVariables>")
     lines += [_fmi3_variable(mt, v) for v in mt.variables]
     lines.append("  </ModelVariables>")
     lines.append("  <ModelStructure>")
     for v in mt.variables:
         if v.causality == "output":
-            lines.append("    <Output " + _attrs(valueReference=str(mt.vr[v.name]),
+            lines.append("    <Output " + xml.attrs(valueReference=str(mt.vr[v.name]),
                                                  dependencies=_dependencies(mt, v, mt.vr)) + "/>")
     for v in mt.derivatives:
-        lines.append("    <ContinuousStateDerivative " + _attrs(valueReference=str(mt.vr[v.name]),
+        lines.append("    <ContinuousStateDerivative " + xml.attrs(valueReference=str(mt.vr[v.name]),
                                                                 dependencies=_dependencies(mt, v, mt.vr)) + "/>")
     for v in _initial_unknowns(mt):
-        lines.append("    <InitialUnknown " + _attrs(valueReference=str(mt.vr[v.name])) + "/>")
+        lines.append("    <InitialUnknown " + xml.attrs(valueReference=str(mt.vr[v.name])) + "/>")
     for v in mt.event_indicators:
-        lines.append("    <EventIndicator " + _attrs(valueReference=str(mt.vr[v.name]),
+        lines.append("    <EventIndicator " + xml.attrs(valueReference=str(mt.vr[v.name]),
                                                        dependencies=_dependencies(mt, v, mt.vr)) + "/>")
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
@@ -398,10 +318,10 @@ def build_description_fmi3(mt: ModelTable) -> str:
     """sources/buildDescription.xml of the FMI 3 FMU: how to rebuild the binary from sources/."""
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              '<fmiBuildDescription fmiVersion="3.0">',
-             "  <BuildConfiguration " + _attrs(modelIdentifier=mt.model,
+             "  <BuildConfiguration " + xml.attrs(modelIdentifier=mt.model,
                                                description="C99; link with the math library") + ">",
              '    <SourceFileSet language="C99">']
-    lines += ["      <SourceFile " + _attrs(name=f) + "/>" for f in source_files(mt.model, 3)]
+    lines += ["      <SourceFile " + xml.attrs(name=f) + "/>" for f in source_files(mt.model, 3)]
     lines += ["    </SourceFileSet>",
               '    <Library name="m" description="the C math library (libm)"/>',
               "  </BuildConfiguration>",

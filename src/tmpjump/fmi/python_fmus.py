@@ -10,11 +10,13 @@ Steps, for each model:
    leak into the calling process), with FMU state handling and serialization enabled, and put
    the wrapper binary compiled from pythonfmu's sources with our fixes
    (:mod:`tmpjump.fmi.pythonfmu_wrapper`) in place of pythonfmu's ``binaries/linux64`` one;
-3. finish ``modelDescription.xml`` from the interface table (:mod:`tmpjump.fmi.interface`, the
-   table of every tmpjump FMU, as ``tmpjump_interface`` maps it for pythonfmu): descriptions,
-   SI units with ``UnitDefinitions`` and display units, min/max, exact (repr) start values, and a
+3. write ``modelDescription.xml`` from the interface table (:mod:`tmpjump.fmi.interface`, the
+   table of every tmpjump FMU, as ``tmpjump_interface`` maps it for pythonfmu) with the writer the
+   native FMUs use (:mod:`tmpjump.fmi.description_xml`): descriptions, SI units with
+   ``UnitDefinitions`` and display units, min/max, exact (shortest round-trip) start values, a
    complete ``ModelStructure`` (pythonfmu writes no ``InitialUnknowns``, which fmpy's validator
-   rejects), a GUID derived from the content and no generation date;
+   rejects), a GUID derived from the content and no generation date; from pythonfmu's own file
+   only its CoSimulation capabilities, log categories and root attributes are kept;
 4. write the FMU as a reproducible zip (sorted entries, fixed time stamps): re-running the build
    on the same sources gives byte-identical files;
 5. check the result with ``fmpy.validation.validate_fmu``; any problem fails the build.
@@ -24,7 +26,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import math
 import os
 import shutil
 import subprocess
@@ -35,8 +36,9 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Iterable
+from typing import Any
 
+from tmpjump.fmi import description_xml
 from tmpjump.fmi import icons
 from tmpjump.fmi import interface as fmu_interface
 from tmpjump.fmi import pythonfmu_wrapper
@@ -48,6 +50,7 @@ SLAVE_MODULES: tuple[str, ...] = ("tmpjump_interface.py", "tmpjump_slave.py")
 BUILD_TIMEOUT_S = 600.0
 
 _GUID_NAMESPACE = uuid.UUID("6f0c0eb1-cde4-50d4-8a5e-7c3a2b1f0e11")
+_NO_GUID = "{00000000-0000-0000-0000-000000000000}"
 
 
 def build(out_dir: Path) -> list[Path]:
@@ -164,44 +167,9 @@ def _run_pythonfmu(stage: Path, name: str, raw_dir: Path) -> Path:
 
 
 # -- modelDescription.xml ----------------------------------------------------------------------
-def _number(value: Any, kind: str) -> str:
-    """An XML number that reads back to the same value (repr of a double: shortest round trip)."""
-    if kind == "Boolean":
-        return "true" if value else "false"
-    if kind == "Integer":
-        return str(int(value))
-    x = float(value)
-    if not math.isfinite(x):
-        raise TMPJumpError(f"non-finite number {value!r} in the FMU interface table")
-    return repr(x)
-
-
-def _unit_definitions(variables: Iterable[Any]) -> ET.Element:
-    """The units the variables use, each with the display units they use (as the native FMUs)."""
-    element = ET.Element("UnitDefinitions")
-    for unit, displays in fmu_interface.used_units(variables):
-        node = ET.SubElement(element, "Unit", name=unit.name)
-        ET.SubElement(node, "BaseUnit", {k: str(e) for k, e in unit.base})
-        for display, factor in displays:
-            ET.SubElement(node, "DisplayUnit", name=display, factor=repr(float(factor)))
-    return element
-
-
-def _finish_variable(node: ET.Element, spec: Any, units: dict[str, Any]) -> None:
-    """Give one ScalarVariable the attributes of its interface row."""
-    expected = {"causality": spec.causality, "variability": spec.variability}
-    for key, value in expected.items():
-        if node.get(key) != value:
-            raise TMPJumpError(f"pythonfmu wrote {key}={node.get(key)!r} for {spec.name}, expected {value!r}")
-    if spec.initial is None:
-        node.attrib.pop("initial", None)
-    else:
-        node.set("initial", spec.initial)
-    node.set("description", spec.description)
-    typed = node[0]
-    if typed.tag != spec.type:
-        raise TMPJumpError(f"pythonfmu wrote a {typed.tag} for {spec.name}, expected {spec.type}")
-    attributes: dict[str, str] = {}
+def _typed_attributes(spec: Any, units: dict[str, Any]) -> dict[str, Any]:
+    """The type element's attributes of one variable (FMI order: unit, displayUnit, min, max, start)."""
+    attributes: dict[str, Any] = {}
     if spec.unit:
         if spec.unit not in units:
             raise TMPJumpError(f"unit {spec.unit!r} of {spec.name} has no definition")
@@ -210,46 +178,15 @@ def _finish_variable(node: ET.Element, spec: Any, units: dict[str, Any]) -> None
             if spec.display_unit not in dict(units[spec.unit].display):
                 raise TMPJumpError(f"display unit {spec.display_unit!r} of {spec.name} is not defined")
             attributes["displayUnit"] = spec.display_unit
-    for key in ("min", "max"):
-        if getattr(spec, key) is not None:
-            attributes[key] = _number(getattr(spec, key), spec.type)
-    if spec.initial != "calculated" and spec.start is not None:
-        attributes["start"] = _number(spec.start, spec.type)
-    typed.attrib.clear()
-    typed.attrib.update(attributes)
+    attributes["min"] = description_xml.bound_text(spec.type, spec.min)
+    attributes["max"] = description_xml.bound_text(spec.type, spec.max)
+    if spec.initial != "calculated":
+        attributes["start"] = description_xml.start_text(spec.type, spec.start)
+    return attributes
 
 
-def _model_structure(variables: list[Any]) -> ET.Element:
-    """Outputs (with their direct input dependencies) and InitialUnknowns (FMI 2, 2.2.8)."""
-    index = {v.name: str(i + 1) for i, v in enumerate(variables)}
-    structure = ET.Element("ModelStructure")
-    outputs = ET.SubElement(structure, "Outputs")
-    for v in variables:
-        if v.causality == "output":
-            ET.SubElement(outputs, "Unknown", index=index[v.name],
-                          dependencies=" ".join(index[d] for d in v.depends_on))
-    initial = ET.SubElement(structure, "InitialUnknowns")
-    for v in variables:  # in index order, as the standard requires
-        if v.causality == "calculatedParameter" or (v.causality == "output" and v.initial == "calculated"):
-            ET.SubElement(initial, "Unknown", index=index[v.name])
-    return structure
-
-
-def finish_model_description(xml: bytes, variables: list[Any], units: dict[str, Any]) -> ET.Element:
-    """pythonfmu's modelDescription.xml completed from the interface table (GUID left to the caller).
-
-    Parameters
-    ----------
-    xml : bytes
-        The file written by pythonfmu.
-    variables : list of tmpjump_interface.Var
-        The FMU's interface in value-reference order.
-    units : dict
-        ``tmpjump_interface.UNITS`` (:data:`tmpjump.fmi.interface.UNITS`).
-    """
-    root = ET.fromstring(xml)
-    root.attrib.pop("generationDateAndTime", None)  # reproducible builds
-    root.set("generationTool", f"{root.get('generationTool', 'PythonFMU')} + tmpjump.fmi.python_fmus")
+def _check_pythonfmu_variables(root: ET.Element, variables: list[Any]) -> None:
+    """pythonfmu must have written our variables: names, value references, causality, variability, type."""
     model_variables = root.find("ModelVariables")
     nodes = [] if model_variables is None else list(model_variables)
     names = [n.get("name") for n in nodes]
@@ -259,26 +196,69 @@ def finish_model_description(xml: bytes, variables: list[Any], units: dict[str, 
         if node.get("valueReference") != str(i):
             raise TMPJumpError(f"variable {spec.name} has value reference {node.get('valueReference')}, "
                                f"expected {i}")
-        _finish_variable(node, spec, units)
-    children = list(root)
-    cosim = next(i for i, c in enumerate(children) if c.tag == "CoSimulation")
-    root.insert(cosim + 1, _unit_definitions(variables))
-    old = root.find("ModelStructure")
-    if old is not None:
-        root.remove(old)
-    root.append(_model_structure(variables))
-    return root
+        for key in ("causality", "variability"):
+            if node.get(key) != getattr(spec, key):
+                raise TMPJumpError(f"pythonfmu wrote {key}={node.get(key)!r} for {spec.name}, "
+                                   f"expected {getattr(spec, key)!r}")
+        if node[0].tag != spec.type:
+            raise TMPJumpError(f"pythonfmu wrote a {node[0].tag} for {spec.name}, expected {spec.type}")
 
 
-def _xml_bytes(root: ET.Element) -> bytes:
-    ET.indent(root, "  ")
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+def model_description(pythonfmu_xml: bytes, model: str, variables: list[Any], units: dict[str, Any],
+                      guid: str) -> str:
+    """The pythonfmu FMU's modelDescription.xml, written from the interface table by the project's
+    one model-description writer (:mod:`tmpjump.fmi.description_xml`).
+
+    From pythonfmu's own file it keeps what pythonfmu decides: the root's attributes (no generation
+    date, for reproducible builds), the CoSimulation capabilities and the log categories its wrapper
+    answers to; it checks that pythonfmu registered exactly our variables.
+
+    Parameters
+    ----------
+    pythonfmu_xml : bytes
+        The file written by pythonfmu.
+    model : str
+        The model (a key of :data:`tmpjump.fmi.interface.MODELS`).
+    variables : list of tmpjump_interface.Var
+        The FMU's interface in value-reference order.
+    units : dict
+        ``tmpjump_interface.UNITS`` (:data:`tmpjump.fmi.interface.UNITS`).
+    guid : str
+        The GUID to write.
+    """
+    root = ET.fromstring(pythonfmu_xml)
+    _check_pythonfmu_variables(root, variables)
+    head = {k: v for k, v in root.attrib.items() if k != "generationDateAndTime"}
+    head["guid"] = guid
+    head["generationTool"] = f"{head.get('generationTool', 'PythonFMU')} + tmpjump.fmi.python_fmus"
+    cosim = root.find("CoSimulation")
+    if cosim is None or len(cosim):
+        raise TMPJumpError("pythonfmu wrote no CoSimulation element, or one with children")
+    categories = [(c.get("name", ""), c.get("description")) for c in root.iterfind("LogCategories/Category")]
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>', f"<fmiModelDescription {description_xml.attrs(**head)}>",
+             f"  {description_xml.tag('CoSimulation', **dict(cosim.attrib))}",
+             *description_xml.unit_definitions(variables), *description_xml.log_categories(categories),
+             description_xml.default_experiment(fmu_interface.MODELS[model]), "  <ModelVariables>"]
+    index = {v.name: i + 1 for i, v in enumerate(variables)}
+    for i, spec in enumerate(variables):
+        lines += description_xml.scalar_variable_fmi2(
+            i + 1, dict(name=spec.name, valueReference=str(i), description=spec.description,
+                        causality=spec.causality, variability=spec.variability, initial=spec.initial),
+            spec.type, _typed_attributes(spec, units))
+    lines.append("  </ModelVariables>")
+    # the outputs with their direct input dependencies ("" for none: FMI 2, 2.2.8)
+    lines += description_xml.model_structure_fmi2(
+        [(index[v.name], " ".join(str(index[d]) for d in v.depends_on)) for v in variables if v.causality == "output"],
+        [], [index[v.name] for v in variables
+             if v.causality == "calculatedParameter" or (v.causality == "output" and v.initial == "calculated")])
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
 
 
 def _finished_entries(raw_fmu: Path, model: str, variables: list[Any], units: dict[str, Any],
                       binaries: dict[str, bytes]) -> dict[str, bytes]:
     """The archive members of the finished FMU of ``model``: pythonfmu's files with our ``binaries``
-    in place of its own (:mod:`tmpjump.fmi.pythonfmu_wrapper`), the icon, and the completed description."""
+    in place of its own (:mod:`tmpjump.fmi.pythonfmu_wrapper`), the icon, and our description."""
     with zipfile.ZipFile(raw_fmu) as archive:
         entries = {i.filename: archive.read(i) for i in archive.infolist()
                    if not i.is_dir() and "__pycache__" not in i.filename and not i.filename.endswith(".pyc")}
@@ -287,15 +267,13 @@ def _finished_entries(raw_fmu: Path, model: str, variables: list[Any], units: di
         raise TMPJumpError(f"pythonfmu wrote no {', '.join(unknown)} to replace in {raw_fmu.name}")
     entries.update(binaries)
     entries.update(icons.icon_entries(model, 2))  # FMI 2 importers read the icon from model.png
-    root = finish_model_description(entries.pop("modelDescription.xml"), variables, units)
+    raw = entries.pop("modelDescription.xml")
     # GUID from the content: the same sources give the same GUID, any change gives another.
-    root.set("guid", "{00000000-0000-0000-0000-000000000000}")
-    digest = hashlib.sha256(_xml_bytes(root))
+    digest = hashlib.sha256(model_description(raw, model, variables, units, _NO_GUID).encode())
     for name in sorted(entries):
         digest.update(name.encode() + b"\0" + entries[name])
     guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}"
-    root.set("guid", guid)
-    entries["modelDescription.xml"] = _xml_bytes(root)
+    entries["modelDescription.xml"] = model_description(raw, model, variables, units, guid).encode()
     # The wrapper's fmi2Instantiate refuses any other GUID; it reads this file because importers
     # need not extract modelDescription.xml. Derived from the rest, it adds nothing to the digest.
     entries[pythonfmu_wrapper.GUID_RESOURCE] = (guid + "\n").encode()
