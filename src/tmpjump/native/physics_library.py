@@ -9,7 +9,7 @@ from __future__ import annotations
 import ctypes
 from pathlib import Path
 
-from tmpjump.native.compile import c_source_dir, compile_shared
+from tmpjump.native.compile import c_source_dir, compile_shared, compiler
 from tmpjump.native.parameter_header import write_parameters_header
 
 PHYSICS_LIBRARY_SOURCES = ("tmp_physics.c", "tmp_ode.c", "tmp_simulate.c", "tmp_batch.c")
@@ -24,6 +24,7 @@ def build_physics_library(out_dir: Path) -> Path:
     """
     src = c_source_dir()
     out = Path(out_dir) / "lib" / PHYSICS_LIBRARY_NAME
+    compiler()  # a missing compiler: one line, and nothing written
     generated = write_parameters_header(Path(out_dir) / "include").parent  # the parameter vector's enum
     return compile_shared([src / f for f in PHYSICS_LIBRARY_SOURCES], out, [generated, src], "the physics library")
 
