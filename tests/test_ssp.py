@@ -7,8 +7,9 @@
   the last bit: the same FMUs, connections and start values.
 - The parameter sets are the paper's prototypes (the independent oracle's preset table), and
   FMPy's SSP reader opens the archive.
-- The bellow's connectors are grouped by its FMI 3 terminals: listed terminal by terminal, the
-  connectors of a terminal at one place, and the terminals as a component annotation.
+- The connectors are grouped by terminal (the bellow's FMI 3 terminals, the point masses'):
+  listed terminal by terminal, the connectors of a terminal at one place, and the terminals as a
+  component annotation; connecting the terminals gives exactly the harness's system connections.
 """
 
 from __future__ import annotations
@@ -73,33 +74,55 @@ def test_parameter_sets_are_the_papers_prototypes(archive) -> None:
         assert sets["lower"]["ground"] in (True, "true", 1) and sets["upper"]["ground"] in (False, "false", 0)
 
 
-def test_bellow_connectors_are_grouped_by_terminal(archive) -> None:
+def test_connectors_are_grouped_by_terminal(archive) -> None:
     from xml.etree import ElementTree
 
-    from tmpjump.fmi.terminals import TERMINALS, terminal_of
-    from tmpjump.harness.ssp import SSC_NS, SSD_NAME, SSD_NS, TERMINALS_ANNOTATION
+    from tmpjump.harness.ssp import SSC_NS, SSD_NAME, SSD_NS, TERMINAL_TABLES, TERMINALS_ANNOTATION
 
     with zipfile.ZipFile(archive[0]) as z:
         root = ElementTree.fromstring(z.read(SSD_NAME))
-    bellow = next(c for c in root.iter(f"{{{SSD_NS}}}Component") if c.get("name") == "bellow")
-    connectors = bellow.findall(f"{{{SSD_NS}}}Connectors/{{{SSD_NS}}}Connector")
-    names = [c.get("name") for c in connectors]
-    assert set(names) == {"u", "u_dot", "F", "F_spring", "F_damper", "theta_M", "folding_ratio", "energy"}
-    group = terminal_of("TMPSpringDamper")
-    order = [t.name for t in TERMINALS["TMPSpringDamper"]]
-    assert [order.index(group[n]) for n in names] == sorted(order.index(group[n]) for n in names)
-    places: dict[str, set] = {}
-    for c in connectors:
-        geometry = c.find(f"{{{SSD_NS}}}ConnectorGeometry")
-        places.setdefault(group[c.get("name")], set()).add((geometry.get("x"), geometry.get("y")))
-    assert all(len(p) == 1 for p in places.values())
-    assert places["compression"] == {("0.0", "0.5")}  # the left edge, where the icon draws the input
-    annotation = bellow.find(f"{{{SSD_NS}}}Annotations/{{{SSC_NS}}}Annotation")
-    assert annotation.get("type") == TERMINALS_ANNOTATION
-    members = {(t.get("name"), m.get("memberName"), m.get("variableName"), m.get("variableKind"))
-               for t in annotation.find("Terminals") for m in t}
-    assert ("flange_a", "f", "F", "inflow") in members and ("flange_b", "f", "F", "outflow") in members
-    assert {m[2] for m in members} == set(names)
+    for component, model in (("bellow", "TMPSpringDamper"), ("lower", "TMPMass"), ("upper", "TMPMass")):
+        element = next(c for c in root.iter(f"{{{SSD_NS}}}Component") if c.get("name") == component)
+        connectors = element.findall(f"{{{SSD_NS}}}Connectors/{{{SSD_NS}}}Connector")
+        names = [c.get("name") for c in connectors]
+        group: dict[str, str] = {}
+        for t in TERMINAL_TABLES[model]:
+            for m in t.members:
+                group.setdefault(m.variable, t.name)
+        assert set(names) <= set(group), component  # every connector in a terminal
+        order = [t.name for t in TERMINAL_TABLES[model]]
+        assert [order.index(group[n]) for n in names] == sorted(order.index(group[n]) for n in names)
+        places: dict[str, set] = {}
+        for c in connectors:
+            geometry = c.find(f"{{{SSD_NS}}}ConnectorGeometry")
+            places.setdefault(group[c.get("name")], set()).add((geometry.get("x"), geometry.get("y")))
+        assert all(len(p) == 1 for p in places.values())
+        annotation = element.find(f"{{{SSD_NS}}}Annotations/{{{SSC_NS}}}Annotation")
+        assert annotation.get("type") == TERMINALS_ANNOTATION
+        members = {(t.get("name"), m.get("memberName"), m.get("variableName"), m.get("variableKind"))
+                   for t in annotation.find("Terminals") for m in t}
+        assert {m[2] for m in members} == set(names)
+        if component == "bellow":
+            assert places["compression"] == {("0.0", "0.5")}  # the left edge, where the icon draws the input
+            assert ("flange_a", "f", "F", "inflow") in members and ("flange_b", "f", "F", "outflow") in members
+
+
+def test_the_terminal_connections_are_the_harness_system() -> None:
+    """The system wired by terminals (flanges, the compression plug, the reference motion) gives the
+    harness's hand-written connections, whose co-simulation matches the reference solver
+    (test_libcosim_runs_the_ssp_like_the_harness), every value taken as it is (sign +1): the flow
+    kinds of the flanges are consistent with the physics."""
+    from tmpjump.fmi import interface
+    from tmpjump.harness import massfmu
+    from tmpjump.harness.cosim import SYSTEM_CONNECTIONS
+    from tmpjump.harness.ssp import connections_from_terminals
+
+    mass = {row[0]: row[3] for row in massfmu.VARIABLES}
+    causalities = {"lower": mass, "upper": mass,
+                   "bellow": {v.name: v.causality for v in interface.model_variables("TMPSpringDamper")}}
+    connections = connections_from_terminals(causalities)
+    assert sorted(c[:4] for c in connections) == sorted(SYSTEM_CONNECTIONS)
+    assert all(c[4] == 1.0 for c in connections)
 
 
 def test_fmpy_reads_the_system(archive) -> None:

@@ -260,3 +260,18 @@ def test_tool_draws_into_a_folder(tmp_path: Path) -> None:
         sys.argv = argv
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         f"{m}.{ext}" for m in interface.MODELS for ext in ("svg", "png"))
+
+
+def test_connect_applies_each_sides_rule_and_kirchhoffs_signs() -> None:
+    spring = {t.name: t for t in terminals.TERMINALS[interface.SPRING]}
+    jumper = {t.name: t for t in terminals.TERMINALS[interface.JUMPER]}
+    # bus: only the members both have (f); two outflows meet with opposite values: F_ext = -F
+    (pair,) = terminals.connect(spring["flange_b"], jumper["upper_mass"])
+    assert (pair[0].variable, pair[1].variable) == ("F", "F_ext")
+    assert terminals.value_sign(*pair) == -1.0
+    assert terminals.value_sign(spring["flange_a"].members[0], spring["flange_b"].members[0]) == 1.0
+    # plug: the compression terminal connects only where both of its members find a partner
+    half = terminals.Terminal("half", "bus", "_x", "", (terminals.Member("u", "u"),), "signal_output", (0, 0, 1, 1))
+    assert terminals.connect(spring["compression"], half) == []
+    assert terminals.connect(half, spring["compression"]) == []
+    assert len(terminals.connect(spring["compression"], spring["compression"])) == 2

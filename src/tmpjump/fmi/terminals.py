@@ -218,15 +218,6 @@ def claimed_causalities(model: str) -> dict[str, str]:
     return {m.variable: rows[m.variable] for t in TERMINALS[model] for m in t.members}
 
 
-def terminal_of(model: str) -> dict[str, str]:
-    """variable -> the name of the first terminal it is a member of (the SSP export's grouping)."""
-    out: dict[str, str] = {}
-    for t in TERMINALS[model]:
-        for m in t.members:
-            out.setdefault(m.variable, t.name)
-    return out
-
-
 def _num(x: float) -> str:
     return str(int(x)) if float(x).is_integer() else repr(float(x))
 
@@ -260,3 +251,31 @@ def terminals_and_icons_xml(model: str) -> str:
 def terminal_icon_names(model: str) -> list[str]:
     """The distinct ``iconBaseName`` of ``model``'s terminals, in first-use order."""
     return list(dict.fromkeys(t.icon for t in TERMINALS[model]))
+
+
+def connect(a: Terminal, b: Terminal) -> list[tuple[Member, Member]]:
+    """The member pairs of a connection of terminal ``a`` to ``b``, matched by member name.
+
+    Each side's rule is applied from its own side (FMI 3.0.2, 2.4.9.2.2): a ``plug`` terminal
+    connects only if every one of its members finds a partner, a ``bus`` terminal with those that do.
+    Returns an empty list when a plug rule is not met.
+    """
+    theirs = {m.member_name: m for m in b.members}
+    mine = {m.member_name: m for m in a.members}
+    if (a.matching_rule == "plug" and set(mine) - set(theirs)) or \
+            (b.matching_rule == "plug" and set(theirs) - set(mine)):
+        return []
+    return [(m, theirs[m.member_name]) for m in a.members if m.member_name in theirs]
+
+
+def value_sign(a: Member, b: Member) -> float:
+    """+1 if a connection makes the values of ``a`` and ``b`` equal, -1 if opposite.
+
+    Signals are equal. Flows obey Kirchhoff's law at the node: the inflows sum to zero, an outflow
+    counting negative; so an inflow meets an outflow of the same value, and two inflows (or two
+    outflows) meet with opposite values.
+    """
+    flows = ("inflow", "outflow")
+    if a.kind in flows and b.kind in flows:
+        return 1.0 if a.kind != b.kind else -1.0
+    return 1.0

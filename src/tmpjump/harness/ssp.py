@@ -16,8 +16,11 @@ engine that selects a configuration by name (libcosim's parameter-set names) pic
 enumeration ``crease_law`` is left at the FMU's start value (secant, as in both presets): libcosim
 cannot set enumerations. The upper mass's ``F_down`` is free: the external force on the system.
 
-The bellow's connectors are grouped by its FMI 3 terminals (:mod:`tmpjump.fmi.terminals`; the
-FMI 2 FMU in the archive has the same variables). SSP 1.0 has no connector groups, so the grouping
+The connectors are grouped by terminal: the bellow's FMI 3 terminals (:mod:`tmpjump.fmi.terminals`;
+the FMI 2 FMU in the archive has the same variables) and the point mass's (:data:`MASS_TERMINALS`).
+The system's connections are what the terminal connections :data:`TERMINAL_CONNECTIONS` make
+(:func:`connections_from_terminals`; the tests check they are the harness's ``SYSTEM_CONNECTIONS``,
+every value taken with sign +1). SSP 1.0 has no connector groups, so the grouping
 is written with what it does have: the connectors are listed terminal by terminal, each with a
 ``ConnectorGeometry`` at its terminal's place on the icon (the connectors of one terminal share
 it), and the component carries an annotation of type :data:`TERMINALS_ANNOTATION` holding the FMI 3
@@ -106,23 +109,104 @@ def _units_xml(md_list: Sequence[Any], prefix: str, indent: str) -> list[str]:
     return lines
 
 
+MASS_TERMINALS: tuple[fmi_terminals.Terminal, ...] = (
+    fmi_terminals.Terminal(
+        "flange_top", "bus", fmi_terminals.FLANGE_B,
+        "The mass's top face. Axis up: s = y, v = v (outputs); f is the input F_down, the force pushing "
+        "the mass down, so the cut force on the mass along the axis is -F_down (outflow)",
+        (fmi_terminals.Member("y", "s"), fmi_terminals.Member("v", "v"), fmi_terminals.Member("F_down", "f", "outflow")),
+        "flange_b", (-10.0, 90.0, 10.0, 110.0)),
+    fmi_terminals.Terminal(
+        "flange_bottom", "bus", fmi_terminals.FLANGE_A,
+        "The mass's bottom face: s = y, v = v (outputs); f is the input F_up, the force pushing the mass "
+        "up (inflow)",
+        (fmi_terminals.Member("y", "s"), fmi_terminals.Member("v", "v"), fmi_terminals.Member("F_up", "f", "inflow")),
+        "flange_a", (-10.0, -110.0, 10.0, -90.0)),
+    fmi_terminals.Terminal(
+        "reference", "bus", fmi_terminals.MASS_MOTION_KIND,
+        "The motion of the body the link starts from (inputs y_ref, v_ref)",
+        (fmi_terminals.Member("y_ref", "s"), fmi_terminals.Member("v_ref", "v")), "signal_input",
+        (-110.0, -10.0, -90.0, 10.0)),
+    fmi_terminals.Terminal(
+        "compression", "plug", fmi_terminals.COMPRESSION_KIND,
+        "The link's compression u = offset - (y - y_ref) and rate u_dot = v_ref - v (outputs): the "
+        "inputs of a bellow between the reference body and this mass",
+        (fmi_terminals.Member("u", "u"), fmi_terminals.Member("u_dot", "u_dot")), "signal_output",
+        (90.0, -10.0, 110.0, 10.0)),
+    fmi_terminals.Terminal(
+        "observables", "bus", fmi_terminals.OBSERVABLES_KIND, "The other outputs (no physical connection)",
+        tuple(fmi_terminals.Member(n, n) for n in ("R", "t_liftoff", "t_landing", "y_max", "liftoffs", "airtime",
+                                                  "clearance", "contact")),
+        "signal_output", (90.0, -80.0, 110.0, -60.0)),
+)
+"""Terminals of the harness's point mass TMPMass (an FMI 2 FMU: written only here, for the SSP),
+in the conventions of :mod:`tmpjump.fmi.terminals`."""
+
+TERMINAL_TABLES: dict[str, tuple[fmi_terminals.Terminal, ...]] = {
+    "TMPSpringDamper": fmi_terminals.TERMINALS["TMPSpringDamper"], "TMPMass": MASS_TERMINALS}
+"""The terminals of each model of the system, by model name."""
+
+TERMINAL_CONNECTIONS: tuple[tuple[str, str, str, str], ...] = (
+    ("lower", "flange_top", "bellow", "flange_a"), ("upper", "flange_bottom", "bellow", "flange_b"),
+    ("upper", "reference", "lower", "flange_top"), ("upper", "compression", "bellow", "compression"))
+"""The system as terminal connections: (instance, terminal, instance, terminal)."""
+
+
+def _group(terminals: tuple[fmi_terminals.Terminal, ...]) -> dict[str, fmi_terminals.Terminal]:
+    """variable -> the first terminal it is a member of."""
+    out: dict[str, fmi_terminals.Terminal] = {}
+    for t in terminals:
+        for m in t.members:
+            out.setdefault(m.variable, t)
+    return out
+
+
+def connections_from_terminals(causalities: dict[str, dict[str, str]]) -> list[tuple[str, str, str, str, float]]:
+    """The variable connections that :data:`TERMINAL_CONNECTIONS` make, each from an output to an
+    input, with the sign the input takes (:func:`tmpjump.fmi.terminals.value_sign`).
+
+    ``causalities``: instance -> variable -> causality.
+
+    Raises
+    ------
+    HarnessError
+        If a member pair joins two inputs or two outputs (no causal connection can realise it).
+    """
+    models = {name: "TMPSpringDamper" if source == SPRING_RESOURCE else "TMPMass" for name, source in COMPONENTS}
+    out = []
+    for a, ta, b, tb in TERMINAL_CONNECTIONS:
+        first = next(t for t in TERMINAL_TABLES[models[a]] if t.name == ta)
+        second = next(t for t in TERMINAL_TABLES[models[b]] if t.name == tb)
+        for ma, mb in fmi_terminals.connect(first, second):
+            ca, cb = causalities[a][ma.variable], causalities[b][mb.variable]
+            sign = fmi_terminals.value_sign(ma, mb)
+            if (ca, cb) == ("output", "input"):
+                out.append((a, ma.variable, b, mb.variable, sign))
+            elif (ca, cb) == ("input", "output"):
+                out.append((b, mb.variable, a, ma.variable, sign))
+            else:
+                raise HarnessError(f"{a}.{ta}.{ma.member_name} ({ca}) and {b}.{tb}.{mb.member_name} ({cb}): "
+                                   "a connection needs one output and one input")
+    return out
+
+
 def _connector_variables(md: Any) -> list[Any]:
     """The inputs and outputs of an FMU with a type SSP engines connect (Real, Integer, Boolean), in
-    the order of its terminals (:func:`tmpjump.fmi.terminals.terminal_of`) where it has some."""
+    the order of its terminals (:data:`TERMINAL_TABLES`) where it has some."""
     variables = [v for v in md.modelVariables if v.causality in ("input", "output") and v.type in _SSC_TYPE]
-    if md.modelName not in fmi_terminals.TERMINALS:
+    terminals = TERMINAL_TABLES.get(md.modelName)
+    if terminals is None:
         return variables
-    order = {t.name: i for i, t in enumerate(fmi_terminals.TERMINALS[md.modelName])}
-    group = fmi_terminals.terminal_of(md.modelName)
-    return sorted(variables, key=lambda v: order.get(group.get(v.name, ""), len(order)))
+    order = {t.name: i for i, t in enumerate(terminals)}
+    group = _group(terminals)
+    return sorted(variables, key=lambda v: order[group[v.name].name] if v.name in group else len(order))
 
 
 def _connector_geometry(model: str, name: str) -> str:
     """``ConnectorGeometry`` at the centre of the connector's terminal on the icon (SSP: 0..1, y up)."""
-    group = fmi_terminals.terminal_of(model).get(name) if model in fmi_terminals.TERMINALS else None
-    if group is None:
+    t = _group(TERMINAL_TABLES.get(model, ())).get(name)
+    if t is None:
         return ""
-    t = next(t for t in fmi_terminals.TERMINALS[model] if t.name == group)
     x1, y1, x2, y2 = fmi_terminals.COORDINATES
     cx, cy = (t.extent[0] + t.extent[2]) / 2.0, (t.extent[1] + t.extent[3]) / 2.0
     x = min(1.0, max(0.0, (cx - x1) / (x2 - x1)))
@@ -143,11 +227,12 @@ def _connectors(md: Any, indent: str) -> list[str]:
 
 def _terminals_annotation(md: Any, indent: str) -> list[str]:
     """The component's FMI 3 ``<Terminals>``, members limited to its connectors, as an SSP annotation."""
-    if md.modelName not in fmi_terminals.TERMINALS:
+    terminals = TERMINAL_TABLES.get(md.modelName)
+    if terminals is None:
         return []
     connectors = {v.name for v in _connector_variables(md)}
     body = []
-    for t in fmi_terminals.TERMINALS[md.modelName]:
+    for t in terminals:
         members = [m for m in t.members if m.variable in connectors]
         if not members:
             continue
