@@ -1,25 +1,26 @@
-"""The native C release jump (``fmu_src/c``, ``libtmpphysics.so``) as a second batch engine.
+"""The native C release jump (``fmu_src/c``, the physics library) as a second batch engine.
 
 The same physics and hybrid integrator as the native FMUs, called for a whole batch through
-``tmp_release_jump_batch``. It needs gcc and the source checkout: the library is compiled once per
-process on first use, in a temporary folder that is removed as soon as the library is loaded.
-With ``threads > 1`` the batch is split into contiguous row blocks, one per thread: the library
+``tmp_release_jump_batch``. The library is the one :func:`tmpjump.native.physics_library.find_physics_library`
+finds, once per process: the copy prebuilt for this platform and shipped with the package (no
+compiler needed), else a zig build in the user's cache, else a build from source with ``$CC``;
+:func:`native_engine` says which, or why none loads. With ``threads > 1`` the batch is split into
+contiguous row blocks, one per thread: the library
 keeps no state and ctypes releases the GIL during each call, and every thread writes only its
-own rows of the result arrays. Choose the engine with ``BatchOptions(engine="c")``;
+own rows of the result arrays. ``BatchOptions(engine="auto")`` (the default) runs it wherever it loads;
 ``benchmarks/bench_batch.py`` measures it next to the NumPy engine on the same designs.
 """
 
 from __future__ import annotations
 
 import ctypes
-import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
-from tmpjump.native.physics_library import build_physics_library, load_physics_library
+from tmpjump.errors import TMPJumpError
+from tmpjump.native.physics_library import PhysicsLibrary, find_physics_library
 from tmpjump.model.design_batch import JumperBatch
 from tmpjump.simulation.batch_results import BatchJumps
 
@@ -30,11 +31,26 @@ _DP = ctypes.POINTER(ctypes.c_double)
 
 
 @lru_cache(maxsize=1)
+def native_engine() -> PhysicsLibrary | str:
+    """This process's physics library (found once), or the reason why none loads (a one-line text)."""
+    try:
+        return find_physics_library()
+    except TMPJumpError as exc:
+        return " ".join(str(exc).split())
+
+
 def physics_library() -> ctypes.CDLL:
-    """``libtmpphysics.so``, compiled the first time a process asks (the build folder is removed once
-    the library is loaded: a loaded shared library does not need its file)."""
-    with tempfile.TemporaryDirectory(prefix="tmpjump-lib-", ignore_cleanup_errors=True) as work:
-        return load_physics_library(build_physics_library(Path(work)))
+    """The loaded physics library of :func:`native_engine`.
+
+    Raises
+    ------
+    TMPJumpError
+        If no physics library loads on this machine (the message says why).
+    """
+    found = native_engine()
+    if isinstance(found, str):
+        raise TMPJumpError(found)
+    return found.lib
 
 
 def result_names(lib: ctypes.CDLL) -> list[str]:
