@@ -1,4 +1,4 @@
-"""The batch engine and the batch form of the physics (tmpjump.model.design_batch, tmpjump.simulation.batch).
+"""The NumPy batch engine and the batch form of the physics (tmpjump.model.design_batch, tmpjump.simulation.batch).
 
 Expected values: the single-design physics (the batch form must equal it), tests/oracle_model.py,
 and the reference solver tmpjump.simulation.solver.release_jump (airtime and clearance within 1e-6).
@@ -23,6 +23,7 @@ from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.simulation.solver import release_jump
 
 REQUIRED = 1e-6
+NUMPY = BatchOptions(engine="numpy")  # the default ("auto") is the C engine wherever it loads
 """Agreement of airtime and clearance with the reference solver (the issue's requirement)."""
 
 
@@ -90,7 +91,7 @@ def _study_jumpers() -> list[Jumper]:
 @pytest.fixture(scope="module")
 def study():
     jumpers = _study_jumpers()
-    batch = evaluate_jumpers(jumpers)
+    batch = evaluate_jumpers(jumpers, NUMPY)
     reference = []
     for j in jumpers:
         row = []
@@ -131,15 +132,15 @@ def test_batch_jumps_of_the_two_prototypes_match_the_independent_oracle(study):
 def test_batch_jump_matches_the_independent_oracle():
     j = preset_jumper("parametric-base")
     expected = om.jump(oracle_params(j.design, j))
-    got = evaluate_jumpers([j], linear=False)
+    got = evaluate_jumpers([j], NUMPY, linear=False)
     assert relative_error(got.tmp.airtime[0], expected["airtime"]) < REQUIRED
     assert relative_error(got.tmp.clearance[0], expected["clearance"]) < REQUIRED
 
 
 def test_a_lane_does_not_depend_on_its_batch_mates():
     jumpers = _study_jumpers()[:4]
-    together = release_jumps(JumperBatch.from_jumpers(jumpers))
-    alone = release_jumps(JumperBatch.from_jumpers(jumpers[2:3]))
+    together = release_jumps(JumperBatch.from_jumpers(jumpers), options=NUMPY)
+    alone = release_jumps(JumperBatch.from_jumpers(jumpers[2:3]), options=NUMPY)
     assert together.airtime[2] == alone.airtime[0] and together.clearance[2] == alone.clearance[0]
 
 
@@ -148,7 +149,7 @@ def test_failing_lanes_report_their_reasons_and_do_not_stop_the_others():
     # theta_M0 close to 90 deg: the bellow is stretched to full stretch on its way up
     stretched = preset_jumper("parametric-base", design=preset_design("parametric-base", theta_M0_deg=84.0))
     stuck = preset_jumper("nonlinear", compression_mm=2.0, m1_g=200.0)  # cannot lift a 200 g mass
-    ev = evaluate_jumpers([good, stretched, stuck], linear=False)
+    ev = evaluate_jumpers([good, stretched, stuck], NUMPY, linear=False)
     assert ev.tmp.error[0] == "" and math.isfinite(ev.tmp.airtime[0])
     assert "fold limit" in ev.tmp.error[1] and "full stretch" in ev.tmp.error[1]
     assert "no lift-off" in ev.tmp.error[2]

@@ -119,7 +119,7 @@ def test_numpy_batch_default_within_3e_8_on_random_designs(sample) -> None:
     few = sample[:10] + sample[150:153] + sample[-4:]
     for idx, batch in by_options(few):
         for linear in (False, True):
-            got = release_jumps(batch, linear=linear, options=BatchOptions())
+            got = release_jumps(batch, linear=linear, options=BatchOptions(engine="numpy"))
             ref = release_jumps_native(batch, linear=linear, **TIGHT_C)
             assert worst(got, ref) < BATCH_TOLERANCE, (idx, linear)
 

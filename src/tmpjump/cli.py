@@ -41,10 +41,28 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+class _Version(argparse.Action):
+    """``--version``: the package's version and the batch engine of this machine (:func:`engine_report`)."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        from importlib import metadata
+
+        from tmpjump.simulation.batch import engine_report
+
+        try:
+            version = metadata.version("tmpjump")
+        except metadata.PackageNotFoundError:  # run from a source tree that is not installed
+            version = "(not installed)"
+        print(f"tmpjump {version}\n{engine_report()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with every subcommand registered."""
     parser = _Parser(prog="tmpjump", description=DESCRIPTION,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action=_Version, nargs=0,
+                        help="print the version and which batch engine runs here (the C library loaded), then exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMAND_MODULES:

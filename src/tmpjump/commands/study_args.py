@@ -8,7 +8,7 @@ import sys
 from contextlib import contextmanager
 from typing import Iterator
 
-from tmpjump.simulation.batch import ENGINES, BatchOptions
+from tmpjump.simulation.batch import ENGINES, BatchOptions, resolve_options
 from tmpjump.studies.distributed import DEFAULT_CHUNK_SIZE
 from tmpjump.studies.sweep import MAX_STUDY_POINTS
 from tmpjump.errors import InvalidParameterError
@@ -24,15 +24,17 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--atol", type=float, default=defaults.atol,
                        help=f"absolute tolerance, m and m/s (default {defaults.atol:g})")
     group.add_argument("--engine", choices=ENGINES, default=defaults.engine,
-                       help="numpy: the vectorised NumPy integrator (default, pure Python, runs on any dask "
-                            "worker); c: the native C release jump (faster; compiled with gcc on first use)")
+                       help="auto (default): the native C release jump where its library loads (prebuilt "
+                            "in the package for the FMUs' platforms; 'tmpjump --version' says which), else "
+                            "numpy with a note; numpy: the vectorised NumPy integrator; c: the C engine or "
+                            "an error")
     group.add_argument("--threads", type=int, default=defaults.threads,
                        help=f"C engine: threads per batch (default {defaults.threads})")
 
 
 def batch_options(args: argparse.Namespace) -> BatchOptions:
-    """The batch options of the flags (validated)."""
-    return BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=args.threads)
+    """The batch options of the flags (validated; ``auto`` replaced by the engine that runs, for the record)."""
+    return resolve_options(BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=args.threads))
 
 
 def add_execution_arguments(parser: argparse.ArgumentParser) -> None:

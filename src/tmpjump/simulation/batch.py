@@ -4,11 +4,15 @@
 that :class:`BatchOptions` names (the NumPy engine of :mod:`tmpjump.simulation.batch_numpy` or the
 C library through :mod:`tmpjump.simulation.batch_native`); :func:`evaluate_jumpers` runs the TMP
 and the equivalent linear jump of a list of jumpers and collects their metrics
-(:mod:`tmpjump.simulation.batch_results`).
+(:mod:`tmpjump.simulation.batch_results`). The default engine, ``"auto"``, is the C library where it
+loads and the NumPy engine elsewhere (:func:`resolve_engine`): the two agree to the accuracy that
+:class:`BatchOptions` states, so the choice changes no number beyond it.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 from typing import Callable, Sequence
 
 import numpy as np
@@ -16,13 +20,53 @@ import numpy as np
 from tmpjump.errors import InvalidParameterError
 from tmpjump.model.design_batch import JumperBatch, group_by_options
 from tmpjump.model.jumper import Jumper
-from tmpjump.simulation.batch_native import release_jumps_native
+from tmpjump.simulation.batch_native import native_engine, release_jumps_native
 from tmpjump.simulation.batch_numpy import release_jumps_numpy
 from tmpjump.simulation.batch_options import ENGINES, BatchOptions
 from tmpjump.simulation.batch_results import METRIC_KEYS, BatchEvaluation, BatchJumps
 
-__all__ = ["ENGINES", "METRIC_KEYS", "BatchEvaluation", "BatchJumps", "BatchOptions", "evaluate_jumpers",
-           "release_jumps"]
+__all__ = ["ENGINES", "METRIC_KEYS", "BatchEvaluation", "BatchJumps", "BatchOptions", "engine_report",
+           "evaluate_jumpers", "release_jumps", "resolve_engine", "resolve_options"]
+
+_log = logging.getLogger("tmpjump")
+_noted: list[str] = []
+
+
+def resolve_engine(engine: str) -> str:
+    """The engine that runs for ``engine``: ``"auto"`` is ``"c"`` where the C library loads, else ``"numpy"``.
+
+    The first fallback of a process is noted in one line (a warning of the ``tmpjump`` logger, which
+    Python prints on stderr unless logging is configured otherwise). ``"numpy"`` and ``"c"`` stay
+    as they are (a ``"c"`` whose library does not load fails when it runs, with the reason).
+    """
+    if engine != "auto":
+        return engine
+    found = native_engine()
+    if not isinstance(found, str):
+        return "c"
+    if not _noted:
+        _noted.append(found)
+        _log.warning("note: the C batch engine is not available here, the NumPy engine runs (same results "
+                     "within the batch tolerance; about 2-9x slower): %s", found)
+    return "numpy"
+
+
+def resolve_options(options: BatchOptions) -> BatchOptions:
+    """``options`` with ``engine="auto"`` replaced by the engine that runs here (:func:`resolve_engine`).
+
+    A run on dask resolves once, in the process that submits it, so that every chunk on every
+    worker runs the same engine (and a cluster run equals the serial run bit for bit).
+    """
+    engine = resolve_engine(options.engine)
+    return options if engine == options.engine else dataclasses.replace(options, engine=engine)
+
+
+def engine_report() -> str:
+    """One line: the engine ``--engine auto`` runs in this process, and which C library loaded (or why none)."""
+    found = native_engine()
+    if isinstance(found, str):
+        return f"batch engine (auto): numpy; the C engine is not available: {found}"
+    return f"batch engine (auto): c; {found.describe()}"
 
 
 def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchOptions = BatchOptions(),
@@ -45,7 +89,7 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchO
     BatchJumps
         Airtime, clearance, lift-off and landing times per jumper; the reason where one failed.
     """
-    if options.engine == "c":
+    if resolve_engine(options.engine) == "c":
         out = release_jumps_native(jumpers, linear=linear, rtol=options.rtol, atol=options.atol,
                                    t_end=options.t_end, threads=options.threads)
         if progress is not None:

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 from tmpjump.errors import InvalidParameterError
 
-ENGINES: tuple[str, ...] = ("numpy", "c")
-"""The batch engines: the vectorised NumPy integrator (:mod:`tmpjump.simulation.batch_numpy`) or the
-C library (:mod:`tmpjump.simulation.batch_native`)."""
+ENGINES: tuple[str, ...] = ("auto", "numpy", "c")
+"""The batch engines: ``"auto"`` (the C library where it loads, else NumPy:
+:func:`tmpjump.simulation.batch.resolve_engine`), the vectorised NumPy integrator
+(:mod:`tmpjump.simulation.batch_numpy`) or the C library (:mod:`tmpjump.simulation.batch_native`)."""
 
 
 @dataclass(frozen=True)
@@ -27,12 +28,16 @@ class BatchOptions:
     t_end : float
         A jump that has not landed by this time fails, s (the reference's default).
     max_steps : int
-        A jump that needs more accepted and rejected steps than this fails.
+        A jump that needs more accepted and rejected steps than this fails (NumPy engine; the C
+        engine has its own limits, fmu_src/c/tmp_ode.h).
     stop_at_kinks : bool
         End a step at each crossing of a kink of the crease law (NumPy engine; the C engine always does).
     engine : str
-        ``"numpy"``: the vectorised NumPy integrator; ``"c"``: the native C release jump (needs gcc
-        and the source checkout; several times faster, see benchmarks/bench_batch.py).
+        ``"auto"`` (default): the C engine where its library loads (prebuilt in the package for the
+        FMUs' platforms), else the NumPy engine, with a one-line note; ``"numpy"``: the vectorised
+        NumPy integrator; ``"c"``: the native C release jump (2-9x faster, see
+        benchmarks/bench_batch.py), an error where its library does not load. The two agree to the
+        accuracy stated for rtol and atol above.
     threads : int
         C engine: the batch is split over this many threads (the library is reentrant and ctypes
         releases the GIL; each thread writes only its own rows).
@@ -43,7 +48,7 @@ class BatchOptions:
     t_end: float = 10.0
     max_steps: int = 100_000
     stop_at_kinks: bool = True
-    engine: str = "numpy"
+    engine: str = "auto"
     threads: int = 1
 
     def __post_init__(self) -> None:

@@ -33,7 +33,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence, TypeVar
 
-from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers
+from tmpjump.simulation.batch import BatchEvaluation, BatchOptions, evaluate_jumpers, resolve_options
 from tmpjump.model.jumper import Jumper
 from tmpjump.errors import InvalidParameterError, TMPJumpError
 from tmpjump.studies.checkpoint import Checkpoint, fingerprint
@@ -339,7 +339,9 @@ def evaluate(
     jumpers : sequence of Jumper
         Validated jumpers.
     options : BatchOptions
-        Batch integrator settings.
+        Batch integrator settings. ``engine="auto"`` is decided in this process
+        (:func:`tmpjump.simulation.batch.resolve_options`): a worker runs the C engine from its own
+        installation (the prebuilt library of its platform) when this process does.
     chunk_size : int
         Designs per task.
     scheduler : str, optional
@@ -369,6 +371,7 @@ def evaluate(
     if scheduler is not None and workers is not None:
         raise InvalidParameterError("workers", workers, "either a scheduler address or a worker count, not both")
     report = report if report is not None else RunReport()
+    options = resolve_options(options)  # "auto" decided here: every chunk on every worker runs one engine
     chunks = chunked(list(jumpers), chunk_size)
     report.chunks = len(chunks)
     done: dict[int, BatchEvaluation] = {}
