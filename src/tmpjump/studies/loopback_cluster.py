@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Mapping
 
 from tmpjump.errors import TMPJumpError
 
@@ -33,25 +34,34 @@ class LoopbackCluster:
         Where the scheduler file and the processes' logs go.
     workers : int
         Workers started with the scheduler (one thread each).
+    worker_env : mapping, optional
+        The whole environment of the workers (default: this process's), e.g. a clean one: a
+        ``PATH`` without compilers, a ``PYTHONPATH`` of another installation of tmpjump.
+    python : str
+        The Python interpreter of the workers (default: this one).
     """
 
-    def __init__(self, workdir: str | Path, workers: int = 2) -> None:
+    def __init__(self, workdir: str | Path, workers: int = 2, *, worker_env: Mapping[str, str] | None = None,
+                 python: str = sys.executable) -> None:
         self.workdir = Path(workdir)
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.scheduler_file = self.workdir / "scheduler.json"
         self.scheduler: subprocess.Popen | None = None
         self.workers: list[subprocess.Popen] = []
         self._initial = workers
+        self._worker_env = None if worker_env is None else dict(worker_env)
+        self._python = python
         self._started = 0
         self.address = ""
 
     # -- processes ----------------------------------------------------------------------------------
-    def _spawn(self, name: str, args: list[str]) -> subprocess.Popen:
+    def _spawn(self, name: str, args: list[str], env: Mapping[str, str] | None = None,
+               python: str = sys.executable) -> subprocess.Popen:
         log = open(self.workdir / f"{name}.log", "wb")
         # Scratch space in the work directory: dask's default (/tmp/dask-scratch-space) is shared with
         # every other dask user of the machine, whose stale directories a new process would purge.
-        env = {**os.environ, "DASK_TEMPORARY_DIRECTORY": str(self.workdir)}
-        return subprocess.Popen([sys.executable, "-m", *args], stdout=log, stderr=subprocess.STDOUT, env=env,
+        env = {**(os.environ if env is None else env), "DASK_TEMPORARY_DIRECTORY": str(self.workdir)}
+        return subprocess.Popen([python, "-m", *args], stdout=log, stderr=subprocess.STDOUT, env=env,
                                 start_new_session=True)  # a Ctrl-C meant for the caller does not reach it
 
     def start(self) -> "LoopbackCluster":
@@ -81,7 +91,8 @@ class LoopbackCluster:
         name = f"worker{self._started}"
         worker = self._spawn(name, [
             "distributed.cli.dask_worker", self.address, "--host", HOST, "--nthreads", "1", "--no-nanny",
-            "--no-dashboard", "--name", name, "--local-directory", str(self.workdir / name)])
+            "--no-dashboard", "--name", name, "--local-directory", str(self.workdir / name)],
+            self._worker_env, self._python)
         self.workers.append(worker)
         return worker
 
