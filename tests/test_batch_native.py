@@ -237,3 +237,18 @@ def test_the_engines_library_computes_what_the_fmus_compute_bit_for_bit(unzipped
             assert lib.tmp_jumper_field(pointers[0], 0, 0.0, pointers[1], *pointers[2:], message, 300) == 0
             assert list(inst.derivatives()) == list(dx), key
         inst.free()
+
+
+def test_the_c_engine_reports_progress_by_block_and_threads_give_the_same_numbers() -> None:
+    base = StudyBase.from_jumper(preset_jumper("parametric-base"), ("folding_ratio", 0.75))
+    jumpers = [base.jumper(p) for p in random_points(study_bounds(), 2 * batch_native.BLOCK_ROWS + 7, seed=3)]
+    ticks: list[float] = []
+    one = evaluate_jumpers(jumpers, BatchOptions(engine="c"), progress=ticks.append)
+    assert len(ticks) == 2 * 3 and sum(ticks) == len(jumpers)  # three blocks, TMP and linear jump, half a design each
+    threaded = []
+    two = evaluate_jumpers(jumpers, BatchOptions(engine="c", threads=2), progress=threaded.append)
+    assert sorted(threaded) == sorted(ticks)
+    for which in ("tmp", "linear"):
+        for name in ("airtime", "clearance", "t_liftoff", "t_landing", "steps"):
+            np.testing.assert_array_equal(getattr(getattr(two, which), name), getattr(getattr(one, which), name))
+    assert two.error == one.error

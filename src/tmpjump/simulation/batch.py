@@ -90,11 +90,8 @@ def release_jumps(jumpers: JumperBatch, *, linear: bool = False, options: BatchO
         Airtime, clearance, lift-off and landing times per jumper; the reason where one failed.
     """
     if resolve_engine(options.engine) == "c":
-        out = release_jumps_native(jumpers, linear=linear, rtol=options.rtol, atol=options.atol,
-                                   t_end=options.t_end, threads=options.threads)
-        if progress is not None:
-            progress(len(jumpers))
-        return out
+        return release_jumps_native(jumpers, linear=linear, rtol=options.rtol, atol=options.atol,
+                                    t_end=options.t_end, threads=options.threads, progress=progress)
     return release_jumps_numpy(jumpers, linear=linear, options=options, progress=progress)
 
 

@@ -4,18 +4,19 @@ The same physics and hybrid integrator as the native FMUs, called for a whole ba
 ``tmp_release_jump_batch``. The library is the one :func:`tmpjump.native.physics_library.find_physics_library`
 finds, once per process: the copy prebuilt for this platform and shipped with the package (no
 compiler needed), else a zig build in the user's cache, else a build from source with ``$CC``;
-:func:`native_engine` says which, or why none loads. With ``threads > 1`` the batch is split into
-contiguous row blocks, one per thread: the library
-keeps no state and ctypes releases the GIL during each call, and every thread writes only its
-own rows of the result arrays. ``BatchOptions(engine="auto")`` (the default) runs it wherever it loads;
-``benchmarks/bench_batch.py`` measures it next to the NumPy engine on the same designs.
+:func:`native_engine` says which, or why none loads. With ``threads > 1`` blocks of rows run on a
+pool of threads: the library keeps no state and ctypes releases the GIL during each call, and
+every block writes only its own rows of the result arrays. ``BatchOptions(engine="auto")`` (the
+default) runs it wherever it loads; ``benchmarks/bench_batch.py`` measures it next to the NumPy
+engine on the same designs.
 """
 
 from __future__ import annotations
 
 import ctypes
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from functools import lru_cache
+from typing import Callable
 
 import numpy as np
 
@@ -28,6 +29,10 @@ from tmpjump.simulation.batch_results import BatchJumps
 _CREASE_LAW_CODES = {"secant": 0.0, "tangent": 1.0}
 _LIFTOFF_CODES = {"contact-force": 0.0, "spring-only": 1.0}
 _DP = ctypes.POINTER(ctypes.c_double)
+BLOCK_ROWS = 250
+"""Jumpers per call of the library: small enough that the threads share a batch evenly and the progress
+bar moves, large enough that the call's cost (a few microseconds) is nothing beside the jumps'
+(about a quarter of a millisecond each)."""
 
 
 @lru_cache(maxsize=1)
@@ -83,10 +88,13 @@ def _run_rows(lib: ctypes.CDLL, P: np.ndarray, R: np.ndarray, status: np.ndarray
 
 
 def release_jumps_native(jumpers: JumperBatch, *, linear: bool = False, rtol: float, atol: float,
-                         t_end: float, threads: int = 1) -> BatchJumps:
+                         t_end: float, threads: int = 1, progress: Callable[[int], None] | None = None) -> BatchJumps:
     """The release jump of every jumper with the C engine; same result type as :func:`batch.release_jumps`.
 
-    ``threads`` contiguous blocks of rows run in parallel threads (1: in the calling thread).
+    The rows run in blocks of :data:`BLOCK_ROWS`, on ``threads`` threads (1: in the calling thread),
+    each block as it comes free: a thread that drew cheap designs takes the next block instead of
+    waiting for one that drew long jumps. ``progress`` is called in the calling thread with the
+    number of jumpers of each finished block.
     """
     lib = physics_library()
     P = parameter_matrix(jumpers, lib)
@@ -94,14 +102,19 @@ def release_jumps_native(jumpers: JumperBatch, *, linear: bool = False, rtol: fl
     names = result_names(lib)
     R = np.zeros((n, len(names)))
     status = np.zeros(n, dtype=np.intc)
-    bounds = np.linspace(0, n, max(1, min(threads, n)) + 1).astype(int)
-    blocks = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
-    if len(blocks) == 1:
-        _run_rows(lib, P, R, status, blocks[0], linear, rtol, atol, t_end)
+    blocks = [slice(a, min(a + BLOCK_ROWS, n)) for a in range(0, n, BLOCK_ROWS)]
+    if threads == 1 or len(blocks) == 1:
+        for block in blocks:
+            _run_rows(lib, P, R, status, block, linear, rtol, atol, t_end)
+            if progress is not None:
+                progress(block.stop - block.start)
     else:
-        with ThreadPoolExecutor(max_workers=len(blocks)) as pool:
-            for future in [pool.submit(_run_rows, lib, P, R, status, b, linear, rtol, atol, t_end) for b in blocks]:
+        with ThreadPoolExecutor(max_workers=min(threads, len(blocks))) as pool:
+            futures = {pool.submit(_run_rows, lib, P, R, status, b, linear, rtol, atol, t_end): b for b in blocks}
+            for future in as_completed(futures):
                 future.result()
+                if progress is not None:
+                    progress(futures[future].stop - futures[future].start)
     out = BatchJumps.empty(n)
     ok = status == 0
     for name in ("airtime", "clearance", "t_liftoff", "t_landing"):

@@ -39,8 +39,8 @@ class BatchOptions:
         benchmarks/bench_batch.py), an error where its library does not load. The two agree to the
         accuracy stated for rtol and atol above.
     threads : int
-        C engine: the batch is split over this many threads (the library is reentrant and ctypes
-        releases the GIL; each thread writes only its own rows).
+        C engine: blocks of the batch run on this many threads (the library is reentrant and ctypes
+        releases the GIL; each block writes only its own rows), the numbers the same as on one.
     """
 
     rtol: float = 1e-9
