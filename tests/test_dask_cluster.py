@@ -109,7 +109,10 @@ def test_ctrl_c_leaves_no_partial_output_and_the_previous_file_intact(cluster, t
     out = tmp_path / "result.csv"
     out.write_text("the previous result\n")
     checkpoint = tmp_path / "sweep.ckpt"
-    run = _cli(*SWEEP, "--scheduler", cluster.address, "--csv", str(out), "--checkpoint", str(checkpoint))
+    # the NumPy engine: its fixed cost per chunk (most of a second) keeps the sweep running after the
+    # first chunk lands, long enough for the Ctrl-C to arrive mid-run (the C engine's chunks take milliseconds)
+    slow = [("numpy" if a == "c" and SWEEP[k - 1] == "--engine" else a) for k, a in enumerate(SWEEP)]
+    run = _cli(*slow, "--scheduler", cluster.address, "--csv", str(out), "--checkpoint", str(checkpoint))
     _wait_until(lambda: _chunk_lines(checkpoint) >= 1, "the first chunk", run)
     run.send_signal(signal.SIGINT)
     stdout, stderr = run.communicate(timeout=WAIT)

@@ -306,7 +306,9 @@ def evaluate_on_client(client, chunks: list[list[Jumper]], options: BatchOptions
                 if progress is not None:
                     progress(len(chunks[k]))
             _report_lost(lost.take(final=not pending), report, notice)
-            if pending and not client.scheduler_info(n_workers=-1).get("workers"):
+            # a chunk that just landed had a worker: ask the scheduler for its workers only after a
+            # wait without results (a round trip that serialises every worker's metrics, per chunk else)
+            if pending and not done and not client.scheduler_info(n_workers=-1).get("workers"):
                 workerless_since = workerless_since or time.monotonic()
                 if time.monotonic() - workerless_since > WORKERLESS_TIMEOUT:
                     raise TMPJumpError(f"the dask cluster has had no workers for {WORKERLESS_TIMEOUT:g} s: "
