@@ -23,8 +23,8 @@ from tmpjump.model.presets import preset_design, preset_jumper
 from tmpjump.simulation.solver import release_jump
 
 REQUIRED = 1e-6
+"""Agreement of airtime and clearance with the reference solver (the batch engines' promise)."""
 NUMPY = BatchOptions(engine="numpy")  # the default ("auto") is the C engine wherever it loads
-"""Agreement of airtime and clearance with the reference solver (the issue's requirement)."""
 
 
 # -- the physics on a batch of designs --------------------------------------------------------------
@@ -131,7 +131,7 @@ def test_batch_jumps_of_the_two_prototypes_match_the_independent_oracle(study):
 
 def test_batch_jump_matches_the_independent_oracle():
     j = preset_jumper("parametric-base")
-    expected = om.jump(oracle_params(j.design, j))
+    expected = om.jump(oracle_params("parametric-base"))
     got = evaluate_jumpers([j], NUMPY, linear=False)
     assert relative_error(got.tmp.airtime[0], expected["airtime"]) < REQUIRED
     assert relative_error(got.tmp.clearance[0], expected["clearance"]) < REQUIRED

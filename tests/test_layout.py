@@ -93,15 +93,15 @@ def test_imports_run_downward() -> None:
     assert not upward, "imports that run upward through the layers:\n" + "\n".join(sorted(upward))
 
 
-def test_no_import_cycles() -> None:
-    graph = import_graph()
+def cycles_of(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan's algorithm), each sorted."""
     index: dict[str, int] = {}
     low: dict[str, int] = {}
     stack: list[str] = []
     on_stack: set[str] = set()
     cycles: list[list[str]] = []
 
-    def visit(v: str) -> None:  # Tarjan's strongly connected components
+    def visit(v: str) -> None:
         index[v] = low[v] = len(index)
         stack.append(v)
         on_stack.add(v)
@@ -121,15 +121,40 @@ def test_no_import_cycles() -> None:
                 component.append(w)
                 if w == v:
                     break
-            # A package's __init__ importing its own submodules is not a cycle of the design.
             if len(component) > 1:
                 cycles.append(sorted(component))
 
     for v in graph:
         if v not in index:
             visit(v)
-    cycles = [c for c in cycles if c not in KNOWN_CYCLES]
+    return cycles
+
+
+def test_no_import_cycles() -> None:
+    cycles = [c for c in cycles_of(import_graph()) if c not in KNOWN_CYCLES]
     assert not cycles, f"import cycles: {cycles}"
+
+
+def subpackage_graph() -> dict[str, set[str]]:
+    """Which layer entries (subpackages and top-level modules) import which others."""
+    graph: dict[str, set[str]] = {name: set() for name in LAYERS}
+    for module, targets in import_graph().items():
+        if layer(module) == "__init__":
+            continue  # the package's public API re-exports from every layer
+        graph[layer(module)].update(layer(t) for t in targets if layer(t) not in ("__init__", layer(module)))
+    return graph
+
+
+def test_no_cycles_between_subpackages() -> None:
+    # Modules of one layer may import each other, but two subpackages importing each other (even
+    # through different modules, so the module graph has no cycle) are one component in two folders.
+    cycles = cycles_of(subpackage_graph())
+    assert not cycles, f"subpackages that import each other: {cycles}"
+
+
+def test_cycle_check_finds_a_cycle_between_subpackages() -> None:
+    graph = {"studies": {"measurements"}, "measurements": {"file_io", "studies"}, "file_io": set()}
+    assert cycles_of(graph) == [["measurements", "studies"]]
 
 
 def tracked_text_files() -> list[Path]:
@@ -160,3 +185,75 @@ def test_no_file_names_what_the_repository_does_not_carry(check: str) -> None:
             for hit in re.findall(r"(?:\.\./shared|/work/|/home/|/root/|/tmp/tmp\w+)[\w./-]*", text):
                 problems.append(f"{path.relative_to(ROOT)} names {hit}")
     assert not problems, "\n".join(sorted(problems))
+
+
+# -- docs/ARCHITECTURE.md against the code -----------------------------------------------------------
+ARCHITECTURE = ROOT / "docs" / "ARCHITECTURE.md"
+
+
+def documented_layers(text: str) -> list[tuple[int, list[str]]]:
+    """The doc's layer block: (level, entries) per line, top to bottom (``model/`` -> ``model``)."""
+    section = text.split("## Layers", 1)[1]
+    block = section.split("```", 2)[1]
+    rows = []
+    for line in block.strip().splitlines():
+        level, *words = line.split()
+        entries = []
+        for word in words:
+            if not (word.endswith("/") or word.endswith(".py")):
+                break  # the description starts
+            entries.append(word.removesuffix("/").removesuffix(".py"))
+        rows.append((int(level), entries))
+    return rows
+
+
+def test_the_documented_layers_are_the_tested_ones() -> None:
+    rows = documented_layers(ARCHITECTURE.read_text())
+    documented = {entry: level for level, entries in rows for entry in entries}
+    expected_lines = "\n".join(f"{level}  " + " ".join(sorted(n for n, v in LAYERS.items() if v == level))
+                               for level in sorted(set(LAYERS.values()), reverse=True))
+    assert documented == LAYERS, f"docs/ARCHITECTURE.md's layer block should list, top to bottom:\n{expected_lines}"
+    levels = [level for level, _ in rows]
+    assert levels == sorted(set(levels), reverse=True), "one line per layer, the highest first"
+
+
+def test_the_documented_layer_block_is_parsed_as_meant() -> None:
+    text = "## Layers\n\n```\n2  fmi/ paper/  builders; the paper\n0  errors.py units.py  shared (no physics)\n```\n"
+    assert documented_layers(text) == [(2, ["fmi", "paper"]), (0, ["errors", "units"])]
+
+
+def documented_paths(text: str) -> set[str]:
+    """Every path the doc names in backticks: a name with a ``/`` or a source/document suffix."""
+    found = set()
+    for span in re.findall(r"`([^`\s]+)`", text):
+        span = span.rstrip(".,;:")
+        if "/" in span or re.search(r"\.(py|md|c|h)$", span):
+            found.add(span)
+    # and in the diagrams (code blocks): source files named with their folder
+    for block in text.split("```")[1::2]:
+        found.update(re.findall(r"[\w*]+(?:/[\w*]+)*/[\w*]+\.(?:py|md|c|h)\b", block))
+    return found
+
+
+def path_exists(name: str) -> bool:
+    """``name`` as the doc means it: from the repository root, the package, docs/ or the C sources
+    (``*`` and ``{a,b}`` as in a shell; outputs under ``build/`` other than its README are not in git)."""
+    if name.startswith("build/") and name != "build/README.md":
+        return (ROOT / "build").is_dir()
+    names = [name]
+    braces = re.search(r"\{([^}]*)\}", name)
+    if braces:
+        names = [name[:braces.start()] + part + name[braces.end():] for part in braces.group(1).split(",")]
+    bases = (ROOT, PACKAGE, ROOT / "docs", PACKAGE / "fmu_src" / "c")
+    return all(any(list(base.glob(n.rstrip("/"))) for base in bases) for n in names)
+
+
+def test_every_path_the_architecture_names_exists() -> None:
+    missing = sorted(n for n in documented_paths(ARCHITECTURE.read_text()) if not path_exists(n))
+    assert not missing, f"docs/ARCHITECTURE.md names paths that do not exist: {missing}"
+
+
+def test_the_path_check_can_fail() -> None:
+    assert documented_paths("see `report/paper.py`, `model/` and `x y`") == {"report/paper.py", "model/"}
+    assert documented_paths("```\nmodel/ ──► model/dynamics.py (x)\n```") == {"model/dynamics.py"}
+    assert not path_exists("report/paper.py") and path_exists("model/") and path_exists("fmu_src/c/*.c")
