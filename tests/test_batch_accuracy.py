@@ -33,7 +33,7 @@ from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
 JUMP_TOLERANCE = 1e-9
 BATCH_TOLERANCE = 3e-8
 TIGHT_C = dict(rtol=1e-13, atol=1e-16, t_end=10.0)
-TIGHT_NUMPY = BatchOptions(rtol=1e-12, atol=1e-15)
+TIGHT_NUMPY = BatchOptions(rtol=1e-12, atol=1e-15, engine="numpy")
 
 
 def study_jumpers(n: int, seed: int) -> list[Jumper]:

@@ -31,6 +31,7 @@ from tmpjump.simulation.batch_results import JUMP_ARRAYS
 
 REQUIRED = 1e-6  # as tests/test_batch.py: the batch engine against an rtol 1e-12 reference
 DEG = math.pi / 180.0  # the test's own constant: every jumper here is built in SI
+NUMPY = BatchOptions(engine="numpy")  # the engine under test; the default ("auto") is the C engine where it loads
 
 
 def _fold_at_stretch() -> Jumper:
@@ -85,7 +86,7 @@ def _same(a: tuple, b: tuple) -> bool:
 @pytest.fixture(scope="module")
 def mixed() -> tuple[list[Jumper], object]:
     jumpers = _mixed_batch(10, seed=2701)
-    return jumpers, release_jumps(JumperBatch.from_jumpers(jumpers))
+    return jumpers, release_jumps(JumperBatch.from_jumpers(jumpers), options=NUMPY)
 
 
 def test_the_batch_holds_every_kind_of_lane(mixed) -> None:
@@ -104,7 +105,7 @@ def test_the_batch_holds_every_kind_of_lane(mixed) -> None:
 def test_every_lane_equals_its_solo_run_bit_for_bit(mixed) -> None:
     jumpers, res = mixed
     for i, jumper in enumerate(jumpers):
-        alone = release_jumps(JumperBatch.from_jumpers([jumper]))
+        alone = release_jumps(JumperBatch.from_jumpers([jumper]), options=NUMPY)
         assert _same(_row(res, i), _row(alone, 0)), (i, _row(res, i), _row(alone, 0))
 
 
@@ -130,7 +131,7 @@ def test_every_lane_agrees_with_the_oracle(mixed) -> None:
 def test_a_batch_and_its_reversal_give_the_same_rows(mixed) -> None:
     """The order of the lanes (which lane finishes next to which) changes nothing."""
     jumpers, res = mixed
-    back = release_jumps(JumperBatch.from_jumpers(jumpers[::-1]))
+    back = release_jumps(JumperBatch.from_jumpers(jumpers[::-1]), options=NUMPY)
     n = len(jumpers)
     for i in range(n):
         assert _same(_row(res, i), _row(back, n - 1 - i)), i
@@ -145,9 +146,9 @@ def test_evaluate_jumpers_puts_every_option_group_back_in_its_rows() -> None:
     jumpers.append(_no_liftoff())
     order = np.random.default_rng(2705).permutation(len(jumpers))
     jumpers = [jumpers[i] for i in order]
-    together = evaluate_jumpers(jumpers)
+    together = evaluate_jumpers(jumpers, NUMPY)
     for i, jumper in enumerate(jumpers):
-        alone = evaluate_jumpers([jumper])
+        alone = evaluate_jumpers([jumper], NUMPY)
         for kind in ("tmp", "linear"):
             assert _same(_row(getattr(together, kind), i), _row(getattr(alone, kind), 0)), (i, kind)
         for name in ("F_max", "stored_energy", "R_n", "k_eq", "C", "H0", "u_max"):
@@ -158,7 +159,7 @@ def test_evaluate_jumpers_puts_every_option_group_back_in_its_rows() -> None:
 def test_a_lane_failing_after_others_have_left_keeps_its_row() -> None:
     """With t_end = 1 s the long flights fail late ("did not land within 1 s"), after the short
     jumps have left the batch: the reason lands in their own rows, as in their solo runs."""
-    options = BatchOptions(t_end=1.0)
+    options = BatchOptions(t_end=1.0, engine="numpy")
     jumpers = [_long_flight()] + _random_jumpers(3, seed=2706, liftoff="contact-force") + [_long_flight()]
     together = release_jumps(JumperBatch.from_jumpers(jumpers), options=options)
     late = [i for i, e in enumerate(together.error) if "did not land within 1.0 s" in e]
