@@ -33,7 +33,7 @@ from tmpjump.studies.sweep import StudyBase, random_points, study_bounds
 JUMP_TOLERANCE = 1e-9
 BATCH_TOLERANCE = 3e-8
 TIGHT_C = dict(rtol=1e-13, atol=1e-16, t_end=10.0)
-TIGHT_NUMPY = BatchOptions(rtol=1e-12, atol=1e-15)
+TIGHT_NUMPY = BatchOptions(rtol=1e-12, atol=1e-15, engine="numpy")
 
 
 def study_jumpers(n: int, seed: int) -> list[Jumper]:
@@ -119,7 +119,7 @@ def test_numpy_batch_default_within_3e_8_on_random_designs(sample) -> None:
     few = sample[:10] + sample[150:153] + sample[-4:]
     for idx, batch in by_options(few):
         for linear in (False, True):
-            got = release_jumps(batch, linear=linear, options=BatchOptions())
+            got = release_jumps(batch, linear=linear, options=BatchOptions(engine="numpy"))
             ref = release_jumps_native(batch, linear=linear, **TIGHT_C)
             assert worst(got, ref) < BATCH_TOLERANCE, (idx, linear)
 
