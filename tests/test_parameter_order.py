@@ -56,6 +56,15 @@ def test_every_list_follows_the_order(monkeypatch: pytest.MonkeyPatch) -> None:
     assert any("PARAMETER_ORDER" in p for p in interface.table_problems())
 
 
+def test_the_header_beside_the_c_sources_is_the_generated_one() -> None:
+    """The committed tmp_parameters.h is what the generator writes from PARAMETER_ORDER (rerun
+    ``python -m tmpjump.native.parameter_header`` after changing the order)."""
+    from tmpjump.native.compile import c_source_dir
+    from tmpjump.native.parameter_header import HEADER_NAME, parameters_header
+
+    assert (c_source_dir() / HEADER_NAME).read_text() == parameters_header()
+
+
 def test_the_generated_enum_is_what_the_library_reads(native_physics_library) -> None:
     from tmpjump.model.presets import preset_jumper
     from tmpjump.native.parameter_header import enum_name, parameters_header

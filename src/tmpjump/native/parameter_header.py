@@ -4,7 +4,11 @@
 caller passes to ``tmp_batch.h``'s functions), ``TMP_NUMBER_OF_PARAMS`` and ``TMP_PARAM_NAMES``
 (the names, comma separated, returned by ``tmp_param_names()``), all from
 :data:`tmpjump.model.jumper.PARAMETER_ORDER`, the design's and the experiment's dataclass fields.
-:func:`tmpjump.native.physics_library.build_physics_library` writes it next to the sources it compiles.
+
+The header is kept in ``fmu_src/c/`` beside the sources, so that building the C library needs no
+Python model (the wheel's build hook runs without NumPy); ``tests/test_parameter_order.py`` checks
+that it is what this module generates, and ``python -m tmpjump.native.parameter_header`` rewrites it
+after the parameter order changes.
 """
 
 from __future__ import annotations
@@ -40,3 +44,14 @@ def write_parameters_header(directory: Path) -> Path:
     path = directory / HEADER_NAME
     path.write_text(parameters_header())
     return path
+
+
+def main() -> None:
+    """Rewrite the header in the C source folder from the current parameter order."""
+    from tmpjump.native.compile import c_source_dir
+
+    print(write_parameters_header(c_source_dir()))
+
+
+if __name__ == "__main__":
+    main()

@@ -33,8 +33,7 @@ from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.native import platforms as platforms_
-from tmpjump.native.compile import c_source_dir, compile_shared, compiler
-from tmpjump.native.parameter_header import parameters_header, write_parameters_header
+from tmpjump.native.compile import c_source_dir, compile_shared
 from tmpjump.native.platforms import C_FLAGS, LIBRARIES, Platform
 
 PHYSICS_LIBRARY_SOURCES = ("tmp_physics.c", "tmp_ode.c", "tmp_simulate.c", "tmp_batch.c")
@@ -52,8 +51,7 @@ def library_file_name(target: Platform) -> str:
 
 
 def source_digest(src: Path | None = None) -> str:
-    """SHA-256 of what decides the library's bytes: its C sources, every header beside them, the
-    generated parameter header (:mod:`tmpjump.native.parameter_header`), the flags.
+    """SHA-256 of what decides the library's bytes: its C sources, every header beside them, the flags.
 
     ``src`` is the C source folder (default :func:`tmpjump.native.compile.c_source_dir`).
     """
@@ -61,7 +59,6 @@ def source_digest(src: Path | None = None) -> str:
     h = hashlib.sha256()
     for path in sorted([src / f for f in PHYSICS_LIBRARY_SOURCES] + list(src.glob("*.h"))):
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    h.update(parameters_header().encode() + b"\0")
     h.update(" ".join((*C_FLAGS, *LIBRARIES)).encode())
     return h.hexdigest()
 
@@ -80,9 +77,8 @@ def build_prebuilt(target: Platform, out_dir: Path, src: Path | None = None) -> 
     src = c_source_dir() if src is None else Path(src)
     folder = Path(out_dir) / target.name
     with tempfile.TemporaryDirectory(prefix="tmpjump-physics-") as work:
-        generated = write_parameters_header(Path(work) / "include").parent  # the parameter vector's enum
         built = platforms_.compile_shared_library(target, [src / f for f in PHYSICS_LIBRARY_SOURCES],
-                                                  Path(work) / library_file_name(target), [generated, src],
+                                                  Path(work) / library_file_name(target), [src],
                                                   "the physics library")
         folder.mkdir(parents=True, exist_ok=True)
         out = folder / built.name
@@ -111,9 +107,7 @@ def build_physics_library(out_dir: Path) -> Path:
     """
     src = c_source_dir()
     out = Path(out_dir) / "lib" / PHYSICS_LIBRARY_NAME
-    compiler()  # a missing compiler: one line, and nothing written
-    generated = write_parameters_header(Path(out_dir) / "include").parent  # the parameter vector's enum
-    return compile_shared([src / f for f in PHYSICS_LIBRARY_SOURCES], out, [generated, src], "the physics library")
+    return compile_shared([src / f for f in PHYSICS_LIBRARY_SOURCES], out, [src], "the physics library")
 
 
 def load_physics_library(path: Path) -> ctypes.CDLL:

@@ -21,7 +21,7 @@
 
 #include "tmp_physics.h"
 /* TMP_P_* and TMP_NUMBER_OF_PARAMS, generated from the parameter order of tmpjump.model.jumper
- * (tmpjump.native.parameter_header) into the build's include folder */
+ * by tmpjump.native.parameter_header (kept beside this file; a test checks it is current) */
 #include "tmp_parameters.h"
 
 #ifdef __cplusplus
