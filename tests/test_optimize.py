@@ -172,3 +172,30 @@ def test_jump_command_bad_input(capsys):
     assert "LO < HI" in capsys.readouterr().err
     assert main(["optimize", "jump", "--max-folding-ratio", "1.5"]) == 2
     assert "R_F" in capsys.readouterr().err
+
+
+def test_jump_command_finds_a_design_under_the_limits_and_reports_it_with_its_linear_spring(capsys):
+    """The README's search (same flags), shortened: a successful search through the CLI.
+
+    Expected values from tests/oracle_model.py: the optimum's jump, its equivalent linear
+    spring's jump, its release force and folding ratio (the limits the search was given).
+    """
+    argv = ["optimize", "jump", "--max-force-N", "5", "--max-folding-ratio", "0.8",
+            "--popsize", "2", "--maxiter", "2", "--serial", "--no-progress", "--json"]
+    assert main(argv) == 0, capsys.readouterr().err
+    out = json.loads(capsys.readouterr().out)
+    optimum = out["optimum"]
+    p = dict(optimum["design"])
+    metrics = optimum["metrics"]
+    tmp, linear = om.jump(p), om.jump(p, linear=True)
+    assert relative_error(metrics["airtime_s"], tmp["airtime"]) < 1e-6
+    assert relative_error(metrics["clearance_m"], tmp["clearance"]) < 1e-6
+    assert relative_error(metrics["airtime_linear_s"], linear["airtime"]) < 1e-6
+    assert relative_error(metrics["clearance_linear_m"], linear["clearance"]) < 1e-6
+    assert om.force(p, p["u_max"]) <= 5.0 * (1 + 1e-9)
+    assert p["u_max"] <= om.u_max_from_folding_ratio(p, 0.8) * (1 + 1e-12)
+    assert all(np.isfinite(v) for v in metrics.values())
+    # the table of the default output names the optimum and the ratio to the prototype
+    assert main(argv[:-1]) == 0
+    text = capsys.readouterr().out
+    assert text.splitlines()[2].startswith("| optimum |") and "x the prototype's under the same limits" in text

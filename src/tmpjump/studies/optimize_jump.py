@@ -198,7 +198,11 @@ def maximise(problem: JumpProblem, *, popsize: int = 15, maxiter: int = 30, seed
     if not history:
         raise TMPJumpError("no candidate design jumped: widen the bounds or relax the limits")
     # The best jump evaluated (DE's own best, kept here with its jumper and metrics).
-    _, best_x, jumper, metrics = max(history, key=lambda h: h[0])
+    _, best_x, jumper, _ = max(history, key=lambda h: h[0])
+    # The search jumps the candidates without their equivalent linear springs (half the work);
+    # the optimum is reported with its linear spring too, so it is jumped once more, in this
+    # process (a design's jump does not depend on its batch: the same TMP numbers, bit for bit).
+    metrics = evaluate([jumper], problem.options, serial=True).metrics(0)
     x = {n: float(v) for n, v in zip(names, best_x)}
     energies = np.asarray(result.population_energies, dtype=float)
     spread = float(np.std(energies) / abs(np.mean(energies))) if energies.size and np.mean(energies) else math.nan
