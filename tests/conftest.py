@@ -8,7 +8,9 @@ the exit handlers that can abort a finished process.
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 
@@ -28,6 +30,35 @@ def _prebuilt(target: str) -> list[Path] | None:
     if len(found) != 2 * len(folders):
         raise RuntimeError(f"{PREBUILT_FMUS_VARIABLE}={root} lacks the {target} FMUs")
     return found
+
+
+TEMP_VARIABLES = ("TMPDIR", "TEMP", "TMP")
+"""The variables through which :func:`tempfile.gettempdir` finds the system temp folder."""
+
+
+@pytest.fixture(scope="session", autouse=True)
+def session_temp_folder(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """Every temporary file of the session lives under pytest's own temporary directory.
+
+    The package makes scratch folders with :mod:`tempfile` (an FMU unzipped for the harness, a
+    build's work folder, ...). Pointed here, in this process and in every process it starts
+    (fmpy's, dask's workers, the CLI run as a subprocess), none of them is in the system temp
+    folder, where another program may delete them mid-run.
+    """
+    folder = tmp_path_factory.mktemp("tempfile")
+    saved = {name: os.environ.get(name) for name in TEMP_VARIABLES}
+    saved_tempdir = tempfile.tempdir
+    os.environ.update({name: str(folder) for name in TEMP_VARIABLES})
+    tempfile.tempdir = str(folder)
+    try:
+        yield folder
+    finally:
+        tempfile.tempdir = saved_tempdir
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 @pytest.fixture(scope="session")

@@ -181,3 +181,13 @@ def test_the_unperturbed_originals_pass_the_same_rows(native_fmus: dict[str, Pat
     finally:
         info.cleanup()
     assert preset_jumper("nonlinear").design.kM_hat == 0.0186
+
+
+def test_the_fixtures_unzip_under_pytests_temporary_directory(stiff_fmu, step_boundary_fmu,
+                                                              tmp_path_factory: pytest.TempPathFactory) -> None:
+    # Under the system temp folder, another program may delete an unzipped FMU mid-run
+    # (tests/conftest.py points tempfile at the session's own folder).
+    base = tmp_path_factory.getbasetemp().resolve()
+    for info in (stiff_fmu, step_boundary_fmu):
+        assert info.unzipdir.resolve().is_relative_to(base), info.unzipdir
+        assert (info.unzipdir / "modelDescription.xml").is_file()
