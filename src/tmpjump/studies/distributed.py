@@ -92,25 +92,27 @@ def default_workers() -> int:
 
 
 @contextmanager
-def _interrupt_held() -> Iterator[list[bool]]:
-    """Hold a Ctrl-C that arrives while a local cluster starts until it has started.
+def _interrupt_ignored_while_starting() -> Iterator[None]:
+    """Ignore Ctrl-C while a local cluster starts, so that its worker processes ignore it for good.
 
-    A LocalCluster interrupted half-way cannot be closed (its workers are neither up nor down),
-    and dask's exit hook then prints a traceback; held, the interrupt is raised once the cluster
-    exists, and the cluster is closed like after any other interrupt. Yields a list that holds
-    True if a Ctrl-C came (only in the main thread, where Python handles signals).
+    A Ctrl-C at the terminal signals every process of the foreground group, dask's workers too,
+    and each would print its own KeyboardInterrupt traceback. A process inherits an ignored signal
+    (a blocked one would not do: multiprocessing's spawn resets the signal mask), so workers
+    started while SIGINT is ignored never see one; the interrupt reaches only this process, which
+    closes the cluster and with it the workers. Ignoring also keeps a LocalCluster from being
+    interrupted half-way (it could not be closed, and dask's exit hook would print a traceback).
+    The cost: a Ctrl-C in the seconds the cluster takes to start is lost (holding it is not
+    possible: a blocked, ignored SIGINT goes to one of NumPy's BLAS threads and is dropped).
+    Only in the main thread, where Python handles signals.
     """
-    held: list[bool] = []
     if threading.current_thread() is not threading.main_thread():
-        yield held
+        yield
         return
-    previous = signal.signal(signal.SIGINT, lambda *_: held.append(True))
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        yield held
+        yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-        if previous in (signal.SIG_IGN, None):
-            held.clear()  # a process told to ignore Ctrl-C (a background job) keeps ignoring it
+        signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
 
 
 @contextmanager
@@ -120,13 +122,11 @@ def local_client(workers: int) -> Iterator["distributed.Client"]:
 
     if not (isinstance(workers, int) and workers >= 1):
         raise InvalidParameterError("workers", workers, "an integer >= 1")
-    with _interrupt_held() as interrupted:
+    with _interrupt_ignored_while_starting():
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     try:
-        if interrupted:
-            raise KeyboardInterrupt
         yield client
     finally:
         client.close()
