@@ -143,6 +143,73 @@ def test_unusable_output_path_is_one_line_before_the_work(command: str, says: st
     assert not any(p.name.startswith(".tmpjump") for p in tmp_path.rglob("*")), "a probe file was left behind"
 
 
+# -- one rule for every output flag: a FILE into an existing folder, a DIR one level at most -------------
+MISSING_PARENTS = [
+    ("jump --plot {missing}/y.png", JUMP),
+    ("curve --plot {missing}/y.png", CURVE),
+    ("sweep --param alpha --values 30,40 --csv {missing}/a.csv", SWEEP),
+    ("sweep --param alpha --values 30,40 --plot-dir {missing}/figs", SWEEP),
+    ("sweep --param alpha --values 30,40 --checkpoint {missing}/s.ckpt", SWEEP),
+    ("optimize linear-equivalent --out {missing}/opt.json", OPT_LINEAR),
+    ("optimize jump --out {missing}/opt.json", OPT_JUMP),
+    ("calibrate --target analytical --out {missing}/fit.json", CALIBRATE),
+    ("report paper --out {missing}/paper", REPORT),
+    ("build --out {missing}/fmus", BUILD),
+    ("validate --out {missing}/validation", VALIDATE),
+    ("cycle --csv cycles.csv --plot {missing}/c.png", CYCLE),
+    ("ssp --out {missing}/dir/x.ssp", SSP),
+    ("linearize --fmu model.fmu --bode {missing}/bode.png", LINEARIZE_FMU),
+    ("all --reports {missing}/paper", BUILD),
+]
+
+
+@pytest.mark.parametrize("command, work", MISSING_PARENTS, ids=[c for c, _ in MISSING_PARENTS])
+def test_a_missing_folder_on_the_way_is_refused_and_nothing_is_created(command: str, work: str, tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    """A typo in an output path (``--plot /nonexistent_dir_x/y.png``) must not create folders."""
+    monkeypatch.chdir(tmp_path)
+    _forbid(monkeypatch, work)
+    missing = tmp_path / "nonexistent_dir_x"
+    assert main(command.format(missing=missing).split()) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"the folder {missing} does not exist" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_dir_flag_creates_only_its_own_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    written: list[Path] = []
+
+    def write_paper_report(out_dir: Path) -> Path:  # stands in for the report: where would it go?
+        written.append(Path(out_dir))
+        return Path(out_dir) / "README.md"
+
+    monkeypatch.setattr(REPORT, write_paper_report)
+    assert main(["report", "paper", "--out", str(tmp_path / "new")]) == 0
+    assert written == [tmp_path / "new"]
+    capsys.readouterr()
+
+
+def test_all_reports_and_report_paper_out_name_the_same_folder(places: dict[str, str],
+                                                               monkeypatch: pytest.MonkeyPatch,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    """``all --reports X`` writes the paper report into X, as ``report paper --out X`` does (not X/paper)."""
+    _forbid(monkeypatch, BUILD)
+    _forbid(monkeypatch, REPORT)
+    for argv, flag in ((["all", "--reports"], "--reports"), (["report", "paper", "--out"], "--out")):
+        assert main(argv + [places["file"]]) == 2
+        assert capsys.readouterr().err == f"error: {flag} {places['file']}: is a file, not a folder\n"
+
+
+def test_the_output_rule_is_in_the_help(capsys: pytest.CaptureFixture[str]) -> None:
+    from tmpjump.commands.output_files import OUTPUT_RULE
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert " ".join(OUTPUT_RULE.split()) in " ".join(capsys.readouterr().out.split())
+
+
 def test_unsupported_format_names_the_supported_ones(capsys: pytest.CaptureFixture[str],
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     _forbid(monkeypatch, JUMP)
@@ -152,7 +219,7 @@ def test_unsupported_format_names_the_supported_ones(capsys: pytest.CaptureFixtu
 
 
 def test_jump_plot_says_what_it_wrote(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    figure = tmp_path / "figures" / "jump.png"
+    figure = tmp_path / "jump.png"
     assert main(["jump", "--rtol", "1e-6", "--atol", "1e-9", "--plot", str(figure)]) == 0
     assert f"wrote {figure}" in capsys.readouterr().out
     assert figure.stat().st_size > 1000

@@ -20,6 +20,7 @@ from typing import NoReturn, Sequence
 
 from tmpjump.commands import COMMAND_MODULES
 from tmpjump.commands.error_report import run_handler
+from tmpjump.commands.output_files import OUTPUT_RULE
 
 DESCRIPTION = """\
 Nonlinear TMP origami springs: force law, reference jump solver, FMUs and design studies.
@@ -43,7 +44,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with every subcommand registered."""
-    parser = _Parser(prog="tmpjump", description=DESCRIPTION,
+    parser = _Parser(prog="tmpjump", description=DESCRIPTION, epilog=OUTPUT_RULE,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from tmpjump.commands.output_files import check_output_folder
 from tmpjump.commands.validate import MAX_EXIT_STATUS
+from tmpjump.commands.report import default_paper_report_dir
 from tmpjump.paths import default_fmu_dir
 
 
@@ -16,11 +17,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("all", help="the main job: build + validate the FMUs, paper report, headline results",
                        description="Build every FMU into build/fmus/, validate them (the harness's quick set; "
                                    "--full for all of it) into build/validation/, write the paper-reproduction "
-                                   "report into reports/paper/, and print the headline results. The exit "
-                                   "status is the number of failed validation checks (0: all pass).")
+                                   "report into reports/paper/ (all three in the clone tmpjump runs from; "
+                                   "installed from a wheel, in the current folder), and print the headline "
+                                   "results. The exit status is the number of failed validation checks "
+                                   "(0: all pass).")
     p.add_argument("--full", action="store_true",
                    help="the full validation (all sines and co-simulation steps, ~6.5 min) instead of the quick set")
-    p.add_argument("--reports", type=Path, default=Path("reports"), help="paper report directory (default reports/)")
+    p.add_argument("--reports", type=Path, default=None, metavar="DIR",
+                   help="write the paper report into DIR, as 'tmpjump report paper --out DIR' does (created if "
+                        "missing, inside a folder that exists; default reports/paper/)")
     p.set_defaults(handler=run)
 
 
@@ -48,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from tmpjump.commands.build import build_fmus
 
     # every place this command writes, before minutes of work
-    check_output_folder(args.reports / "paper", "--reports")
+    paper_dir = check_output_folder(args.reports or default_paper_report_dir(), "--reports")
     check_output_folder(default_fmu_dir(), "FMU folder")
     check_output_folder(default_report_dir(), "validation report folder")
     start = time.time()
@@ -57,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     _stage(f"validating {len(fmus)} FMUs ({'full' if args.full else 'quick'} set; progress below)")
     summary = run_validation(fmus, default_report_dir(), quick=not args.full, cosim=True)
     _stage("writing the paper-reproduction report")
-    report = write_paper_report(args.reports / "paper")
+    report = write_paper_report(paper_dir)
 
     print(headline())
     print()

@@ -1,4 +1,15 @@
-"""The files and folders a command writes: checked before the work starts.
+"""The files and folders a command writes: one rule for every output flag, checked before the work starts.
+
+The rule (:data:`OUTPUT_RULE`, printed by ``tmpjump --help``):
+
+* a path given on the command line is relative to the current folder;
+* a FILE flag (``--csv``, ``--plot``, ``--out x.ssp``, ...) writes into a folder that exists: a
+  missing folder is refused, so that a typo cannot create a tree of folders;
+* a DIR flag (``--out DIR``, ``--reports DIR``, ``--plot-dir DIR``) creates that one folder if it
+  is missing, inside a folder that exists;
+* a default output is under the output root (:func:`tmpjump.paths.output_root`: the clone when
+  tmpjump runs from one, else the current folder), in ``build/`` or ``reports/``, whose folders
+  are made as needed.
 
 Every subcommand checks each of its output paths here at the start of its ``run``, before any
 simulation, build or validation, so that a typo or an unwritable place ends the command at once
@@ -25,6 +36,24 @@ from pathlib import Path
 from tmpjump.errors import OutputPathError
 
 PROBE_PREFIX = ".tmpjump-write-test-"
+
+OUTPUT_RULE = """\
+Outputs: a path you give is relative to the current folder. A FILE must go into a folder that
+exists; a DIR is created if missing, inside a folder that exists. Defaults go to build/ and
+reports/ of the clone tmpjump runs from (installed from a wheel: of the current folder).
+"""
+
+DEFAULT_OUTPUT_FOLDERS = ("build", "reports")
+"""The folders of the output root that hold the default outputs (made with their parents)."""
+
+
+def is_default_output(path: str | Path) -> bool:
+    """True if ``path`` is inside one of the output root's default output folders."""
+    from tmpjump.paths import output_root
+
+    root = output_root().resolve()
+    target = Path(path).resolve()
+    return any(target.is_relative_to(root / name) for name in DEFAULT_OUTPUT_FOLDERS)
 
 
 @lru_cache(maxsize=1)
@@ -56,16 +85,17 @@ def check_output_file(path: str | Path, flag: str) -> Path:
         raise OutputPathError(f"{flag} {p}: is a folder; give a file name")
     if _is(p, flag, Path.exists) and not _is(p, flag, Path.is_file):
         raise OutputPathError(f"{flag} {p}: exists and is not a regular file")
-    _check_can_create_in(p.parent, flag, p)
+    _check_can_create_in(p.parent, flag, p, missing_allowed=0)
     return p
 
 
 def check_output_folder(path: str | Path, flag: str) -> Path:
-    """A folder that exists or can be made at ``path``, and in which files can be created."""
+    """A folder that exists or can be made at ``path`` (only it, in a folder that exists), in which
+    files can be created."""
     p = Path(path)
     if _is(p, flag, Path.exists) and not _is(p, flag, Path.is_dir):
         raise OutputPathError(f"{flag} {p}: is a file, not a folder")
-    _check_can_create_in(p, flag, p)
+    _check_can_create_in(p, flag, p, missing_allowed=1)
     return p
 
 
@@ -76,12 +106,21 @@ def _is(path: Path, flag: str, test) -> bool:
         raise OutputPathError(f"{flag} {path}: cannot look at it: {exc.strerror}") from None
 
 
-def _check_can_create_in(folder: Path, flag: str, target: Path) -> None:
-    """The nearest existing folder at or above ``folder`` must take a new file (the folders
-    missing below it are made when the output is written)."""
-    existing = folder
+def _check_can_create_in(folder: Path, flag: str, target: Path, missing_allowed: int) -> None:
+    """The nearest existing folder at or above ``folder`` must take a new file.
+
+    At most ``missing_allowed`` folders may be missing on the way (they are made when the output
+    is written), any number for a default output (:func:`is_default_output`).
+    """
+    existing, missing = folder, 0
     while not _is(existing, flag, Path.exists) and existing.parent != existing:
-        existing = existing.parent
+        existing, missing = existing.parent, missing + 1
+    if missing > missing_allowed and not is_default_output(target):
+        absent = folder
+        for _ in range(missing - 1):
+            absent = absent.parent
+        raise OutputPathError(f"{flag} {target}: the folder {absent} does not exist (create it first, "
+                              "or check the path for a typo)")
     if not _is(existing, flag, Path.is_dir):
         raise OutputPathError(f"{flag} {target}: {existing} is a file, not a folder")
     try:
