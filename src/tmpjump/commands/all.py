@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
+from tmpjump.commands.output import progress_printer
 from tmpjump.commands.output_files import check_output_folder
 from tmpjump.commands.validate import MAX_EXIT_STATUS
 from tmpjump.commands.report import default_paper_report_dir
@@ -27,11 +27,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="write the paper report into DIR, as 'tmpjump report paper --out DIR' does (created if "
                         "missing, inside a folder that exists; default reports/paper/)")
     p.set_defaults(handler=run)
-
-
-def _stage(message: str) -> None:
-    sys.stderr.write(f"[tmpjump all] {message}\n")
-    sys.stderr.flush()
 
 
 def fmu_headline(checks: list) -> str:
@@ -56,12 +51,13 @@ def run(args: argparse.Namespace) -> int:
     paper_dir = check_output_folder(args.reports or default_paper_report_dir(), "--reports")
     check_output_folder(default_fmu_dir(), "FMU folder")
     check_output_folder(default_report_dir(), "validation report folder")
-    start = time.time()
-    _stage("building the FMUs (pythonfmu FMI 2 CS; native FMI 2 and FMI 3, ME + CS)")
-    fmus = build_fmus("all")
-    _stage(f"validating {len(fmus)} FMUs ({'full' if args.full else 'quick'} set; progress below)")
-    summary = run_validation(fmus, default_report_dir(), quick=not args.full, cosim=True)
-    _stage("writing the paper-reproduction report")
+    start = time.time()  # one clock for every stage's progress lines
+    stage = progress_printer("tmpjump all", start)
+    stage("building the FMUs (pythonfmu FMI 2 CS; native FMI 2 and FMI 3, ME + CS)")
+    fmus = build_fmus("all", progress=stage)
+    stage(f"validating {len(fmus)} FMUs ({'full' if args.full else 'quick'} set)")
+    summary = run_validation(fmus, default_report_dir(), quick=not args.full, cosim=True, clock_origin=start)
+    stage("writing the paper-reproduction report")
     report = write_paper_report(paper_dir)
 
     print(headline())

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import importlib
 from pathlib import Path
+from typing import Callable
 
+from tmpjump.commands.output import progress_printer
 from tmpjump.commands.output_files import check_output_folder
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import TARGETS
@@ -26,11 +28,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def build_fmus(target: str = "all", out_dir: Path | None = None, platforms: str = "all") -> list[Path]:
+def build_fmus(target: str = "all", out_dir: Path | None = None, platforms: str = "all",
+               progress: Callable[[str], None] | None = None) -> list[Path]:
     """Build the FMUs of ``target`` ('all' or a key of TARGETS); returns the written paths.
 
     ``platforms`` selects the binaries of the native FMUs ('all', 'host' or a comma-separated list,
-    see :func:`tmpjump.native.platforms.select`); the pythonfmu FMUs carry their own.
+    see :func:`tmpjump.native.platforms.select`); the pythonfmu FMUs carry their own. ``progress``
+    gets one line per compiled binary and written FMU.
     """
     out_dir = out_dir or default_fmu_dir()
     names = list(TARGETS) if target == "all" else [target]
@@ -45,12 +49,13 @@ def build_fmus(target: str = "all", out_dir: Path | None = None, platforms: str 
                 raise TMPJumpError(f"build target '{name}' is not implemented in this checkout") from exc
             raise TMPJumpError(f"build target '{name}' needs the Python package '{exc.name}', "
                                "which is not installed (pip install -e .)") from exc
-        written += module.build(out_dir, platforms) if name == "native" else module.build(out_dir)
+        written += (module.build(out_dir, platforms, progress=progress) if name == "native"
+                    else module.build(out_dir, progress=progress))
     return written
 
 
 def run(args: argparse.Namespace) -> int:
     check_output_folder(args.out or default_fmu_dir(), "--out")
-    for path in build_fmus(args.target, args.out, args.platforms):
+    for path in build_fmus(args.target, args.out, args.platforms, progress=progress_printer("build")):
         print(path)
     return 0

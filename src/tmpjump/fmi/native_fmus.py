@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import tempfile
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -179,8 +180,18 @@ def _documentation(mt: codegen.ModelTable, fmi: int) -> str:
             f"{rows}</table></body></html>\n")
 
 
-def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[Path]:
+def fmi2_unnamed(targets: tuple[Platform, ...]) -> tuple[Platform, ...]:
+    """The platforms of ``targets`` that FMI 2.0 has no platform directory for (only FMI 3 FMUs carry them)."""
+    return tuple(t for t in targets if t.fmi2_dir is None)
+
+
+def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all",
+          progress: Callable[[str], None] | None = None) -> list[Path]:
     """Build the four native FMUs under ``out_dir`` (``fmi2/`` and ``fmi3/``); returns their paths.
+
+    FMI 2.0 names no directory for some platforms (aarch64-linux): their binaries go into the FMI 3
+    FMUs only, and if no selected platform has an FMI 2.0 name the FMI 2 FMUs are not built (an FMU
+    without a binary cannot be simulated anywhere); ``progress`` (or stderr) is told either way.
 
     Parameters
     ----------
@@ -189,6 +200,9 @@ def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[
     platforms : str or tuple of Platform
         ``"all"`` (default), ``"host"``, a comma-separated list of FMI 3 platform names (see
         :func:`tmpjump.native.platforms.select`), or the platforms themselves.
+    progress : callable, optional
+        Called with one line as each binary is compiled and each FMU written (from the compiling
+        threads too).
 
     Raises
     ------
@@ -200,12 +214,39 @@ def build(out_dir: Path, platforms: str | tuple[Platform, ...] = "all") -> list[
     platforms_.zig_command()  # a missing toolchain: one line, before any work
     fmi_header_dir()
     codegen.check_table()
-    jobs = [(model, fmi) for fmi in (2, 3) for model in interface.MODELS]
+    tell = progress or (lambda line: (sys.stderr.write(f"note: {line}\n"), sys.stderr.flush()))
+    unnamed = fmi2_unnamed(targets)
+    versions = (2, 3) if len(unnamed) < len(targets) else (3,)
+    if unnamed:
+        names = ", ".join(t.name for t in unnamed)
+        tell(f"FMI 2.0 has no platform name for {names}: " + (
+            "its binaries go into the FMI 3 FMUs only" if 2 in versions else
+            "the FMI 2 FMUs are not built (they would have no binary); the FMI 3 FMUs carry it"))
+    jobs = [(model, fmi) for fmi in versions for model in interface.MODELS]
+    if progress is not None:
+        count = sum(len({t for ts in binary_entries(m, f, targets).values() for t in ts}) for m, f in jobs)
+        progress(f"compiling {count} binaries of {len(jobs)} native FMUs (zig; the first build takes minutes)")
     with tempfile.TemporaryDirectory(prefix="tmpjump-native-") as work, \
             ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
         # zig runs in subprocesses: threads keep every core busy with one compilation each. All
         # compilations are submitted first, then the FMUs are packaged in a fixed order.
         gen = generated_header_dir(Path(work))
         futures = {job: _compile_binaries(*job, gen, Path(work), targets, pool.submit) for job in jobs}
-        return [_package(model, fmi, out_dir, gen, targets,
-                         {t: f.result() for t, f in futures[(model, fmi)].items()}) for model, fmi in jobs]
+        if progress is not None:
+            for (model, fmi), by_target in futures.items():
+                for target, future in by_target.items():
+                    future.add_done_callback(_report_compiled(progress, f"{model} (FMI {fmi}) for {target.name}"))
+        written = []
+        for model, fmi in jobs:
+            path = _package(model, fmi, out_dir, gen, targets, {t: f.result() for t, f in futures[(model, fmi)].items()})
+            if progress is not None:
+                progress(f"wrote {path}")
+            written.append(path)
+        return written
+
+
+def _report_compiled(progress: Callable[[str], None], what: str) -> Callable[["Future[Path]"], None]:
+    def done(future: "Future[Path]") -> None:
+        if not future.cancelled() and future.exception() is None:
+            progress(f"compiled {what}")
+    return done

@@ -35,7 +35,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from tmpjump.fmi import interface as fmu_interface
 from tmpjump.fmi import pythonfmu_wrapper
@@ -49,13 +49,15 @@ BUILD_TIMEOUT_S = 600.0
 _GUID_NAMESPACE = uuid.UUID("6f0c0eb1-cde4-50d4-8a5e-7c3a2b1f0e11")
 
 
-def build(out_dir: Path) -> list[Path]:
+def build(out_dir: Path, progress: Callable[[str], None] | None = None) -> list[Path]:
     """Build both pythonfmu FMUs into ``out_dir/python/``.
 
     Parameters
     ----------
     out_dir : Path
         Root of the FMU outputs (``build/fmus`` by default).
+    progress : callable, optional
+        Called with one line as each FMU is written.
 
     Returns
     -------
@@ -74,6 +76,8 @@ def build(out_dir: Path) -> list[Path]:
         raise TMPJumpError("the FMU interface table tmpjump.fmi.interface is inconsistent: " + "; ".join(problems))
     target = Path(out_dir) / "python"
     target.mkdir(parents=True, exist_ok=True)
+    if progress is not None:
+        progress(f"building {len(fmu_interface.MODELS)} pythonfmu FMUs")
     written: list[Path] = []
     wrapper = pythonfmu_wrapper.build_wrapper()
     with tempfile.TemporaryDirectory(prefix="tmpjump-pythonfmu-") as tmp:
@@ -86,6 +90,8 @@ def build(out_dir: Path) -> list[Path]:
             write_fmu_archive(fmu, _finished_entries(raw, interface.VARIABLES[name], interface.UNITS, binaries))
             _validate(fmu)
             written.append(fmu)
+            if progress is not None:
+                progress(f"wrote {fmu}")
     return written
 
 

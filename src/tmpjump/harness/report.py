@@ -81,7 +81,7 @@ class Summary:
                  f"{_fmt(c.threshold)}) {c.detail[:160]}" for c in failed(self.checks)]
         n = len(self.checks)
         lines.append(f"{n - self.failed} of {n} checks passed, {self.failed} failed "
-                     f"({self.seconds:.0f} s); report: {self.report}")
+                     f"(validation took {self.seconds:.0f} s); report: {self.report}")
         return "\n".join(lines)
 
 
@@ -89,11 +89,12 @@ def _fmt(x: float) -> str:
     return "n/a" if not math.isfinite(float(x)) else f"{float(x):.4g}"
 
 
-_T0 = time.time()
+_clock_origin = [time.time()]
+"""The time the progress lines count from: the start of the run (or of the command that started it)."""
 
 
 def _progress(message: str) -> None:
-    sys.stderr.write(f"[validate {time.time() - _T0:6.0f} s] {message}\n")
+    sys.stderr.write(f"[validate {time.time() - _clock_origin[0]:6.0f} s] {message}\n")
     sys.stderr.flush()
 
 
@@ -198,9 +199,16 @@ def cosim_section(infos: list[FMUInfo], out_dir: Path, fig_dir: Path, quick: boo
 
 
 # -- the whole run -----------------------------------------------------------------------------------
-def run_validation(paths: list[Path], out_dir: Path, quick: bool = False, cosim: bool = True) -> Summary:
-    """Validate every FMU in ``paths``; write ``out_dir/report.md``, ``summary.json`` and the figures."""
+def run_validation(paths: list[Path], out_dir: Path, quick: bool = False, cosim: bool = True,
+                   clock_origin: float | None = None) -> Summary:
+    """Validate every FMU in ``paths``; write ``out_dir/report.md``, ``summary.json`` and the figures.
+
+    The progress lines on stderr count seconds from ``clock_origin`` (a :func:`time.time`; default
+    the start of this run), so that a command running several stages shows one clock; the
+    summary's seconds are this run's own.
+    """
     start = time.time()
+    _clock_origin[0] = start if clock_origin is None else clock_origin
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
