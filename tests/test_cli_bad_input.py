@@ -152,3 +152,47 @@ def test_interrupts_and_broken_pipes_pass_through() -> None:
     for exc in (KeyboardInterrupt(), BrokenPipeError()):
         with pytest.raises(type(exc)):
             run_handler(_raising(exc), argparse.Namespace())
+
+
+# -- smaller things a new user hits -----------------------------------------------------------------
+@pytest.mark.parametrize("argv, closest", [
+    (["report", "pape"], "paper"),
+    (["jmp"], "jump"),
+    (["optimize", "jmp"], "jump"),
+    (["jump", "--preset", "nonlin"], "nonlinear"),
+])
+def test_an_invalid_choice_suggests_the_closest(argv, closest, capsys) -> None:
+    from tmpjump.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"did you mean '{closest}'?" in err, err
+
+
+def test_the_eta_help_states_the_limit_that_is_enforced(capsys) -> None:
+    from tmpjump.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["jump", "--help"])
+    assert "0.01 <= eta <= 1" in " ".join(capsys.readouterr().out.split())
+    assert main(["jump", "--eta", "0.0099"]) == 2
+    assert "0.01 <= eta <= 1" in capsys.readouterr().err
+
+
+def test_the_run_report_counts_chunks_in_english() -> None:
+    from tmpjump.studies.distributed import RunReport
+
+    assert RunReport(where="in this process", chunks=1).summary() == "1 chunk in this process"
+    assert RunReport(where="in this process", chunks=2).summary() == "2 chunks in this process"
+
+
+def test_model_md_cites_the_paper_not_a_file_outside_the_repository() -> None:
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "MODEL.md").read_text(encoding="utf-8")
+    source = text.split("Source:", 1)[1].split("\n\n", 1)[0]
+    assert "Exploiting the\nNonlinear Stiffness of TMP Origami" in source or \
+        "Exploiting the Nonlinear Stiffness of TMP Origami" in " ".join(source.split())
+    assert "`" not in source, "the source is cited by a file name"

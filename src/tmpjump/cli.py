@@ -15,6 +15,7 @@ import argparse
 import difflib
 import importlib
 import os
+import re
 import sys
 from typing import NoReturn, Sequence
 
@@ -38,8 +39,18 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line on stderr starting with 'error:'."""
 
     def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"error: {message} (see '{self.prog} --help')\n")
+        sys.stderr.write(f"error: {message}{_closest_choice(message)} (see '{self.prog} --help')\n")
         raise SystemExit(2)
+
+
+def _closest_choice(message: str) -> str:
+    """``"; did you mean 'paper'?"`` for argparse's "invalid choice: 'pape' (choose from ...)", else ''."""
+    found = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+    if not found:
+        return ""
+    choices = re.findall(r"'([^']*)'", found.group(2))
+    close = difflib.get_close_matches(found.group(1), choices, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from tmpjump.model.bounds import PARAMETER_BOUNDS
 from tmpjump.model.design import CREASE_LAWS, LIFTOFF_CRITERIA, TMPDesign
 from tmpjump.model.jumper import Jumper, compression_from
 from tmpjump.model.presets import PRESET_NAMES, preset_design, preset_experiment, preset_jumper
@@ -30,6 +31,12 @@ _DESIGN_FLAGS: tuple[tuple[str, str, type, str], ...] = (
 )
 
 
+def _eta_help() -> str:
+    """The --eta help, with the limits of the bounds table."""
+    bound = PARAMETER_BOUNDS["eta"]
+    return f"efficiency ratio, {bound.min:g} <= eta <= {bound.max:g} (sets damping)"
+
+
 def add_design_arguments(parser: argparse.ArgumentParser, *, experiment: bool = True) -> None:
     """Add ``--preset`` and the design flags (and, with ``experiment``, the jumper flags)."""
     group = parser.add_argument_group("design (SI inside; units in the flag names)")
@@ -42,7 +49,8 @@ def add_design_arguments(parser: argparse.ArgumentParser, *, experiment: bool = 
     if not experiment:
         return
     exp = parser.add_argument_group("experiment")
-    exp.add_argument("--eta", type=float, default=None, help="efficiency ratio, 0 < eta <= 1 (sets damping)")
+    exp.add_argument("--eta", type=float, default=None,
+                     help=_eta_help())
     exp.add_argument("--m1-g", dest="m1_g", type=float, default=None, help="lower mass, g")
     exp.add_argument("--m2-g", dest="m2_g", type=float, default=None, help="upper mass, g")
     how = exp.add_mutually_exclusive_group()

@@ -177,7 +177,7 @@ class RunReport:
 
     def summary(self) -> str:
         """One line for the final report."""
-        text = f"{self.chunks} chunks {self.where}"
+        text = f"{self.chunks} chunk{'s' * (self.chunks != 1)} {self.where}"
         if self.from_checkpoint:
             text += f", {self.from_checkpoint} of them from the checkpoint"
         if self.workers_lost:
