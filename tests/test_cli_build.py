@@ -1,5 +1,6 @@
-"""``tmpjump build``: a progress line per compiled binary and written FMU, on one clock, and a
-platform FMI 2.0 has no name for (aarch64-linux) goes into the FMI 3 FMUs only, said on stderr."""
+"""``tmpjump build``: a progress line per compiled binary and written FMU, on one clock (the
+validation's too, as ``all`` runs it), and a platform FMI 2.0 has no name for (aarch64-linux) goes
+into the FMI 3 FMUs only, said on stderr."""
 
 from __future__ import annotations
 
@@ -40,3 +41,21 @@ def test_build_for_aarch64_linux_only_skips_fmi2_says_so_and_shows_progress(tmp_
         assert f"wrote {tmp_path / 'fmi3' / model}.fmu" in messages
     seconds = [int(m.group(1)) for m in progress if m]
     assert seconds == sorted(seconds)  # one clock, counting up
+
+
+def test_the_validation_counts_on_the_clock_it_is_given(native_fmus: dict[str, Path], tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """``tmpjump all`` passes its start: the validation's progress lines count from there, and its
+    summary gives the validation's own duration, said as such."""
+    import time
+
+    from tmpjump.harness.report import run_validation
+
+    origin = time.time() - 1000.0  # as if the command had started 1000 s ago
+    summary = run_validation([native_fmus["fmi2/TMPSpringDamper"]], tmp_path / "v", quick=True, cosim=False,
+                             clock_origin=origin)
+    lines = capsys.readouterr().err.splitlines()
+    counted = [int(m.group(1)) for m in (re.match(r"\[validate +(\d+) s\]", line) for line in lines) if m]
+    assert counted and all(1000 <= s < 1000 + summary.seconds + 2 for s in counted), lines
+    assert summary.seconds < 1000.0
+    assert f"(validation took {summary.seconds:.0f} s)" in summary.text()
