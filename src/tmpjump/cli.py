@@ -15,11 +15,13 @@ import argparse
 import difflib
 import importlib
 import os
+import re
 import sys
 from typing import NoReturn, Sequence
 
 from tmpjump.commands import COMMAND_MODULES
 from tmpjump.commands.error_report import run_handler
+from tmpjump.commands.output_files import OUTPUT_RULE
 
 DESCRIPTION = """\
 Nonlinear TMP origami springs: force law, reference jump solver, FMUs and design studies.
@@ -37,7 +39,7 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line on stderr starting with 'error:'."""
 
     def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"error: {message} (see '{self.prog} --help')\n")
+        sys.stderr.write(f"error: {message}{_closest_choice(message)} (see '{self.prog} --help')\n")
         raise SystemExit(2)
 
 
@@ -57,9 +59,19 @@ class _Version(argparse.Action):
         parser.exit()
 
 
+def _closest_choice(message: str) -> str:
+    """``"; did you mean 'paper'?"`` for argparse's "invalid choice: 'pape' (choose from ...)", else ''."""
+    found = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+    if not found:
+        return ""
+    choices = re.findall(r"'([^']*)'", found.group(2))
+    close = difflib.get_close_matches(found.group(1), choices, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with every subcommand registered."""
-    parser = _Parser(prog="tmpjump", description=DESCRIPTION,
+    parser = _Parser(prog="tmpjump", description=DESCRIPTION, epilog=OUTPUT_RULE,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action=_Version, nargs=0,
                         help="print the version and which batch engine runs here (the C library loaded), then exit")
