@@ -47,6 +47,7 @@ from tmpjump.simulation.solver import release_jump, simulate
 from tmpjump.model.dynamics import JumperSystem
 from tmpjump.simulation.linearize import ground_equilibrium_compression
 
+from tmpjump.fmi.archive_safety import check_fmu_archive, check_ssp_archive
 from tmpjump.harness.checks import Check, at_least, at_most, not_measured
 from tmpjump.harness.fmus import FMUInfo, HarnessError
 
@@ -136,6 +137,7 @@ class _Slave:
     """An FMI 2 CS instance through fmpy, addressed by variable names."""
 
     def __init__(self, path: str, name: str, start: dict[str, Any]) -> None:
+        check_fmu_archive(path)
         self.md = read_model_description(path)
         self.unzipdir = extract(path)
         self.fmu = instantiate_fmu(self.unzipdir, self.md, fmi_type="CoSimulation")
@@ -328,6 +330,10 @@ def run_libcosim(spec: LibcosimSpec) -> np.ndarray:
     HarnessError
         With libcosim's reason, or the child's, if the co-simulation did not complete.
     """
+    for _name, path, _initial in spec.slaves:  # libcosim's unpacker follows '../' entries
+        check_fmu_archive(path)
+    if spec.ssp is not None:
+        check_ssp_archive(spec.ssp)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     with tempfile.TemporaryDirectory(prefix="harness_libcosim_") as tmp:
         spec_file, result_file = Path(tmp) / "spec.pickle", Path(tmp) / "result.pickle"

@@ -29,6 +29,7 @@ from typing import Any, Callable
 import numpy as np
 
 from tmpjump.errors import TMPJumpError
+from tmpjump.fmi.archive_safety import check_fmu_archive
 from tmpjump.fmi.fmu_archive import write_fmu_archive
 from tmpjump.model import kinematics
 from tmpjump.model.bellow_force import force
@@ -324,6 +325,7 @@ def band_figure(result: np.ndarray, ref: np.ndarray, verdict: Verdict, path: Pat
 # -- the FMUs of an export ----------------------------------------------------------------------
 def fmu_platforms(fmu: Path) -> list[str]:
     """The platform folders under ``binaries/`` of an FMU, sorted."""
+    check_fmu_archive(fmu)
     with zipfile.ZipFile(fmu) as archive:
         return sorted({n.split("/")[1] for n in archive.namelist()
                        if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]})
@@ -345,6 +347,7 @@ def case_fmus(fmu_dir: Path, work: Path, platforms: str | None) -> dict[tuple[in
             shipped = fmu_dir / f"fmi{fmi}" / f"{case.model}.fmu"
             if not shipped.is_file():
                 raise CrossCheckError(f"{shipped} is missing: run 'tmpjump build' first (or give --fmu-dir)")
+            check_fmu_archive(shipped)  # before fmpy runs it or its entries are copied into the kit
             if case.preset == "nonlinear":
                 out[(fmi, case.name)] = shipped
                 continue
@@ -374,10 +377,11 @@ def readme(case: Case, fmi: int, hard: dict[str, str]) -> str:
   an importer that only checks events at communication points sees it up to a step late. Landing is
   an event on y1 (inelastic: v1 := 0, and the jumper may lift off again at once).
 - **The bellow stiffens sharply near full stretch** (theta_M -> 90 deg, in flight). A fixed-step ME
-  importer needs small steps: the largest explicit-Euler step (fmpy, Model Exchange) that passes this
-  case is {hard.get('euler', 'not measured')} (measured at export); a variable-step solver (CVode) at the
-  tolerance of the `_ref.opt` file passes. Co-Simulation integrates adaptively inside doStep, so
-  any communication step passes.
+  importer needs small steps. Explicit Euler in fmpy's Model Exchange loop with the output interval
+  equal to the step (that loop takes one Euler step per output interval), measured at export:
+  {hard.get('euler', 'not measured for this export')}. A variable-step solver (CVode) at the tolerance
+  of the `_ref.opt` file passes. Co-Simulation integrates adaptively inside doStep, so any
+  communication step passes.
 """
     return f"""# {case.name} (FMI {fmi}.0, tmpjump {__version__})
 
@@ -403,23 +407,75 @@ def readme(case: Case, fmi: int, hard: dict[str, str]) -> str:
 
 
 EULER_STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
+"""The explicit-Euler steps tried for the ReadMe's advice to fixed-step ME importers, s."""
 
 
-def euler_largest_step(fmu: Path, case: Case, ref: np.ndarray) -> str:
-    """The largest explicit-Euler step (fmpy, ME) of :data:`EULER_STEPS` that passes the case, or
-    what happened at the smallest one."""
-    last = ""
-    for h in EULER_STEPS:
-        try:
-            res = _fmpy_run(fmu, case, "ModelExchange", solver="Euler", step_size=h)
-        except Exception as exc:  # noqa: BLE001 - an Error status of the FMU at this step: too large
-            last = f"it stops with the FMU's error: {exc}"
-            continue
-        verdict = verify_result(res, ref, case)
-        if verdict.passed:
-            return f"{h * 1e3:g} ms"
-        last = "the result leaves the band"
-    return f"none of {', '.join(f'{h * 1e3:g}' for h in EULER_STEPS)} ms (at {EULER_STEPS[-1] * 1e3:g} ms {last})"
+@dataclass(frozen=True)
+class EulerTrial:
+    """One explicit-Euler run of a case at one step.
+
+    Attributes
+    ----------
+    step : float
+        The Euler step = fmpy's output interval, s.
+    outcome : str
+        "passes" (our band), else why not: the bands' failing signals, or the FMU's error message.
+    cross_check_passed : bool
+        Whether the run is inside the FMI cross-check's own, wider band.
+    result : numpy.ndarray or None
+        The run on the case's output grid (None if the FMU stopped with an error).
+    """
+
+    step: float
+    outcome: str
+    cross_check_passed: bool = False
+    result: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def passed(self) -> bool:
+        return self.outcome == "passes"
+
+
+def euler_trial(fmu: Path, case: Case, ref: np.ndarray, h: float) -> EulerTrial:
+    """Run ``case`` in fmpy's Model Exchange loop with explicit Euler at step ``h`` and verify it.
+
+    fmpy's ME loop takes one Euler step per output interval (its ``step_size`` only checks that
+    the interval is a multiple of it), so a vendor's Euler at ``h`` is ``output_interval = h``;
+    the result is then sampled on the case's output grid for the band.
+    """
+    messages: list[str] = []
+    try:
+        res = _fmpy_run(fmu, case, "ModelExchange", solver="Euler", step_size=h, output_interval=h,
+                        logger=lambda *a: messages.append(a[-1].decode(errors="replace")))
+    except Exception as exc:  # noqa: BLE001 - an Error status of the FMU at this step: too large
+        why = messages[-1] if messages else str(exc)
+        return EulerTrial(h, f"stops with the FMU's error ({why.split(':')[0]})")
+    verdict = verify_result(res, ref, case)
+    wide = verify_result(res, ref, case, dx=CROSS_CHECK_DX, dy=CROSS_CHECK_DY, num=1000).passed
+    if verdict.passed:
+        return EulerTrial(h, "passes", wide, res)
+    failed = [s.name for s in verdict.signals if not s.passed] + verdict.problems
+    return EulerTrial(h, f"leaves the band ({', '.join(failed)})", wide, res)
+
+
+def euler_trials(fmu: Path, case: Case, ref: np.ndarray) -> list[EulerTrial]:
+    """:func:`euler_trial` at every step of :data:`EULER_STEPS`."""
+    return [euler_trial(fmu, case, ref, h) for h in EULER_STEPS]
+
+
+def _largest_passing(steps: list[float]) -> str:
+    return f"{max(steps) * 1e3:g} ms" if steps else "none"
+
+
+def euler_advice(trials: list[EulerTrial]) -> str:
+    """The ReadMe's sentence on explicit Euler from measured trials: the largest step inside our band
+    and inside the FMI cross-check's band, and what every step did."""
+    each = "; ".join(f"{t.step * 1e3:g} ms {t.outcome}" for t in trials)
+    ours = _largest_passing([t.step for t in trials if t.passed])
+    wide = _largest_passing([t.step for t in trials if t.cross_check_passed])
+    tried = ", ".join(f"{t.step * 1e3:g}" for t in trials)
+    return (f"of {tried} ms, the largest step inside this kit's band is {ours}, inside the FMI "
+            f"cross-check's band {wide} ({each})")
 
 
 def export(out: Path, fmu_dir: Path, platforms: str | None = None,
@@ -440,7 +496,7 @@ def export(out: Path, fmu_dir: Path, platforms: str | None = None,
             case = CASES[name]
             progress(f"{name} (FMI {fmi}.0)")
             if measure_euler and case.model == "TMPJumper" and name not in euler:
-                euler[name] = euler_largest_step(fmu, case, read_csv_text(refs[name]))
+                euler[name] = euler_advice(euler_trials(fmu, case, read_csv_text(refs[name])))
             hard = {"euler": euler[name]} if name in euler else {}
             folders = [out / "fmus" / _fmi_folder(fmi) / kind / platform / EXPORTER / __version__ / name
                        for kind in ("me", "cs") for platform in fmu_platforms(fmu)]
@@ -465,6 +521,7 @@ def export(out: Path, fmu_dir: Path, platforms: str | None = None,
 
 
 def _entries(fmu: Path) -> dict[str, bytes]:
+    check_fmu_archive(fmu)
     with zipfile.ZipFile(fmu) as archive:
         return {i.filename: archive.read(i) for i in archive.infolist() if not i.is_dir()}
 
@@ -500,13 +557,15 @@ def _fmpy_input(case: Case) -> np.ndarray | None:
     return np.array([tuple(r) for r in rows], dtype=[(n, float) for n in names])
 
 
-def _fmpy_run(fmu: Path, case: Case, fmi_type: str, solver: str = "CVode", step_size: float | None = None
-              ) -> np.ndarray:
+def _fmpy_run(fmu: Path, case: Case, fmi_type: str, solver: str = "CVode", step_size: float | None = None,
+              output_interval: float | None = None, logger: Callable[..., None] | None = None) -> np.ndarray:
+    """fmpy's run of ``case``, sampled on the case's output grid (``output_interval``: fmpy's, s;
+    default the case's step; ``logger``: fmpy's FMU logger, default silent)."""
     import fmpy
 
     kwargs: dict[str, Any] = {} if step_size is None else {"step_size": step_size}
-    res = fmpy.simulate_fmu(str(fmu), fmi_type=fmi_type, logger=_quiet, start_time=0.0, stop_time=case.stop,
-                            output_interval=case.step, relative_tolerance=case.tolerance, solver=solver,
+    res = fmpy.simulate_fmu(str(fmu), fmi_type=fmi_type, logger=logger or _quiet, start_time=0.0, stop_time=case.stop,
+                            output_interval=case.step if output_interval is None else output_interval, relative_tolerance=case.tolerance, solver=solver,
                             input=_fmpy_input(case), output=list(case.outputs), **kwargs)
     return _on_grid(res, case)
 
@@ -595,7 +654,18 @@ HOST_PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
 def run_importers(tree: Path, results: Path, progress: Callable[[str], None] = lambda _m: None,
                   cases: tuple[str, ...] | None = None) -> list[Path]:
     """Run every case (or ``cases``) of the exported ``tree`` (host platform) in every tool we run
-    ourselves and write the results layout under ``results``; returns the result folders."""
+    ourselves and write the results layout under ``results``; returns the result folders.
+
+    Every FMU of the tree passes the archive gate before any tool sees one (fmpy and libcosim
+    extract them; libcosim's unpacker follows ``../`` entries).
+
+    Raises
+    ------
+    UnsafeArchiveError
+        If an FMU of the tree is unsafe to extract (nothing has been run or written then).
+    """
+    for fmu in sorted((Path(tree) / "fmus").rglob("*.fmu")):
+        check_fmu_archive(fmu)
     written = []
     for tool in tools():
         for fmi in tool.fmi_versions:

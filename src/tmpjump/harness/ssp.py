@@ -30,6 +30,7 @@ from xml.sax.saxutils import quoteattr
 
 from fmpy import read_model_description
 
+from tmpjump.fmi.archive_safety import check_fmu_archive, check_ssp_archive
 from tmpjump.fmi.fmu_archive import archive_bytes
 from tmpjump.harness.cosim import SYSTEM_CONNECTIONS, SystemSetup, _mass_starts
 from tmpjump.harness.fmus import HarnessError, inspect_fmu, parameter_values
@@ -171,6 +172,8 @@ def ssd_text(spring_md: Any, mass_md: Any, step: float = DEFAULT_STEP, stop_time
 
 def write_system_ssp(out: Path, spring_fmu: Path, mass_fmu: Path, step: float = DEFAULT_STEP) -> Path:
     """Write the jumper system with both presets' parameter sets as the SSP archive ``out``."""
+    check_fmu_archive(spring_fmu)
+    check_fmu_archive(mass_fmu)
     spring_md = read_model_description(str(spring_fmu), validate=False)
     mass_md = read_model_description(str(mass_fmu), validate=False)
     if spring_md.modelName != "TMPSpringDamper" or spring_md.coSimulation is None or spring_md.fmiVersion != "2.0":
@@ -202,6 +205,7 @@ def validate_ssp(path: Path) -> list[str]:
     """Problems of the archive against the SSP 1.0 schemas (empty: valid): the .ssd and every .ssv."""
     from lxml import etree
 
+    check_ssp_archive(path)
     problems: list[str] = []
     with zipfile.ZipFile(path) as archive:
         names = archive.namelist()
