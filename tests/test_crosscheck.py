@@ -3,6 +3,7 @@ with the independent oracle, importers we run pass it, and ``verify`` fails a wr
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -107,3 +108,209 @@ def test_bad_input_is_one_line(argv: list[str], words: str, tmp_path: Path, caps
     code = main([a.format(tmp=tmp_path) for a in argv])
     err = capsys.readouterr().err.strip()
     assert code == 2 and words in err and len(err.splitlines()) == 1
+
+
+# -- the verifier judges every sample, or refuses -----------------------------------------------
+STATED_WIDTH = 3
+"""The band's width in output samples, as the kit's ReadMe states it (one neighbour each side)."""
+STATED_HEIGHT = 2e-3
+"""The band's half-height as a fraction of each output's range, as the ReadMe states it."""
+
+
+@pytest.fixture(scope="module")
+def references() -> dict[str, np.ndarray]:
+    return {name: xc.reference_table(case) for name, case in xc.CASES.items()}
+
+
+@pytest.fixture
+def cli_references(references, monkeypatch: pytest.MonkeyPatch) -> dict[str, np.ndarray]:
+    """The CLI's references from the module's fixture, not recomputed by the reference solver per call."""
+    monkeypatch.setattr(xc, "reference_table", lambda case: references[case.name])
+    return references
+
+
+def write_result(path: Path, table: np.ndarray) -> Path:
+    names = list(table.dtype.names or ())
+    path.write_text(xc.csv_text(names, np.column_stack([table[n] for n in names])))
+    return path
+
+
+def _edited(ref: np.ndarray, edit) -> np.ndarray:
+    out = ref.copy()
+    edit(out)
+    return out
+
+
+def _first_sample_off(r: np.ndarray) -> None:
+    r["y1"][0] += 0.01  # fmpy's validate_signal never judges the first and last sample
+
+
+def _last_sample_off(r: np.ndarray) -> None:
+    r["v2"][-1] += 1.0
+
+
+WRONG_RESULTS = {
+    "time times 1e300": lambda r: r["time"].__imul__(1e300),
+    "one time NaN": lambda r: r["time"].__setitem__(5, np.nan),
+    "one time inf": lambda r: r["time"].__setitem__(-1, np.inf),
+    "times reversed": lambda r: r["time"].__setitem__(slice(None), r["time"][::-1].copy()),
+    "starts late": lambda r: r["time"].__iadd__(1e-3),
+    "stops early": lambda r: r["time"].__imul__(0.99),
+    "first sample off": _first_sample_off,
+    "last sample off": _last_sample_off,
+    "an output NaN": lambda r: r["u"].__setitem__(7, np.nan),
+}
+
+
+@pytest.mark.parametrize("what", sorted(WRONG_RESULTS))
+def test_verify_fails_a_result_with_a_wrong_time_axis_or_sample(what: str, cli_references, tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    ref = cli_references["TMPJumper"]
+    out = write_result(tmp_path / "TMPJumper_out.csv", _edited(ref, WRONG_RESULTS[what]))
+    assert main(["crosscheck", "verify", str(out), "--case", "TMPJumper"]) == 1
+    assert capsys.readouterr().out.startswith("FAILED")
+
+
+def test_verify_fails_results_that_skip_or_overrun_the_range(references, tmp_path: Path) -> None:
+    ref = references["TMPJumper"]
+    case = xc.CASES["TMPJumper"]
+    assert xc.verify_result(ref, ref, case).passed
+    gap = np.delete(ref, 300)
+    assert "skips" in " ".join(xc.verify_result(gap, ref, case).problems)
+    longer = np.concatenate([ref, ref[-1:]])
+    longer["time"][-1] += case.step
+    assert not xc.verify_result(longer, ref, case).passed
+    missing = ref[["time", "y1", "v1", "y2", "v2"]]
+    verdict = xc.verify_result(missing, ref, case)
+    assert not verdict.passed and any(s.name == "u" and "missing" in s.detail for s in verdict.signals)
+
+
+def _huge(p: Path) -> Path:
+    with open(p, "wb") as f:
+        f.truncate(xc.MAX_RESULT_BYTES + 1)  # sparse: no disk space used
+    return p
+
+
+UNREADABLE = {
+    "empty": (lambda p: (p.write_text(""), p)[1], "is empty"),
+    "header only": (lambda p: (p.write_text('"time","y1"\n'), p)[1], "0 data rows"),
+    "not numbers": (lambda p: (p.write_text('"time","y1"\n0,a\n1,2\n'), p)[1], "not a row of numbers"),
+    "ragged": (lambda p: (p.write_text('"time","y1"\n0,1\n1\n'), p)[1], "1 values"),
+    "a name twice": (lambda p: (p.write_text('"time","time"\n0,1\n1,2\n'), p)[1], "distinct"),
+    "binary": (lambda p: (p.write_bytes(b"\xff\xfe\x00\x01"), p)[1], "not utf-8"),
+    "FIFO": (lambda p: (os.mkfifo(p), p)[1], "FIFO"),
+    "/dev/zero": (lambda p: (p.symlink_to("/dev/zero"), p)[1], "character device"),
+    "a folder": (lambda p: (p.mkdir(), p)[1], "folder"),
+    "huge": (_huge, "at most"),
+    "missing": (lambda p: p, "does not exist"),
+}
+
+
+@pytest.mark.parametrize("what", sorted(UNREADABLE))
+def test_verify_refuses_an_unreadable_result_in_one_line(what: str, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    make, words = UNREADABLE[what]
+    (tmp_path / "TMPJumper").mkdir()
+    path = make(tmp_path / "TMPJumper" / "TMPJumper_out.csv")
+    assert main(["crosscheck", "verify", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err and "internal error" not in err, err
+
+
+def test_verify_dir_refuses_a_result_linked_from_outside(cli_references, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    references = cli_references
+    outside = write_result(tmp_path / "elsewhere.csv", references["TMPJumper"])
+    folder = tmp_path / "results" / "TMPJumper"
+    folder.mkdir(parents=True)
+    (folder / "TMPJumper_out.csv").symlink_to(outside)
+    assert main(["crosscheck", "verify", "--dir", str(tmp_path / "results")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "outside" in err
+    (folder / "TMPJumper_out.csv").unlink()
+    write_result(folder / "TMPJumper_out.csv", references["TMPJumper"])
+    assert main(["crosscheck", "verify", "--dir", str(tmp_path / "results")]) == 0
+
+
+@pytest.mark.parametrize("band", [dict(dx=xc.BAND_DX, dy=xc.BAND_DY, num=None),
+                                  dict(dx=xc.CROSS_CHECK_DX, dy=xc.CROSS_CHECK_DY, num=1000)])
+def test_the_band_is_fmpys_band(band, references) -> None:
+    """Our band against fmpy.util.validate_signal's (the FMI cross-check's own implementation)."""
+    from fmpy.util import validate_signal
+
+    for name, case in xc.CASES.items():
+        ref = references[name]
+        for out in case.outputs:
+            num = band["num"] or ref.size
+            mine = xc.reference_band(ref["time"], ref[out], num=num, dx=band["dx"], dy=band["dy"])
+            theirs = validate_signal(ref["time"], ref[out], ref["time"].copy(), ref[out], num=num, dx=band["dx"],
+                                     dy=band["dy"])[:3]
+            inner = slice(band["dx"] // 2, num - band["dx"] // 2)  # the ends differ by design (docstring)
+            for a, b in zip(mine, theirs):
+                np.testing.assert_allclose(a[inner], b[inner], rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(b)))))
+
+
+# -- the band pinned from both sides, for every case -------------------------------------------
+def _outside_by_definition(ref: np.ndarray, name: str, y: np.ndarray, width: int = STATED_WIDTH,
+                           height: float = STATED_HEIGHT) -> bool:
+    """Whether a result on the output grid leaves the stated band: sample k may lie between the
+    reference's minimum and maximum over ``width`` samples around k (past the ends the reference
+    goes on along its end intervals), widened by ``height`` of its range."""
+    y_ref = ref[name]
+    w = height * float(np.max(y_ref) - np.min(y_ref))
+    half = width // 2
+    ends = ([y_ref[0] - (y_ref[1] - y_ref[0]) * k for k in range(half, 0, -1)],
+            [y_ref[-1] + (y_ref[-1] - y_ref[-2]) * k for k in range(1, half + 1)])
+    window = np.lib.stride_tricks.sliding_window_view(np.concatenate([ends[0], y_ref, ends[1]]), width)
+    return bool(np.any((y < window.min(axis=1) - w) | (y > window.max(axis=1) + w)))
+
+
+def test_the_readme_states_the_band_the_tests_pin() -> None:
+    text = xc.readme(xc.CASES["TMPJumper"], 2, {})
+    assert f"{STATED_WIDTH} output samples wide" in text and f"{STATED_HEIGHT:g} of the output's range" in text
+
+
+@pytest.mark.parametrize("name", sorted(xc.CASES))
+def test_the_band_height_is_pinned_from_both_sides(name: str, references) -> None:
+    """Each output moved by 0.99 of the stated half-height passes; by 1.01 it fails (the reference's
+    extreme sample then leaves)."""
+    case, ref = xc.CASES[name], references[name]
+    for out in case.outputs:
+        w = STATED_HEIGHT * float(np.max(ref[out]) - np.min(ref[out]))
+        for sign in (1.0, -1.0):
+            inside = _edited(ref, lambda r: r[out].__iadd__(sign * 0.99 * w))
+            outside = _edited(ref, lambda r: r[out].__iadd__(sign * 1.01 * w))
+            assert not _outside_by_definition(ref, out, inside[out]) and _outside_by_definition(ref, out, outside[out])
+            assert xc.verify_result(inside, ref, case).passed, (out, sign)
+            assert not xc.verify_result(outside, ref, case).passed, (out, sign)
+
+
+SHIFTS = (1.0, 1.02, 1.05, 1.1, 1.2, 1.35, 1.5, 1.75, 2.0)
+"""Time shifts tried, in output intervals (1: the stated tolerance, events one interval late or early)."""
+
+
+def _shifted(ref: np.ndarray, case: xc.Case, shift: float) -> np.ndarray:
+    """The reference delayed by ``shift`` s (negative: early), on the output grid."""
+    out = ref.copy()
+    for name in case.outputs:
+        out[name] = np.interp(ref["time"] - shift, ref["time"], ref[name])
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(xc.CASES))
+@pytest.mark.parametrize("sign", [1.0, -1.0], ids=["late", "early"])
+def test_the_band_width_is_pinned_from_both_sides(name: str, sign: float, references) -> None:
+    """A shift of one output interval is inside the stated band; the verifier passes the largest
+    tried shift the stated band holds and fails the next, the smallest that leaves it."""
+    case, ref = xc.CASES[name], references[name]
+
+    def leaves(shift: float, width: int = STATED_WIDTH) -> bool:
+        moved = _shifted(ref, case, sign * shift * case.step)
+        return any(_outside_by_definition(ref, out, moved[out], width=width) for out in case.outputs)
+
+    assert not leaves(SHIFTS[0])
+    k_out = next(k for k, s in enumerate(SHIFTS) if leaves(s))  # StopIteration: even 2 intervals stay inside
+    s_in, s_out = SHIFTS[k_out - 1], SHIFTS[k_out]
+    assert leaves(s_in, width=1)  # the width matters at s_in: a band without neighbours fails it
+    assert xc.verify_result(_shifted(ref, case, sign * s_in * case.step), ref, case).passed
+    assert not xc.verify_result(_shifted(ref, case, sign * s_out * case.step), ref, case).passed

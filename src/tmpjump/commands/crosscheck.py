@@ -91,8 +91,10 @@ def run_verify(args: argparse.Namespace) -> int:
     failures = 0
     references: dict[str, np.ndarray] = {}
     for path, case in files:
-        ref = references.setdefault(case.name, xc.reference_table(case))
-        result = xc.read_csv(path)
+        result = xc.read_csv(path)  # an unreadable result is refused before the reference is computed
+        if case.name not in references:
+            references[case.name] = xc.reference_table(case)
+        ref = references[case.name]
         verdict = xc.verify_result(result, ref, case, **band)
         failures += not verdict.passed
         print(f"{'passed' if verdict.passed else 'FAILED'}  {path}")

@@ -31,6 +31,7 @@ import numpy as np
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi.archive_safety import check_fmu_archive
 from tmpjump.fmi.fmu_archive import write_fmu_archive
+from tmpjump.input_files import InputFileError, read_input_text
 from tmpjump.model import kinematics
 from tmpjump.model.bellow_force import force
 from tmpjump.model.jumper import Jumper
@@ -221,15 +222,56 @@ def opt_text(case: Case) -> str:
             f"RelTol,       {case.tolerance!r}\n")
 
 
+MAX_RESULT_BYTES = 64 * 1024 ** 2
+"""The largest result or reference CSV read, bytes (64 MiB: a 1.9 s case at 1 us is 23 MB)."""
+
+
 def read_csv(path: Path) -> np.ndarray:
-    """A cross-check CSV as a structured array (time first)."""
+    """A cross-check CSV as a structured array (time first), from a regular file of at most
+    :data:`MAX_RESULT_BYTES` (:mod:`tmpjump.input_files`: a FIFO or a device is refused unread).
+
+    Raises
+    ------
+    CrossCheckError
+        If the file cannot be read, or is not a CSV of a header and at least two rows of numbers.
+    """
     try:
-        data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
-    except (OSError, ValueError) as exc:
-        raise CrossCheckError(f"cannot read {path}: {exc}") from exc
-    if data.dtype.names is None or data.size < 2:
-        raise CrossCheckError(f"{path}: not a CSV with a header and at least two rows")
-    return np.atleast_1d(data)
+        text = read_input_text(path, "the CSV", MAX_RESULT_BYTES)
+    except InputFileError as exc:
+        raise CrossCheckError(str(exc)) from None
+    return parse_csv(text, str(path))
+
+
+def parse_csv(text: str, label: str) -> np.ndarray:
+    """A cross-check CSV's text as a structured array: a header of (quoted) names, then rows of as
+    many numbers (``nan`` and ``inf`` are numbers here: the verdict fails them, it does not skip them).
+
+    Raises
+    ------
+    CrossCheckError
+        Naming the first line that is not such a row, or a header without names or with a name twice.
+    """
+    lines = [line for line in text.splitlines() if line.strip()]
+    if not lines:
+        raise CrossCheckError(f"{label} is empty: a cross-check CSV has a header and at least two rows")
+    names = [n.strip().strip('"').strip() for n in lines[0].split(",")]
+    if any(not n for n in names) or len(set(names)) != len(names):
+        raise CrossCheckError(f"{label}: the header {lines[0][:80]!r} needs distinct, non-empty column names")
+    if len(lines) < 3:
+        raise CrossCheckError(f"{label} has {len(lines) - 1} data rows: a cross-check CSV has at least two")
+    rows = np.empty((len(lines) - 1, len(names)))
+    for k, line in enumerate(lines[1:]):
+        cells = line.split(",")
+        if len(cells) != len(names):
+            raise CrossCheckError(f"{label}, line {k + 2}: {len(cells)} values, the header has {len(names)} columns")
+        try:
+            rows[k] = [float(c) for c in cells]
+        except ValueError:
+            raise CrossCheckError(f"{label}, line {k + 2}: {line[:80]!r} is not a row of numbers") from None
+    out = np.zeros(rows.shape[0], dtype=[(n, float) for n in names])
+    for j, n in enumerate(names):
+        out[n] = rows[:, j]
+    return out
 
 
 # -- comparison ---------------------------------------------------------------------------------
@@ -254,41 +296,109 @@ class Verdict:
 
     @property
     def passed(self) -> bool:
-        return not self.problems and all(s.passed for s in self.signals)
+        return not self.problems and bool(self.signals) and all(s.passed for s in self.signals)
 
 
-def verify_result(result: np.ndarray, ref: np.ndarray, case: Case, *, dx: float = BAND_DX,
-                  dy: float = BAND_DY, num: int | None = None) -> Verdict:
-    """Compare a result with the reference the way the cross-check does: a band around each
-    reference signal, ``dx`` samples of the output grid wide in time and ``dy`` of the signal's range
-    high (fmpy.util.validate_signal); a result sample outside it fails the signal. ``num``: the band's
-    samples (default: the reference's, i.e. the output grid; the cross-check itself uses 1000).
+def reference_band(t_ref: np.ndarray, y_ref: np.ndarray, *, num: int, dx: int, dy: float
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The band around a reference signal, as the FMI cross-check defines it (fmpy.util.validate_signal).
+
+    The reference is resampled linearly on ``num`` uniform times from its first to its last time;
+    each band sample spans the reference's minimum and maximum over ``dx`` band samples around it
+    (``dx = 3``: itself and one neighbour each side), widened by ``dy`` times the reference's range
+    (by ``dy`` times its value, or 0.5, if it is constant). Between band samples the limits are
+    linear. Past its ends the reference is continued along its first and last interval for the
+    ``dx // 2`` samples a window reaches there, so the first and last samples have the same
+    tolerance in time as every other; fmpy instead holds the end values, which makes a result a
+    fraction of an interval early at the stop leave the band, and then never judges the first and
+    last samples at all.
+
+    Parameters
+    ----------
+    t_ref, y_ref : numpy.ndarray
+        The reference's times (s, strictly increasing) and values.
+    num, dx : int
+        Samples of the band; its width in band samples.
+    dy : float
+        Its half-height as a fraction of the reference's range.
+
+    Returns
+    -------
+    t_band, y_min, y_max : numpy.ndarray
+        The band's times (s) and limits.
     """
-    from fmpy.util import validate_signal
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
+    t_band = np.linspace(t_ref[0], t_ref[-1], num)
+    y_band = np.interp(t_band, t_ref, y_ref)
+    low, high = float(np.min(y_band)), float(np.max(y_band))
+    w = (high - low) * dy if high > low else (0.5 if low == 0 else abs(low) * dy)
+    reach = np.arange(dx // 2, 0, -1)
+    continued = np.concatenate([y_band[0] + (y_band[0] - y_band[1]) * reach, y_band,
+                                y_band[-1] + (y_band[-1] - y_band[-2]) * reach[::-1]])
+    inner = slice(dx // 2, dx // 2 + num)
+    return (t_band, minimum_filter1d(continued, size=dx)[inner] - w,
+            maximum_filter1d(continued, size=dx)[inner] + w)
+
+
+def time_axis_problems(t: np.ndarray, t_ref: np.ndarray, step: float) -> list[str]:
+    """Why a result's time axis cannot be judged against a reference on ``t_ref`` (empty: it can).
+
+    The result must start at the reference's start and stop at its stop (within 1e-9 of the
+    range), be finite and non-decreasing (a repeated time is an event's two sides), and sample at
+    least every output interval ``step`` (s): then every result sample lies in the reference's
+    range and the band judges all of them.
+    """
+    span = float(t_ref[-1] - t_ref[0])
+    slack = 1e-9 * span
+    bad = int(np.count_nonzero(~np.isfinite(t)))
+    if bad:
+        return [f"{bad} time values are not finite (first at row {int(np.flatnonzero(~np.isfinite(t))[0]) + 1})"]
+    problems = []
+    if abs(t[0] - t_ref[0]) > slack or abs(t[-1] - t_ref[-1]) > slack:
+        problems.append(f"the result covers {t[0]:.9g} .. {t[-1]:.9g} s, the case {t_ref[0]:g} .. {t_ref[-1]:g} s")
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        problems.append(f"the time column decreases {back.size} times (first after t = {t[back[0]]:.9g} s)")
+    elif t.size > 1 and float(np.max(np.diff(t))) > step * (1 + 1e-6):
+        gap = int(np.argmax(np.diff(t)))
+        problems.append(f"the result skips {t[gap]:.9g} .. {t[gap + 1]:.9g} s: it must sample at least every "
+                        f"{step:g} s (the output interval)")
+    return problems
+
+
+def verify_result(result: np.ndarray, ref: np.ndarray, case: Case, *, dx: int = BAND_DX,
+                  dy: float = BAND_DY, num: int | None = None) -> Verdict:
+    """Compare a result with the reference the way the cross-check does, judging every sample.
+
+    The band (:func:`reference_band`) is ``dx`` samples wide and ``dy`` of the signal's range high,
+    on ``num`` samples (default: the reference's, i.e. the output grid; the cross-check itself uses
+    1000). Unlike fmpy's validate_signal, the first and last samples are judged too, and a result
+    whose time axis leaves the reference's range (:func:`time_axis_problems`) fails unjudged.
+    """
     verdict = Verdict(case.name)
     names = result.dtype.names or ()
-    t = result[names[0]]
-    if names[0].lower() != "time":
-        verdict.problems.append(f"the first column is {names[0]!r}, not time")
-    if np.any(np.diff(t) < 0):
-        verdict.problems.append("the time column is not increasing")
-    if t[0] > 1e-12 or t[-1] < case.stop * (1 - 1e-9):
-        verdict.problems.append(f"the result covers {t[0]:g} .. {t[-1]:g} s, the case 0 .. {case.stop:g} s")
     t_ref = ref[(ref.dtype.names or ("time",))[0]]
+    if not names or names[0].lower() != "time":
+        verdict.problems.append(f"the first column is {names[0] if names else None!r}, not time")
+        return verdict
+    t = result[names[0]]
+    verdict.problems += time_axis_problems(t, t_ref, case.step)
+    if verdict.problems:
+        return verdict
     for name in case.outputs:
         if name not in names:
             verdict.signals.append(SignalCheck(name, False, -1, "missing from the result"))
             continue
-        y, y_ref = result[name], ref[name]
+        y = result[name]
         if not np.all(np.isfinite(y)):
             verdict.signals.append(SignalCheck(name, False, int(np.sum(~np.isfinite(y))), "non-finite values"))
             continue
-        t_band, y_min, y_max, i_out = validate_signal(t, y, t_ref.copy(), y_ref, num=num or t_ref.size, dx=int(dx),
-                                                      dy=dy)
+        t_band, y_min, y_max = reference_band(t_ref, ref[name], num=num or t_ref.size, dx=int(dx), dy=dy)
+        i_out = (y < np.interp(t, t_band, y_min)) | (y > np.interp(t, t_band, y_max))
         outside = int(np.count_nonzero(i_out))
-        detail = "inside the band" if not outside else \
-            f"{outside} samples outside, first at t = {float(t[np.flatnonzero(i_out)[0]]):.6g} s"
+        detail = f"all {t.size} samples inside the band" if not outside else \
+            f"{outside} of {t.size} samples outside, first at t = {float(t[np.flatnonzero(i_out)[0]]):.6g} s"
         verdict.signals.append(SignalCheck(name, outside == 0, outside, detail, (t_band, y_min, y_max)))
     return verdict
 
@@ -496,7 +606,7 @@ def export(out: Path, fmu_dir: Path, platforms: str | None = None,
             case = CASES[name]
             progress(f"{name} (FMI {fmi}.0)")
             if measure_euler and case.model == "TMPJumper" and name not in euler:
-                euler[name] = euler_advice(euler_trials(fmu, case, read_csv_text(refs[name])))
+                euler[name] = euler_advice(euler_trials(fmu, case, parse_csv(refs[name], f"the reference of {name}")))
             hard = {"euler": euler[name]} if name in euler else {}
             folders = [out / "fmus" / _fmi_folder(fmi) / kind / platform / EXPORTER / __version__ / name
                        for kind in ("me", "cs") for platform in fmu_platforms(fmu)]
@@ -524,15 +634,6 @@ def _entries(fmu: Path) -> dict[str, bytes]:
     check_fmu_archive(fmu)
     with zipfile.ZipFile(fmu) as archive:
         return {i.filename: archive.read(i) for i in archive.infolist() if not i.is_dir()}
-
-
-def read_csv_text(text: str) -> np.ndarray:
-    with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
-        f.write(text)
-    try:
-        return read_csv(Path(f.name))
-    finally:
-        os.unlink(f.name)
 
 
 def validate_tree(root: Path) -> list[str]:
@@ -705,8 +806,21 @@ def run_importers(tree: Path, results: Path, progress: Callable[[str], None] = l
 
 
 def result_folders(root: Path) -> list[Path]:
-    """Every result folder (one holding ``<Case>_out.csv``) under ``root``."""
-    return sorted(p.parent for p in Path(root).rglob("*_out.csv"))
+    """Every result folder (one holding ``<Case>_out.csv``) under ``root``.
+
+    Raises
+    ------
+    CrossCheckError
+        If a result file is a symbolic link to a file outside ``root`` (what would be judged is
+        not the tree's).
+    """
+    top = Path(root).resolve()
+    files = sorted(Path(root).rglob("*_out.csv"))
+    for f in files:
+        if not f.resolve().is_relative_to(top):
+            raise CrossCheckError(f"{f} links to {f.resolve()}, outside {root}: a result tree's files must be "
+                                  "inside it")
+    return [f.parent for f in files]
 
 
 def case_of_folder(folder: Path) -> Case:
