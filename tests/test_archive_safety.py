@@ -219,7 +219,7 @@ def test_real_fmus_pass(native_fmus: dict[str, Path], python_fmus: dict[str, Pat
 
 
 # -- every command that reads an archive goes through the gate ---------------------------------
-CRAFTED = "zeros.bin"
+CRAFTED = "tmpjump-crafted-entry.bin"
 
 
 def _fmu_dir(tmp: Path, bomb: Path) -> Path:
@@ -270,19 +270,31 @@ def test_the_table_holds_every_option_that_names_an_fmu() -> None:
     assert found == set(ARCHIVE_INPUTS)
 
 
+CRAFTED_FMUS: dict[str, tuple[Callable[[Path], Path], str]] = {
+    "bomb": (lambda p: zero_bomb(p, 1 << 30, f"resources/{CRAFTED}"), "expands"),
+    "slip": (lambda p: plain_zip(p, {f"../../../{CRAFTED}": b"written outside"}), "has a '..' component"),
+    "absolute": (lambda p: plain_zip(p, {f"/tmp/{CRAFTED}": b"written anywhere"}), "is an absolute path"),
+}
+
+
+@pytest.mark.parametrize("crafted", sorted(CRAFTED_FMUS))
 @pytest.mark.parametrize("key", sorted(ARCHIVE_INPUTS), ids=" ".join)
-def test_each_command_refuses_a_bomb_in_one_line_extracting_nothing(
-        key: tuple[str, str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    bomb = zero_bomb(tmp_path / "bomb.fmu", 1 << 30)
-    scratch = tmp_path / "scratch"
+def test_each_command_refuses_a_crafted_fmu_in_one_line_extracting_nothing(
+        key: tuple[str, str], crafted: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    make, words = CRAFTED_FMUS[crafted]
+    work = tmp_path / "a" / "b" / "c"
+    work.mkdir(parents=True)
+    fmu = make(work / "crafted.fmu")
+    scratch = work / "scratch"
     scratch.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where fmpy and libcosim would extract
-    argv = ARCHIVE_INPUTS[key](tmp_path, bomb)
+    argv = ARCHIVE_INPUTS[key](work, fmu)
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "is refused as an FMU" in err and "expands" in err, err
-    written = [p for p in tmp_path.rglob("*") if p.is_file() and p.stat().st_ino != bomb.stat().st_ino]
-    assert not any(p.name == CRAFTED for p in written)
+    assert err.count("\n") == 1 and "is refused as an FMU" in err and words in err, err
+    written = [p for p in tmp_path.rglob("*") if p.is_file() and p.stat().st_ino != fmu.stat().st_ino]
+    assert not any(p.name == CRAFTED for p in written) and not Path("/tmp", CRAFTED).exists()
     assert sum(p.stat().st_size for p in written) < 1 << 20
 
 

@@ -314,3 +314,34 @@ def test_the_band_width_is_pinned_from_both_sides(name: str, sign: float, refere
     assert leaves(s_in, width=1)  # the width matters at s_in: a band without neighbours fails it
     assert xc.verify_result(_shifted(ref, case, sign * s_in * case.step), ref, case).passed
     assert not xc.verify_result(_shifted(ref, case, sign * s_out * case.step), ref, case).passed
+
+
+# -- the ReadMe's advice on explicit Euler ------------------------------------------------------
+def test_euler_is_measured_at_step_equal_to_the_output_interval(native_fmus: dict[str, Path], references) -> None:
+    """fmpy's ME loop takes one Euler step per output interval: at 0.1 ms the run must really step
+    at 0.1 ms (at the case's 1 ms interval it ends at the fold limit at 0.04 s), and its airtime is
+    then within Euler's first-order error of the oracle's (0.69 % measured; 1.5 % bounds it)."""
+    case = xc.CASES["TMPJumper"]
+    trial = xc.euler_trial(native_fmus["fmi2/TMPJumper"], case, references["TMPJumper"], 1e-4)
+    assert trial.result is not None, trial.outcome
+    expected = oracle.jump(oracle.PRESETS["nonlinear"])
+    up = np.flatnonzero(trial.result["y1"] > 0)
+    airtime = trial.result["time"][up[-1]] - trial.result["time"][up[0]]
+    assert airtime == pytest.approx(expected["t_landing"] - expected["t_liftoff"], rel=1.5e-2)
+    assert trial.cross_check_passed
+    coarse = xc.euler_trial(native_fmus["fmi2/TMPJumper"], case, references["TMPJumper"], 1e-3)
+    assert coarse.result is None and "fold limit" in coarse.outcome
+
+
+def test_the_euler_advice_reads_as_a_sentence() -> None:
+    trials = [xc.EulerTrial(1e-3, "stops with the FMU's error (fold limit reached at t = 0.04 s)"),
+              xc.EulerTrial(1e-4, "leaves the band (v1)", True), xc.EulerTrial(5e-5, "passes", True)]
+    advice = xc.euler_advice(trials)
+    assert advice.startswith("of 1, 0.1, 0.05 ms, the largest step inside this kit's band is 0.05 ms, inside the "
+                             "FMI cross-check's band 0.1 ms (1 ms stops")
+    assert "band is none, inside the FMI cross-check's band none" in xc.euler_advice(trials[:1])
+    text = xc.readme(xc.CASES["TMPJumper"], 2, {"euler": advice})
+    sentence = " ".join(text.split())
+    assert f"output interval equal to the step (that loop takes one Euler step per output interval), measured at " \
+           f"export: {advice}. A variable-step solver" in sentence
+    assert "is none of" not in sentence
