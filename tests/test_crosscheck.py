@@ -159,6 +159,7 @@ WRONG_RESULTS = {
     "first sample off": _first_sample_off,
     "last sample off": _last_sample_off,
     "an output NaN": lambda r: r["u"].__setitem__(7, np.nan),
+    "two times swapped": lambda r: r["time"].__setitem__([100, 101], r["time"][[101, 100]]),
 }
 
 
@@ -177,6 +178,8 @@ def test_verify_fails_results_that_skip_or_overrun_the_range(references, tmp_pat
     assert xc.verify_result(ref, ref, case).passed
     gap = np.delete(ref, 300)
     assert "skips" in " ".join(xc.verify_result(gap, ref, case).problems)
+    short = ref[:-100]  # the reference's own values, but only to 0.53 s
+    assert "covers" in " ".join(xc.verify_result(short, ref, case).problems)
     longer = np.concatenate([ref, ref[-1:]])
     longer["time"][-1] += case.step
     assert not xc.verify_result(longer, ref, case).passed
@@ -248,6 +251,20 @@ def test_the_band_is_fmpys_band(band, references) -> None:
             inner = slice(band["dx"] // 2, num - band["dx"] // 2)  # the ends differ by design (docstring)
             for a, b in zip(mine, theirs):
                 np.testing.assert_allclose(a[inner], b[inner], rtol=0, atol=1e-12 * max(1.0, float(np.max(np.abs(b)))))
+
+
+@pytest.mark.parametrize("name", sorted(xc.CASES))
+def test_a_result_half_an_interval_early_passes_at_the_stop_too(name: str, references) -> None:
+    """The last sample's band reaches one interval past the stop, as every other sample's: the
+    reference continued by the reference solver past the stop, half an interval early, passes."""
+    import dataclasses
+
+    case, ref = xc.CASES[name], references[name]
+    longer = xc.reference_table(dataclasses.replace(case, stop=case.stop + case.step))
+    early = ref.copy()
+    for out in case.outputs:
+        early[out] = np.interp(ref["time"] + 0.5 * case.step, longer["time"], longer[out])
+    assert xc.verify_result(early, ref, case).passed
 
 
 # -- the band pinned from both sides, for every case -------------------------------------------
