@@ -163,6 +163,16 @@ WRONG_RESULTS = {
 }
 
 
+def _going_back(ref: np.ndarray) -> np.ndarray:
+    """The reference with two extra rows (as an ME importer writes at events) whose times go back
+    by 0.3 ms, no step longer than the output interval, values interpolated from the reference."""
+    extra = np.zeros(2, dtype=ref.dtype)
+    extra["time"] = [0.1005, 0.1002]
+    for name in ref.dtype.names[1:]:
+        extra[name] = np.interp(extra["time"], ref["time"], ref[name])
+    return np.concatenate([ref[:101], extra, ref[101:]])
+
+
 @pytest.mark.parametrize("what", sorted(WRONG_RESULTS))
 def test_verify_fails_a_result_with_a_wrong_time_axis_or_sample(what: str, cli_references, tmp_path: Path,
                                                                  capsys: pytest.CaptureFixture[str]) -> None:
@@ -178,6 +188,7 @@ def test_verify_fails_results_that_skip_or_overrun_the_range(references, tmp_pat
     assert xc.verify_result(ref, ref, case).passed
     gap = np.delete(ref, 300)
     assert "skips" in " ".join(xc.verify_result(gap, ref, case).problems)
+    assert "decreases 1 times" in " ".join(xc.verify_result(_going_back(ref), ref, case).problems)
     short = ref[:-100]  # the reference's own values, but only to 0.53 s
     assert "covers" in " ".join(xc.verify_result(short, ref, case).problems)
     longer = np.concatenate([ref, ref[-1:]])
@@ -197,6 +208,7 @@ def _huge(p: Path) -> Path:
 UNREADABLE = {
     "empty": (lambda p: (p.write_text(""), p)[1], "is empty"),
     "header only": (lambda p: (p.write_text('"time","y1"\n'), p)[1], "0 data rows"),
+    "one row": (lambda p: (p.write_text('"time","y1"\n0,0\n'), p)[1], "1 data rows"),
     "not numbers": (lambda p: (p.write_text('"time","y1"\n0,a\n1,2\n'), p)[1], "not a row of numbers"),
     "ragged": (lambda p: (p.write_text('"time","y1"\n0,1\n1\n'), p)[1], "1 values"),
     "a name twice": (lambda p: (p.write_text('"time","time"\n0,1\n1,2\n'), p)[1], "distinct"),

@@ -65,6 +65,14 @@ PY_PHYSICS = ["test_force.py", "test_bellow_force.py", "test_kinematics.py", "te
 PY_DYNAMICS = ["test_free_run_oracle.py", "test_native_physics.py", "test_linearize.py"]
 PY_SOLVER = ["test_free_run_oracle.py", "test_solver.py"]
 PY_BATCH = ["test_batch_lanes.py", "test_free_run_oracle.py", "test_batch.py"]
+XC_VERIFY = ["test_crosscheck.py"]
+XC_VERIFY_FAST = ("verify_fails_a_result or skip_or_overrun or refuses or linked or band_is or pinned or "
+                  "readme_states or half_an_interval")
+"""pytest -k of the verifier's mutants: its tests that need no exported tree (those take a minute)."""
+ARCHIVE_GATE = ["test_archive_safety.py"]
+ARCHIVE_GATE_FAST = "not real_fmus"
+"""pytest -k of the gate's mutants: its crafted archives, not the check that the real FMUs pass (which
+builds them)."""
 NOT_PYTHONFMU = "not pythonfmu"
 """pytest -k of the C mutations: the pythonfmu FMUs carry no C code of ours (and take long to build)."""
 
@@ -340,6 +348,81 @@ MUTATIONS: list[Mutation] = [
     m("py-batch-airtime", "Python batch", ("batch_numpy.py", "batch.py"),
       "res.airtime[lanes] = res.t_landing[lanes] - res.t_liftoff[lanes]",
       "res.airtime[lanes] = res.t_landing[lanes] - 0.0", PY_BATCH, "batch airtime counts the ground phase"),
+    # ---------------- the cross-check verifier (harness/crosscheck.py) ----------------
+    m("xc-band-height-tenfold", "cross-check verifier", "harness/crosscheck.py",
+      "BAND_DY = 2e-3", "BAND_DY = 2e-2", XC_VERIFY, "band ten times too high", select=XC_VERIFY_FAST),
+    m("xc-band-width-tenfold", "cross-check verifier", "harness/crosscheck.py",
+      "BAND_DX = 3", "BAND_DX = 30", XC_VERIFY, "band ten times too wide", select=XC_VERIFY_FAST),
+    m("xc-band-height-of-the-value", "cross-check verifier", "harness/crosscheck.py",
+      "w = (high - low) * dy if high > low", "w = max(abs(high), abs(low)) * dy if high > low", XC_VERIFY,
+      "band height from the signal's largest magnitude, not its range", within="reference_band",
+      select=XC_VERIFY_FAST),
+    m("xc-band-ends-held", "cross-check verifier", "harness/crosscheck.py",
+      "y_band[-1] + (y_band[-1] - y_band[-2]) * reach[::-1]", "y_band[-1] + 0.0 * reach[::-1]", XC_VERIFY,
+      "the band holds the last value past the stop (fmpy's edge): a result early at the stop fails",
+      within="reference_band", select=XC_VERIFY_FAST),
+    m("xc-ends-not-judged", "cross-check verifier", "harness/crosscheck.py",
+      "i_out = (y < np.interp(t, t_band, y_min)) | (y > np.interp(t, t_band, y_max))",
+      "i_out = ((y < np.interp(t, t_band, y_min)) | (y > np.interp(t, t_band, y_max))) & (t > t_band[0]) "
+      "& (t < t_band[-1])", XC_VERIFY, "fmpy's rule: the first and last samples are never judged",
+      within="verify_result", select=XC_VERIFY_FAST),
+    m("xc-stop-not-checked", "cross-check verifier", "harness/crosscheck.py",
+      "if abs(t[0] - t_ref[0]) > slack or abs(t[-1] - t_ref[-1]) > slack:", "if abs(t[0] - t_ref[0]) > slack:",
+      XC_VERIFY, "a result that stops early or runs past the stop is judged", within="time_axis_problems",
+      select=XC_VERIFY_FAST),
+    m("xc-nonfinite-time-ignored", "cross-check verifier", "harness/crosscheck.py",
+      "bad = int(np.count_nonzero(~np.isfinite(t)))", "bad = 0", XC_VERIFY,
+      "a NaN or inf time is not refused (fmpy's interpolation then judges nothing there)",
+      within="time_axis_problems", select=XC_VERIFY_FAST),
+    m("xc-decreasing-time-allowed", "cross-check verifier", "harness/crosscheck.py",
+      "back = np.flatnonzero(np.diff(t) < 0)", "back = np.flatnonzero(np.diff(t) < -1.0)", XC_VERIFY,
+      "a time column that goes back (less than 1 s) is accepted", within="time_axis_problems",
+      select=XC_VERIFY_FAST),
+    m("xc-gaps-allowed", "cross-check verifier", "harness/crosscheck.py",
+      "step * (1 + 1e-6)", "step * 10", XC_VERIFY, "a result may skip up to ten output intervals",
+      within="time_axis_problems", select=XC_VERIFY_FAST),
+    m("xc-dir-follows-links-outside", "cross-check verifier", "harness/crosscheck.py",
+      "if not f.resolve().is_relative_to(top):", "if False:", XC_VERIFY,
+      "verify --dir judges a result linked from outside the tree", within="result_folders", select=XC_VERIFY_FAST),
+    m("xc-empty-result-read", "cross-check verifier", "harness/crosscheck.py",
+      "if len(lines) < 3:", "if len(lines) < 2:", XC_VERIFY,
+      "a result of one row is read and failed, not refused as no cross-check CSV", within="parse_csv",
+      select=XC_VERIFY_FAST),
+    # ---------------- the archive gate (fmi/archive_safety.py) ----------------
+    m("gate-ratio-tenfold", "archive gate", "archive_safety.py",
+      "MAX_RATIO = 200.0", "MAX_RATIO = 2000.0", ARCHIVE_GATE, "compression-ratio limit ten times too high",
+      select=ARCHIVE_GATE_FAST),
+    m("gate-ratio-floor-gib", "archive gate", "archive_safety.py",
+      "RATIO_FLOOR_BYTES = 1024 ** 2", "RATIO_FLOOR_BYTES = 1024 ** 3", ARCHIVE_GATE,
+      "entries below 1 GiB are not held to the ratio", select=ARCHIVE_GATE_FAST),
+    m("gate-total-doubled", "archive gate", "archive_safety.py",
+      "if total > MAX_TOTAL_BYTES:", "if total > 2 * MAX_TOTAL_BYTES:", ARCHIVE_GATE,
+      "total-size limit twice as high", within="_check_zip", select=ARCHIVE_GATE_FAST),
+    m("gate-count-after-parsing", "archive gate", "archive_safety.py",
+      "if entries > MAX_ENTRIES:", "if entries > 10 * MAX_ENTRIES:", ARCHIVE_GATE,
+      "the end record's entry count is not held to the limit (the directory is parsed first)", within="_check_zip",
+      select=ARCHIVE_GATE_FAST),
+    m("gate-dotdot-missed", "archive gate", "archive_safety.py",
+      'if ".." in re.split(', 'if "..." in re.split(', ARCHIVE_GATE, "a '..' component is not refused",
+      within="entry_problem", select=ARCHIVE_GATE_FAST),
+    m("gate-drive-letter-missed", "archive gate", "archive_safety.py",
+      r'if name.startswith(("/", "\\")) or _DRIVE.match(name):', r'if name.startswith(("/", "\\")):', ARCHIVE_GATE,
+      "a drive-letter name (C:x) is not refused", within="entry_problem", select=ARCHIVE_GATE_FAST),
+    m("gate-symlink-allowed", "archive gate", "archive_safety.py",
+      "_ALLOWED_TYPES = (0, stat.S_IFREG, stat.S_IFDIR)", "_ALLOWED_TYPES = (0, stat.S_IFREG, stat.S_IFDIR, stat.S_IFLNK)",
+      ARCHIVE_GATE, "symbolic-link entries are allowed", select=ARCHIVE_GATE_FAST),
+    m("gate-data-not-verified", "archive gate", "archive_safety.py",
+      "_verify_entries(archive, label, what)", "None", ARCHIVE_GATE,
+      "entries whose data disagree with the directory are not found", within="_check_zip",
+      select=ARCHIVE_GATE_FAST),
+    m("gate-ssp-inner-fmus-unchecked", "archive gate", "archive_safety.py",
+      'if what == "SSP":', 'if what == "FMU":', ARCHIVE_GATE, "the FMUs inside an SSP are not checked",
+      within="_check_zip", select=ARCHIVE_GATE_FAST),
+    m("gate-crosscheck-run-ungated", "archive gate", "harness/crosscheck.py",
+      "for fmu in sorted((Path(tree) / 'fmus').rglob('*.fmu')): check_fmu_archive(fmu)",
+      "for fmu in sorted((Path(tree) / 'fmus').rglob('*.fmu')): pass", ARCHIVE_GATE,
+      "crosscheck run hands the tree's FMUs to fmpy and libcosim unchecked", within="run_importers",
+      select="slip"),
 ]
 # Removed with the code they mutated (the C DP5 integrator, the atan2 and cos(theta_M) spellings of
 # the kinematics): c-dp5-a32, c-dp5-error-estimate, c-dense-output-third-order, c-error-norm-loose,
