@@ -47,5 +47,6 @@ def main() -> None:
                       f"({(air / t_air - 1) * 100:+.2f} %)", flush=True)
             print(f"  ReadMe: {xc.euler_advice(trials)}", flush=True)
 
+
 if __name__ == "__main__":
     main()

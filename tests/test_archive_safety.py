@@ -184,6 +184,21 @@ def test_a_bomb_by_entry_count_is_refused(tmp_path: Path) -> None:
     assert "claims 60,000 entries" in refusal(claimed)
 
 
+def test_a_zip64_directory_claiming_200000_entries_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Over 65,535 entries the count lives in the zip64 end record (the classic one says 0xFFFF):
+    the issue's 200,000-entry FMU, whose directory alone takes seconds to parse."""
+    monkeypatch.setattr(zipfile, "ZIP_FILECOUNT_LIMIT", 1)  # Python then writes the zip64 records
+    fmu = plain_zip(tmp_path / "zip64.fmu", {"resources/a": b"a"})
+    monkeypatch.undo()
+    data = bytearray(fmu.read_bytes())
+    at = data.rfind(b"PK\x06\x06")
+    assert at > 0
+    struct.pack_into("<2Q", data, at + 24, 200_000, 200_000)
+    struct.pack_into("<2H", data, data.rfind(b"PK\x05\x06") + 8, 0xFFFF, 0xFFFF)
+    fmu.write_bytes(bytes(data))
+    assert "claims 200,000 entries" in refusal(fmu)
+
+
 def test_data_that_disagree_with_the_directory_are_refused(tmp_path: Path) -> None:
     """A directory that understates a size (the stream is longer) fails the data check."""
     fmu = forge_sizes(plain_zip(tmp_path / "liar.fmu", {"resources/a.txt": b"0123456789" * 100}), 10, 10)
