@@ -104,7 +104,7 @@ def refusal(path: Path, what: str = "FMU") -> str:
     with pytest.raises(UnsafeArchiveError) as err:
         check_archive(path, what)
     text = str(err.value)
-    assert "\n" not in text and str(path) in text
+    assert "\n" not in text and text.count(str(path)) == 1, text  # one reason, not one wrapped in another
     return text
 
 

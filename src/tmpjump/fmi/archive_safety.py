@@ -192,7 +192,7 @@ def _check_zip(f: BinaryIO, label: str, what: str) -> ArchiveSummary:
     """:func:`check_archive` of an open archive; ``label`` names it in messages."""
     claims = _directory_claims(f)
     if claims is None:
-        raise UnsafeArchiveError(f"{label} is not a {what} (not a readable zip archive: no end of central "
+        raise UnsafeArchiveError(f"{label} is not an {what} (not a readable zip archive: no end of central "
                                  "directory record)")
     entries, cd_bytes = claims
     if entries > MAX_ENTRIES:
@@ -217,8 +217,10 @@ def _check_zip(f: BinaryIO, label: str, what: str) -> ArchiveSummary:
                     if info.filename.lower().endswith(".fmu"):
                         with archive.open(info) as inner:
                             _check_zip(inner, f"{label}:{info.filename}", "FMU")  # type: ignore[arg-type]
+    except UnsafeArchiveError:
+        raise  # a ValueError too, but already the reason
     except (zipfile.BadZipFile, zipfile.LargeZipFile, ValueError, EOFError, NotImplementedError) as exc:
-        raise UnsafeArchiveError(f"{label} is not a {what} (not a readable zip archive: {exc})") from None
+        raise UnsafeArchiveError(f"{label} is not an {what} (not a readable zip archive: {exc})") from None
     return ArchiveSummary(entries=len(infos), total_bytes=total)
 
 
