@@ -309,9 +309,9 @@ def reference_band(t_ref: np.ndarray, y_ref: np.ndarray, *, num: int, dx: int, d
     (by ``dy`` times its value, or 0.5, if it is constant). Between band samples the limits are
     linear. Past its ends the reference is continued along its first and last interval for the
     ``dx // 2`` samples a window reaches there, so the first and last samples have the same
-    tolerance in time as every other; fmpy instead holds the end values, which makes a result a
-    fraction of an interval early at the stop leave the band, and then never judges the first and
-    last samples at all.
+    tolerance in time as every other. fmpy holds the end values instead (a result a fraction of an
+    interval early at the stop would leave its band there) and does not judge the first and last
+    samples at all.
 
     Parameters
     ----------
