@@ -28,7 +28,9 @@ from typing import Any, Callable
 import numpy as np
 
 from tmpjump.errors import TMPJumpError
+from tmpjump.fmi.archive_safety import check_fmu_archive
 from tmpjump.fmi.fmu_archive import write_fmu_archive
+from tmpjump.input_files import InputFileError, read_input_text
 from tmpjump.model import kinematics
 from tmpjump.model.bellow_force import force
 from tmpjump.model.jumper import Jumper
@@ -219,15 +221,56 @@ def opt_text(case: Case) -> str:
             f"RelTol,       {case.tolerance!r}\n")
 
 
+MAX_RESULT_BYTES = 64 * 1024 ** 2
+"""The largest result or reference CSV read, bytes (64 MiB: a 1.9 s case at 1 us is 23 MB)."""
+
+
 def read_csv(path: Path) -> np.ndarray:
-    """A cross-check CSV as a structured array (time first)."""
+    """A cross-check CSV as a structured array (time first), from a regular file of at most
+    :data:`MAX_RESULT_BYTES` (:mod:`tmpjump.input_files`: a FIFO or a device is refused unread).
+
+    Raises
+    ------
+    CrossCheckError
+        If the file cannot be read, or is not a CSV of a header and at least two rows of numbers.
+    """
     try:
-        data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
-    except (OSError, ValueError) as exc:
-        raise CrossCheckError(f"cannot read {path}: {exc}") from exc
-    if data.dtype.names is None or data.size < 2:
-        raise CrossCheckError(f"{path}: not a CSV with a header and at least two rows")
-    return np.atleast_1d(data)
+        text = read_input_text(path, "the CSV", MAX_RESULT_BYTES)
+    except InputFileError as exc:
+        raise CrossCheckError(str(exc)) from None
+    return parse_csv(text, str(path))
+
+
+def parse_csv(text: str, label: str) -> np.ndarray:
+    """A cross-check CSV's text as a structured array: a header of (quoted) names, then rows of as
+    many numbers (``nan`` and ``inf`` are numbers here: the verdict fails them, it does not skip them).
+
+    Raises
+    ------
+    CrossCheckError
+        Naming the first line that is not such a row, or a header without names or with a name twice.
+    """
+    lines = [line for line in text.splitlines() if line.strip()]
+    if not lines:
+        raise CrossCheckError(f"{label} is empty: a cross-check CSV has a header and at least two rows")
+    names = [n.strip().strip('"').strip() for n in lines[0].split(",")]
+    if any(not n for n in names) or len(set(names)) != len(names):
+        raise CrossCheckError(f"{label}: the header {lines[0][:80]!r} needs distinct, non-empty column names")
+    if len(lines) < 3:
+        raise CrossCheckError(f"{label} has {len(lines) - 1} data rows: a cross-check CSV has at least two")
+    rows = np.empty((len(lines) - 1, len(names)))
+    for k, line in enumerate(lines[1:]):
+        cells = line.split(",")
+        if len(cells) != len(names):
+            raise CrossCheckError(f"{label}, line {k + 2}: {len(cells)} values, the header has {len(names)} columns")
+        try:
+            rows[k] = [float(c) for c in cells]
+        except ValueError:
+            raise CrossCheckError(f"{label}, line {k + 2}: {line[:80]!r} is not a row of numbers") from None
+    out = np.zeros(rows.shape[0], dtype=[(n, float) for n in names])
+    for j, n in enumerate(names):
+        out[n] = rows[:, j]
+    return out
 
 
 # -- comparison ---------------------------------------------------------------------------------
@@ -252,41 +295,109 @@ class Verdict:
 
     @property
     def passed(self) -> bool:
-        return not self.problems and all(s.passed for s in self.signals)
+        return not self.problems and bool(self.signals) and all(s.passed for s in self.signals)
 
 
-def verify_result(result: np.ndarray, ref: np.ndarray, case: Case, *, dx: float = BAND_DX,
-                  dy: float = BAND_DY, num: int | None = None) -> Verdict:
-    """Compare a result with the reference the way the cross-check does: a band around each
-    reference signal, ``dx`` samples of the output grid wide in time and ``dy`` of the signal's range
-    high (fmpy.util.validate_signal); a result sample outside it fails the signal. ``num``: the band's
-    samples (default: the reference's, i.e. the output grid; the cross-check itself uses 1000).
+def reference_band(t_ref: np.ndarray, y_ref: np.ndarray, *, num: int, dx: int, dy: float
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The band around a reference signal, as the FMI cross-check defines it (fmpy.util.validate_signal).
+
+    The reference is resampled linearly on ``num`` uniform times from its first to its last time;
+    each band sample spans the reference's minimum and maximum over ``dx`` band samples around it
+    (``dx = 3``: itself and one neighbour each side), widened by ``dy`` times the reference's range
+    (by ``dy`` times its value, or 0.5, if it is constant). Between band samples the limits are
+    linear. Past its ends the reference is continued along its first and last interval for the
+    ``dx // 2`` samples a window reaches there, so the first and last samples have the same
+    tolerance in time as every other. fmpy holds the end values instead (a result a fraction of an
+    interval early at the stop would leave its band there) and does not judge the first and last
+    samples at all.
+
+    Parameters
+    ----------
+    t_ref, y_ref : numpy.ndarray
+        The reference's times (s, strictly increasing) and values.
+    num, dx : int
+        Samples of the band; its width in band samples.
+    dy : float
+        Its half-height as a fraction of the reference's range.
+
+    Returns
+    -------
+    t_band, y_min, y_max : numpy.ndarray
+        The band's times (s) and limits.
     """
-    from fmpy.util import validate_signal
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
+    t_band = np.linspace(t_ref[0], t_ref[-1], num)
+    y_band = np.interp(t_band, t_ref, y_ref)
+    low, high = float(np.min(y_band)), float(np.max(y_band))
+    w = (high - low) * dy if high > low else (0.5 if low == 0 else abs(low) * dy)
+    reach = np.arange(dx // 2, 0, -1)
+    continued = np.concatenate([y_band[0] + (y_band[0] - y_band[1]) * reach, y_band,
+                                y_band[-1] + (y_band[-1] - y_band[-2]) * reach[::-1]])
+    inner = slice(dx // 2, dx // 2 + num)
+    return (t_band, minimum_filter1d(continued, size=dx)[inner] - w,
+            maximum_filter1d(continued, size=dx)[inner] + w)
+
+
+def time_axis_problems(t: np.ndarray, t_ref: np.ndarray, step: float) -> list[str]:
+    """Why a result's time axis cannot be judged against a reference on ``t_ref`` (empty: it can).
+
+    The result must start at the reference's start and stop at its stop (within 1e-9 of the
+    range), be finite and non-decreasing (a repeated time is an event's two sides), and sample at
+    least every output interval ``step`` (s): then every result sample lies in the reference's
+    range and the band judges all of them.
+    """
+    span = float(t_ref[-1] - t_ref[0])
+    slack = 1e-9 * span
+    bad = int(np.count_nonzero(~np.isfinite(t)))
+    if bad:
+        return [f"{bad} time values are not finite (first at row {int(np.flatnonzero(~np.isfinite(t))[0]) + 1})"]
+    problems = []
+    if abs(t[0] - t_ref[0]) > slack or abs(t[-1] - t_ref[-1]) > slack:
+        problems.append(f"the result covers {t[0]:.9g} .. {t[-1]:.9g} s, the case {t_ref[0]:g} .. {t_ref[-1]:g} s")
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        problems.append(f"the time column decreases {back.size} times (first after t = {t[back[0]]:.9g} s)")
+    elif t.size > 1 and float(np.max(np.diff(t))) > step * (1 + 1e-6):
+        gap = int(np.argmax(np.diff(t)))
+        problems.append(f"the result skips {t[gap]:.9g} .. {t[gap + 1]:.9g} s: it must sample at least every "
+                        f"{step:g} s (the output interval)")
+    return problems
+
+
+def verify_result(result: np.ndarray, ref: np.ndarray, case: Case, *, dx: int = BAND_DX,
+                  dy: float = BAND_DY, num: int | None = None) -> Verdict:
+    """Compare a result with the reference the way the cross-check does, judging every sample.
+
+    The band (:func:`reference_band`) is ``dx`` samples wide and ``dy`` of the signal's range high,
+    on ``num`` samples (default: the reference's, i.e. the output grid; the cross-check itself uses
+    1000). Unlike fmpy's validate_signal, the first and last samples are judged too, and a result
+    whose time axis leaves the reference's range (:func:`time_axis_problems`) fails unjudged.
+    """
     verdict = Verdict(case.name)
     names = result.dtype.names or ()
-    t = result[names[0]]
-    if names[0].lower() != "time":
-        verdict.problems.append(f"the first column is {names[0]!r}, not time")
-    if np.any(np.diff(t) < 0):
-        verdict.problems.append("the time column is not increasing")
-    if t[0] > 1e-12 or t[-1] < case.stop * (1 - 1e-9):
-        verdict.problems.append(f"the result covers {t[0]:g} .. {t[-1]:g} s, the case 0 .. {case.stop:g} s")
     t_ref = ref[(ref.dtype.names or ("time",))[0]]
+    if not names or names[0].lower() != "time":
+        verdict.problems.append(f"the first column is {names[0] if names else None!r}, not time")
+        return verdict
+    t = result[names[0]]
+    verdict.problems += time_axis_problems(t, t_ref, case.step)
+    if verdict.problems:
+        return verdict
     for name in case.outputs:
         if name not in names:
             verdict.signals.append(SignalCheck(name, False, -1, "missing from the result"))
             continue
-        y, y_ref = result[name], ref[name]
+        y = result[name]
         if not np.all(np.isfinite(y)):
             verdict.signals.append(SignalCheck(name, False, int(np.sum(~np.isfinite(y))), "non-finite values"))
             continue
-        t_band, y_min, y_max, i_out = validate_signal(t, y, t_ref.copy(), y_ref, num=num or t_ref.size, dx=int(dx),
-                                                      dy=dy)
+        t_band, y_min, y_max = reference_band(t_ref, ref[name], num=num or t_ref.size, dx=int(dx), dy=dy)
+        i_out = (y < np.interp(t, t_band, y_min)) | (y > np.interp(t, t_band, y_max))
         outside = int(np.count_nonzero(i_out))
-        detail = "inside the band" if not outside else \
-            f"{outside} samples outside, first at t = {float(t[np.flatnonzero(i_out)[0]]):.6g} s"
+        detail = f"all {t.size} samples inside the band" if not outside else \
+            f"{outside} of {t.size} samples outside, first at t = {float(t[np.flatnonzero(i_out)[0]]):.6g} s"
         verdict.signals.append(SignalCheck(name, outside == 0, outside, detail, (t_band, y_min, y_max)))
     return verdict
 
@@ -323,6 +434,7 @@ def band_figure(result: np.ndarray, ref: np.ndarray, verdict: Verdict, path: Pat
 # -- the FMUs of an export ----------------------------------------------------------------------
 def fmu_platforms(fmu: Path) -> list[str]:
     """The platform folders under ``binaries/`` of an FMU, sorted."""
+    check_fmu_archive(fmu)
     with zipfile.ZipFile(fmu) as archive:
         return sorted({n.split("/")[1] for n in archive.namelist()
                        if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[2]})
@@ -344,6 +456,7 @@ def case_fmus(fmu_dir: Path, work: Path, platforms: str | None) -> dict[tuple[in
             shipped = fmu_dir / f"fmi{fmi}" / f"{case.model}.fmu"
             if not shipped.is_file():
                 raise CrossCheckError(f"{shipped} is missing: run 'tmpjump build' first (or give --fmu-dir)")
+            check_fmu_archive(shipped)  # before fmpy runs it or its entries are copied into the kit
             if case.preset == "nonlinear":
                 out[(fmi, case.name)] = shipped
                 continue
@@ -373,10 +486,11 @@ def readme(case: Case, fmi: int, hard: dict[str, str]) -> str:
   an importer that only checks events at communication points sees it up to a step late. Landing is
   an event on y1 (inelastic: v1 := 0, and the jumper may lift off again at once).
 - **The bellow stiffens sharply near full stretch** (theta_M -> 90 deg, in flight). A fixed-step ME
-  importer needs small steps: the largest explicit-Euler step (fmpy, Model Exchange) that passes this
-  case is {hard.get('euler', 'not measured')} (measured at export); a variable-step solver (CVode) at the
-  tolerance of the `_ref.opt` file passes. Co-Simulation integrates adaptively inside doStep, so
-  any communication step passes.
+  importer needs small steps. Explicit Euler in fmpy's Model Exchange loop with the output interval
+  equal to the step (that loop takes one Euler step per output interval), measured at export:
+  {hard.get('euler', 'not measured for this export')}. A variable-step solver (CVode) at the tolerance
+  of the `_ref.opt` file passes. Co-Simulation integrates adaptively inside doStep, so any
+  communication step passes.
 """
     return f"""# {case.name} (FMI {fmi}.0, tmpjump {__version__})
 
@@ -402,23 +516,75 @@ def readme(case: Case, fmi: int, hard: dict[str, str]) -> str:
 
 
 EULER_STEPS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
+"""The explicit-Euler steps tried for the ReadMe's advice to fixed-step ME importers, s."""
 
 
-def euler_largest_step(fmu: Path, case: Case, ref: np.ndarray) -> str:
-    """The largest explicit-Euler step (fmpy, ME) of :data:`EULER_STEPS` that passes the case, or
-    what happened at the smallest one."""
-    last = ""
-    for h in EULER_STEPS:
-        try:
-            res = _fmpy_run(fmu, case, "ModelExchange", solver="Euler", step_size=h)
-        except Exception as exc:  # noqa: BLE001 - an Error status of the FMU at this step: too large
-            last = f"it stops with the FMU's error: {exc}"
-            continue
-        verdict = verify_result(res, ref, case)
-        if verdict.passed:
-            return f"{h * 1e3:g} ms"
-        last = "the result leaves the band"
-    return f"none of {', '.join(f'{h * 1e3:g}' for h in EULER_STEPS)} ms (at {EULER_STEPS[-1] * 1e3:g} ms {last})"
+@dataclass(frozen=True)
+class EulerTrial:
+    """One explicit-Euler run of a case at one step.
+
+    Attributes
+    ----------
+    step : float
+        The Euler step = fmpy's output interval, s.
+    outcome : str
+        "passes" (our band), else why not: the bands' failing signals, or the FMU's error message.
+    cross_check_passed : bool
+        Whether the run is inside the FMI cross-check's own, wider band.
+    result : numpy.ndarray or None
+        The run on the case's output grid (None if the FMU stopped with an error).
+    """
+
+    step: float
+    outcome: str
+    cross_check_passed: bool = False
+    result: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def passed(self) -> bool:
+        return self.outcome == "passes"
+
+
+def euler_trial(fmu: Path, case: Case, ref: np.ndarray, h: float) -> EulerTrial:
+    """Run ``case`` in fmpy's Model Exchange loop with explicit Euler at step ``h`` and verify it.
+
+    fmpy's ME loop takes one Euler step per output interval (its ``step_size`` only checks that
+    the interval is a multiple of it), so a vendor's Euler at ``h`` is ``output_interval = h``;
+    the result is then sampled on the case's output grid for the band.
+    """
+    messages: list[str] = []
+    try:
+        res = _fmpy_run(fmu, case, "ModelExchange", solver="Euler", step_size=h, output_interval=h,
+                        logger=lambda *a: messages.append(a[-1].decode(errors="replace")))
+    except Exception as exc:  # noqa: BLE001 - an Error status of the FMU at this step: too large
+        why = messages[-1] if messages else str(exc)
+        return EulerTrial(h, f"stops with the FMU's error ({why.split(':')[0]})")
+    verdict = verify_result(res, ref, case)
+    wide = verify_result(res, ref, case, dx=CROSS_CHECK_DX, dy=CROSS_CHECK_DY, num=1000).passed
+    if verdict.passed:
+        return EulerTrial(h, "passes", wide, res)
+    failed = [s.name for s in verdict.signals if not s.passed] + verdict.problems
+    return EulerTrial(h, f"leaves the band ({', '.join(failed)})", wide, res)
+
+
+def euler_trials(fmu: Path, case: Case, ref: np.ndarray) -> list[EulerTrial]:
+    """:func:`euler_trial` at every step of :data:`EULER_STEPS`."""
+    return [euler_trial(fmu, case, ref, h) for h in EULER_STEPS]
+
+
+def _largest_passing(steps: list[float]) -> str:
+    return f"{max(steps) * 1e3:g} ms" if steps else "none"
+
+
+def euler_advice(trials: list[EulerTrial]) -> str:
+    """The ReadMe's sentence on explicit Euler from measured trials: the largest step inside our band
+    and inside the FMI cross-check's band, and what every step did."""
+    each = "; ".join(f"{t.step * 1e3:g} ms {t.outcome}" for t in trials)
+    ours = _largest_passing([t.step for t in trials if t.passed])
+    wide = _largest_passing([t.step for t in trials if t.cross_check_passed])
+    tried = ", ".join(f"{t.step * 1e3:g}" for t in trials)
+    return (f"of {tried} ms, the largest step inside this kit's band is {ours}, inside the FMI "
+            f"cross-check's band {wide} ({each})")
 
 
 def export(out: Path, fmu_dir: Path, platforms: str | None = None,
@@ -439,7 +605,7 @@ def export(out: Path, fmu_dir: Path, platforms: str | None = None,
             case = CASES[name]
             progress(f"{name} (FMI {fmi}.0)")
             if measure_euler and case.model == "TMPJumper" and name not in euler:
-                euler[name] = euler_largest_step(fmu, case, read_csv_text(refs[name]))
+                euler[name] = euler_advice(euler_trials(fmu, case, parse_csv(refs[name], f"the reference of {name}")))
             hard = {"euler": euler[name]} if name in euler else {}
             folders = [out / "fmus" / _fmi_folder(fmi) / kind / platform / EXPORTER / __version__ / name
                        for kind in ("me", "cs") for platform in fmu_platforms(fmu)]
@@ -464,17 +630,9 @@ def export(out: Path, fmu_dir: Path, platforms: str | None = None,
 
 
 def _entries(fmu: Path) -> dict[str, bytes]:
+    check_fmu_archive(fmu)
     with zipfile.ZipFile(fmu) as archive:
         return {i.filename: archive.read(i) for i in archive.infolist() if not i.is_dir()}
-
-
-def read_csv_text(text: str) -> np.ndarray:
-    with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
-        f.write(text)
-    try:
-        return read_csv(Path(f.name))
-    finally:
-        os.unlink(f.name)
 
 
 def validate_tree(root: Path) -> list[str]:
@@ -499,13 +657,15 @@ def _fmpy_input(case: Case) -> np.ndarray | None:
     return np.array([tuple(r) for r in rows], dtype=[(n, float) for n in names])
 
 
-def _fmpy_run(fmu: Path, case: Case, fmi_type: str, solver: str = "CVode", step_size: float | None = None
-              ) -> np.ndarray:
+def _fmpy_run(fmu: Path, case: Case, fmi_type: str, solver: str = "CVode", step_size: float | None = None,
+              output_interval: float | None = None, logger: Callable[..., None] | None = None) -> np.ndarray:
+    """fmpy's run of ``case``, sampled on the case's output grid (``output_interval``: fmpy's, s;
+    default the case's step; ``logger``: fmpy's FMU logger, default silent)."""
     import fmpy
 
     kwargs: dict[str, Any] = {} if step_size is None else {"step_size": step_size}
-    res = fmpy.simulate_fmu(str(fmu), fmi_type=fmi_type, logger=_quiet, start_time=0.0, stop_time=case.stop,
-                            output_interval=case.step, relative_tolerance=case.tolerance, solver=solver,
+    res = fmpy.simulate_fmu(str(fmu), fmi_type=fmi_type, logger=logger or _quiet, start_time=0.0, stop_time=case.stop,
+                            output_interval=case.step if output_interval is None else output_interval, relative_tolerance=case.tolerance, solver=solver,
                             input=_fmpy_input(case), output=list(case.outputs), **kwargs)
     return _on_grid(res, case)
 
@@ -594,7 +754,18 @@ HOST_PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
 def run_importers(tree: Path, results: Path, progress: Callable[[str], None] = lambda _m: None,
                   cases: tuple[str, ...] | None = None) -> list[Path]:
     """Run every case (or ``cases``) of the exported ``tree`` (host platform) in every tool we run
-    ourselves and write the results layout under ``results``; returns the result folders."""
+    ourselves and write the results layout under ``results``; returns the result folders.
+
+    Every FMU of the tree passes the archive gate before any tool sees one (fmpy and libcosim
+    extract them; libcosim's unpacker follows ``../`` entries).
+
+    Raises
+    ------
+    UnsafeArchiveError
+        If an FMU of the tree is unsafe to extract (nothing has been run or written then).
+    """
+    for fmu in sorted((Path(tree) / "fmus").rglob("*.fmu")):
+        check_fmu_archive(fmu)
     written = []
     for tool in tools():
         for fmi in tool.fmi_versions:
@@ -634,8 +805,21 @@ def run_importers(tree: Path, results: Path, progress: Callable[[str], None] = l
 
 
 def result_folders(root: Path) -> list[Path]:
-    """Every result folder (one holding ``<Case>_out.csv``) under ``root``."""
-    return sorted(p.parent for p in Path(root).rglob("*_out.csv"))
+    """Every result folder (one holding ``<Case>_out.csv``) under ``root``.
+
+    Raises
+    ------
+    CrossCheckError
+        If a result file is a symbolic link to a file outside ``root`` (what would be judged is
+        not the tree's).
+    """
+    top = Path(root).resolve()
+    files = sorted(Path(root).rglob("*_out.csv"))
+    for f in files:
+        if not f.resolve().is_relative_to(top):
+            raise CrossCheckError(f"{f} links to {f.resolve()}, outside {root}: a result tree's files must be "
+                                  "inside it")
+    return [f.parent for f in files]
 
 
 def case_of_folder(folder: Path) -> Case:
