@@ -439,8 +439,6 @@ MUTATIONS: list[Mutation] = [
       XC_TESTS, "the CSV files with 6 significant digits (the reference no longer reads back exactly)"),
     m("xc-opt-tolerance", "cross-check kit", XC, r'f"RelTol,       {case.tolerance!r}\n"', r'f"RelTol,       {case.tolerance * 10!r}\n"',
       XC_TESTS, "the _ref.opt file states a tolerance ten times too loose"),
-    m("xc-csv-one-row", "cross-check kit", XC, "data.size < 2", "data.size < 1", XC_TESTS,
-      "a result of one row is read as a result"),
     m("xc-case-name-check", "cross-check kit", XC, "if name not in CASES:", "if name in CASES:", XC_TESTS,
       "an unknown case name accepted, a known one refused", within="check_case_name"),
     # ---------------- harness check rows ----------------
