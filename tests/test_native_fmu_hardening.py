@@ -19,7 +19,9 @@ from pathlib import Path
 import pytest
 from fmpy import extract
 
-from test_native_fmu_behaviour import DISCARD, ERROR, Instance, call_status, finite_outputs
+from fmpy.fmi1 import FMICallException
+
+from test_native_fmu_behaviour import DISCARD, ERROR, STATES, Instance, call_status, finite_outputs
 
 LAYOUT_SOURCE = Path(__file__).parent / "c_host" / "state_layout.c"
 JUMPERS = ["fmi2/TMPJumper", "fmi3/TMPJumper"]
@@ -34,18 +36,38 @@ def unzipped(native_fmus, tmp_path_factory) -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def layout(unzipped, tmp_path_factory) -> dict[str, dict[str, int]]:
-    """Byte offsets of fields in a serialized TMPJumper state, per FMI version."""
+    """Byte offsets in a serialized state, per FMU: the fields of state_layout.c, ``var:<name>``
+    for every variable, ``digest`` and ``size``."""
     out = {}
-    for key in JUMPERS:
+    for key in ALL_FMUS:
         sources = Path(unzipped[key]) / "sources"
         program = tmp_path_factory.mktemp("layout") / "state_layout"
-        subprocess.run([os.environ.get("CC", "gcc"), "-std=c99", f"-I{sources}", "-o", str(program),
-                        str(LAYOUT_SOURCE), *(str(sources / f) for f in ("tmp_physics.c", "tmp_ode.c",
-                                                                          "tmp_simulate.c")), "-lm"],
+        model = ["-DSPRING_DAMPER"] if "SpringDamper" in key else []
+        subprocess.run([os.environ.get("CC", "gcc"), "-std=c99", *model, f"-I{sources}", "-o", str(program),
+                        str(LAYOUT_SOURCE), *(str(p) for p in sources.glob("tmp_*.c")), "-lm"],
                        check=True, capture_output=True, text=True)
         text = subprocess.run([str(program)], check=True, capture_output=True, text=True).stdout
-        out[key] = {name: int(value) for name, value in (line.split() for line in text.splitlines())}
+        out[key] = {(f"var:{words[1]}" if words[0] == "var" else words[0]): int(words[-1])
+                    for words in (line.split() for line in text.splitlines())}
     return out
+
+
+def crc64_xz(data: bytes) -> int:
+    """CRC-64/XZ (ECMA-182 polynomial, reflected, initial and final XOR all ones), bit by bit:
+    an implementation of the published algorithm independent of the FMU's."""
+    crc = 0xFFFFFFFFFFFFFFFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = (crc >> 1) ^ (0xC96C5795D7870F42 if crc & 1 else 0)
+    return crc ^ 0xFFFFFFFFFFFFFFFF
+
+
+def redigest(blob: bytes, where: dict[str, int]) -> bytes:
+    """The bytes with their integrity digest recomputed, as an attacker with the sources would
+    after an edit: what is left to refuse such a state are the field checks."""
+    body = blob[:where["digest"]]
+    return body + struct.pack("<Q", crc64_xz(body))
 
 
 def running(directory: str, kind: str = "CS", t_end: float = 0.1, **parameters) -> Instance:
@@ -77,10 +99,11 @@ def test_serialized_states_are_deterministic_bytes(unzipped, key, kind) -> None:
     assert blobs[0] == blobs[1] == blobs[2] == blobs[3]
 
 
-def _edit(blob: bytes, offset: int, fmt: str, value) -> bytes:
+def _edit(blob: bytes, offset: int, fmt: str, value, where: dict[str, int] | None = None) -> bytes:
+    """``blob`` with ``value`` packed at ``offset``; with ``where`` (a layout) the digest is recomputed."""
     data = bytearray(blob)
     struct.pack_into(fmt, data, offset, value)
-    return bytes(data)
+    return redigest(bytes(data), where) if where is not None else bytes(data)
 
 
 # (field, struct format, value, a word of the expected message) -- the edits of issue 14 and more
@@ -119,7 +142,7 @@ def test_crafted_states_are_refused_and_the_instance_stays_usable(unzipped, layo
     state = inst.fmu.getFMUState()
     blob = bytes(inst.fmu.serializeFMUState(state))
     assert len(blob) == layout[key]["size"]
-    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key][field], fmt, value)) == ERROR
+    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key][field], fmt, value, layout[key])) == ERROR
     status, category, message = inst.messages[-1]
     assert category == "logStatusError" and words in message, message
     # nothing changed: the instance goes on from where it was, and the unedited bytes restore
@@ -164,9 +187,9 @@ def test_a_state_before_initialisation_with_a_nan_parameter_is_refused(unzipped,
     inst = Instance(unzipped[key], "CS")
     state = inst.fmu.getFMUState()  # Instantiated
     blob = bytes(inst.fmu.serializeFMUState(state))
-    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key]["v.alpha"], "d", float("nan"))) == ERROR
+    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key]["v.alpha"], "d", float("nan"), layout[key])) == ERROR
     assert "parameter alpha = nan is not finite" in inst.messages[-1][2]
-    restored = inst.fmu.deserializeFMUState(_edit(blob, layout[key]["v.alpha"], "d", 2.0))  # out of bounds: later
+    restored = inst.fmu.deserializeFMUState(_edit(blob, layout[key]["v.alpha"], "d", 2.0, layout[key]))  # out of bounds: later
     inst.fmu.freeFMUState(restored)
     inst.fmu.freeFMUState(state)
     inst.free()
@@ -385,7 +408,7 @@ def test_a_run_ended_at_a_fold_limit_is_taken_back_also_a_hair_past_it(unzipped,
         out = _edit(_edit(blob, fields["v.y2"], "d", y2), fields["sim.ode.x2"], "d", y2)
         for name, value in ints.items():
             out = _edit(out, fields[name.replace("_", ".", 1)], "i", value)
-        return out
+        return redigest(out, fields)
 
     past = u_end + 1e-9  # beyond the fully folded bellow (the limit lies 1e-12 of the range before it)
     restored = inst.fmu.deserializeFMUState(at(past))
@@ -461,4 +484,190 @@ def test_a_state_with_an_undefined_nan_tolerance_is_taken_back(unzipped) -> None
     inst.fmu.setFMUState(restored)
     inst.fmu.freeFMUState(restored)
     inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+# ---- the integrity digest and the consistency of a state --------------------------------------------
+
+def test_the_reference_crc64_is_the_published_one() -> None:
+    # the check value of CRC-64/XZ (the catalogue of parametrised CRC algorithms): "123456789"
+    assert crc64_xz(b"123456789") == 0x995DC9BBDF1939FA
+
+
+@pytest.mark.parametrize("key", ALL_FMUS)
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_a_state_ends_with_the_crc64_of_its_bytes_and_a_damaged_one_is_refused(unzipped, layout, key, kind) -> None:
+    inst = running(unzipped[key], kind)
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    where = layout[key]
+    assert len(blob) == where["size"] == where["digest"] + 8
+    assert blob[where["digest"]:] == struct.pack("<Q", crc64_xz(blob[:where["digest"]]))
+    before = bytes(inst.fmu.serializeFMUState(state))
+    # one flipped bit in the time, unnoticed by the range checks (still a finite time)
+    damaged = bytearray(blob)
+    damaged[where["core.time"] if "core.time" in where else len(blob) // 2] ^= 0x01
+    assert call_status(inst.fmu.deserializeFMUState, bytes(damaged)) == ERROR
+    assert "integrity digest" in inst.messages[-1][2] and "nothing was changed" in inst.messages[-1][2]
+    # written into an existing state: it keeps its bytes
+    assert call_status(inst.fmu.deserializeFMUState, bytes(damaged), state) == ERROR
+    assert bytes(inst.fmu.serializeFMUState(state)) == before
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+def _bounded(inst: Instance) -> list:
+    """The parameters and inputs with a bound in the modelDescription (Real and Integer)."""
+    return [v for v in inst.md.modelVariables if v.causality in ("parameter", "input")
+            and v.type in ("Real", "Float64", "Integer", "Int32") and (v.min is not None or v.max is not None)]
+
+
+def _beyond(v, side: str) -> tuple[str, float | int]:
+    """(struct format, value) just beyond the variable's max (side "max") or min."""
+    bound = float(v.max if side == "max" else v.min)
+    if v.type in ("Integer", "Int32"):
+        return "i", int(bound) + (1 if side == "max" else -1)
+    return "d", math.nextafter(bound, math.inf if side == "max" else -math.inf)
+
+
+@pytest.mark.parametrize("key", ALL_FMUS)
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_every_bounded_field_of_a_running_state_is_checked_at_both_bounds(unzipped, layout, key, kind) -> None:
+    """A deserialized state is held to the bounds setReal and exitInitializationMode hold a value
+    to: every parameter and input a hair above its max (an F_ext above 1e4 N, an eta above 1) or
+    below its min is refused, with the digest recomputed so that only the field check can refuse."""
+    inst = running(unzipped[key], kind)
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    where = layout[key]
+    inst.fmu.freeFMUState(inst.fmu.deserializeFMUState(redigest(blob, where)))  # the unedited bytes pass
+    checked = 0
+    for v in _bounded(inst):
+        for side in ("max", "min"):
+            if getattr(v, side) is None:
+                continue
+            fmt, value = _beyond(v, side)
+            edited = _edit(blob, where[f"var:{v.name}"], fmt, value, where)
+            assert call_status(inst.fmu.deserializeFMUState, edited) == ERROR, (v.name, side, value)
+            assert v.name in inst.messages[-1][2], inst.messages[-1][2]
+            checked += 1
+    assert checked >= (2 if "SpringDamper" in key else 30)
+    assert "F_ext" in {v.name for v in _bounded(inst)} or "SpringDamper" in key
+    assert finite_outputs(inst)
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", ALL_FMUS)
+def test_before_initialisation_a_parameter_above_its_max_is_taken_as_setreal_takes_it(unzipped, layout, key) -> None:
+    """Before the end of initialisation setReal stores a parameter out of bounds and
+    exitInitializationMode refuses it; a state taken then is held to the same rule."""
+    inst = Instance(unzipped[key], "CS")
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    eta = inst.vars["eta"]
+    restored = inst.fmu.deserializeFMUState(_edit(blob, layout[key]["var:eta"], "d",
+                                                  math.nextafter(float(eta.max), math.inf), layout[key]))
+    inst.fmu.setFMUState(restored)
+    inst.enter_initialization()
+    assert call_status(inst.fmu.exitInitializationMode) == ERROR
+    assert "eta" in inst.messages[-1][2]
+    inst.fmu.freeFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+@pytest.mark.parametrize("field, fmt, words", [
+    ("sim.ahead_x_out", "d", "presented point"),
+    ("sim.ahead.t", "d", "not one step"),
+    ("sim.ahead_z1", "d", "event indicators"),
+])
+def test_the_step_carried_over_must_be_the_step_of_the_state(unzipped, layout, key, field, fmt, words) -> None:
+    """In Co-Simulation the integrator's step past the communication point is kept for the next
+    doStep; a value one ulp off in it is in range, so it is checked against the state it claims."""
+    inst = Instance(unzipped[key], "CS")
+    inst.initialize()
+    inst.run(0.02, 1e-3)  # 1 ms steps: the integrator's steps are longer, one is carried over
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    where = layout[key]
+    assert struct.unpack_from("i", blob, where["sim.ahead_valid"])[0] == 1
+    (value,) = struct.unpack_from(fmt, blob, where[field])
+    edited = _edit(blob, where[field], fmt, math.nextafter(value, math.inf), where)
+    assert call_status(inst.fmu.deserializeFMUState, edited) == ERROR
+    assert words in inst.messages[-1][2], inst.messages[-1][2]
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+@pytest.mark.parametrize("field, value", [("flights.launch_t_liftoff", 5.7e306), ("flights.best_airtime", 1e-3),
+                                          ("sim.disc.t_liftoff", 1e3)])
+def test_flight_records_must_agree_with_the_flights(unzipped, layout, key, field, value) -> None:
+    """After the landing: a launch after the latest lift-off, a best flight shorter than the
+    launch, a lift-off after the FMU's time are in range, and refused."""
+    inst = Instance(unzipped[key], "CS")
+    inst.initialize()
+    inst.run(2.0, 0.01)
+    assert inst.get("jumps")[0] >= 1 and inst.get("airtime")[0] > 1e-3
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key][field], "d", value, layout[key])) == ERROR
+    assert "flight records" in inst.messages[-1][2], inst.messages[-1][2]
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+# ---- after a failed initialisation ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("key", ALL_FMUS)
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_after_a_failed_initialisation_every_call_follows_the_state_machine(unzipped, key, kind) -> None:
+    """theta_1 = 4.9e-324 rad (below its min): exitInitializationMode answers Error and the
+    instance is in the error state. Every getter answers Error or a finite value (the directional
+    derivative gave NaN under OK), every call that changes the instance is refused, reset brings
+    it back."""
+    inst = Instance(unzipped[key], kind)
+    inst.enter_initialization()
+    inst.set(theta_1=4.9e-324)
+    assert call_status(inst.fmu.exitInitializationMode) == ERROR
+    reals = [n for n, v in inst.vars.items() if v.type in ("Real", "Float64")]
+    for name in reals:
+        status = call_status(inst.get, name)
+        assert status == ERROR or math.isfinite(inst.get(name)[0]), name
+    unknowns = [n for n, v in inst.vars.items() if v.causality == "output" and v.type in ("Real", "Float64")]
+    knowns = [n for n, v in inst.vars.items() if v.causality == "input"] + (list(STATES) if "Jumper" in key else [])
+    knowns = knowns or ["u"]
+    if "Jumper" in key:
+        unknowns += [f"der({s})" for s in STATES]
+    answered = 0
+    for u in unknowns:
+        for k in knowns:
+            try:
+                value = inst.directional([u], [k], [1.0])[0]
+            except FMICallException as exc:
+                assert exc.status == ERROR
+                continue
+            assert math.isfinite(value), (u, k, value)
+            answered += 1
+    if kind == "ME" and "Jumper" in key:
+        for function in (inst.derivatives, inst.states):
+            try:
+                assert all(math.isfinite(x) for x in function())
+            except FMICallException as exc:
+                assert exc.status == ERROR
+    # nothing that changes the instance or advances it is allowed
+    if kind == "CS":
+        assert call_status(inst.step, 0.0, 0.01) == ERROR
+    else:
+        assert call_status(inst.fmu.enterEventMode) == ERROR
+    assert call_status(inst.fmu.exitInitializationMode) == ERROR
+    assert call_status(inst.fmu.terminate) == ERROR
+    assert call_status(inst.set, theta_1=0.5) == ERROR
+    assert "illegal call sequence" in inst.messages[-1][2] and "Error" in inst.messages[-1][2]
+    # reset: a normal start again
+    inst.fmu.reset()
+    inst.initialize()
+    assert finite_outputs(inst)
     inst.free()

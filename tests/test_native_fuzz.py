@@ -7,8 +7,13 @@ that differ. The long runs are the same script with more sequences (see its docs
 
 That the fuzzer finds what it claims to find is shown on a binary with planted faults
 (tests/c_host/broken_fmu.c): a NaN under OK, a segfault, a hang, a heap overflow that only the
-sanitizer sees, state bytes that differ between two serializations, and an FMU that refuses its
-own serialized states.
+sanitizer sees, state bytes that differ between two serializations, an FMU that refuses its
+own serialized states, and one that takes any bytes (a flipped bit changes its outputs).
+
+The bit-flip mode flips single bits of serialized states (a deterministic slice here: every
+BITFLIP_STRIDE-th bit of a few states per FMU; every bit of many states in the long run, see
+tools/fuzz_native_fmus.py): each flip is refused, or the run from the flipped state is identical
+to the run from the original.
 """
 
 from __future__ import annotations
@@ -28,6 +33,9 @@ SEED = 14
 # sequences x calls per FMU; the plain build is cheap, the sanitized one about 5x slower
 PLAIN = (30, 200)
 SANITIZED = (8, 200)
+# bit-flip slice: states per FMU, every n-th bit of each (a prime: the flips visit every bit
+# position within a byte and every field)
+BITFLIP_SEQUENCES, BITFLIP_STRIDE = 6, 3
 
 
 def _load_fuzzer():
@@ -72,6 +80,22 @@ def test_random_call_sequences_find_nothing(native_fmus, work, hosts, key, build
     assert report.statuses["ok"] > 0.2 * report.calls and report.statuses["error"] > 0.1 * report.calls
 
 
+@pytest.mark.parametrize("key", ["fmi2/TMPSpringDamper", "fmi2/TMPJumper", "fmi3/TMPSpringDamper",
+                                 "fmi3/TMPJumper"])
+def test_every_flipped_bit_of_a_state_is_refused_or_changes_nothing(native_fmus, work, hosts, key) -> None:
+    unzipped = fuzzer.unpack(native_fmus[key], work / "bitflip")
+    spec = fuzzer.write_spec(unzipped, work / "bitflip" / f"{unzipped.name}.spec")
+    report = fuzzer.fuzz_binary(hosts["plain"], fuzzer.plain_binary(unzipped), fuzzer.fmi_version(unzipped), spec,
+                                seed=SEED, sequences=BITFLIP_SEQUENCES, calls=100, hang_timeout=60.0, sanitized=False,
+                                report=fuzzer.FuzzReport(fmu=key, build="plain"), bitflip=BITFLIP_STRIDE)
+    print(report.line())
+    assert report.crashes == [] and report.hangs == [] and report.refused_valid == []
+    assert report.flips_changed == [], report.flips_changed[:5]
+    # every state of the slice was flipped (a state is > 1000 bytes: > 2600 flips each)
+    assert report.flips > BITFLIP_SEQUENCES * 2600
+    assert report.flips == report.flips_refused + report.flips_accepted_same
+
+
 @pytest.fixture(scope="module")
 def broken(work, native_fmus) -> tuple[Path, Path, Path]:
     """The planted-fault binary (plain and sanitized) and a spec (the FMI 2 jumper's variables)."""
@@ -93,16 +117,18 @@ def broken(work, native_fmus) -> tuple[Path, Path, Path]:
     ("heap", "sanitized", "crashes"),
     ("random", "plain", "nondeterministic"),
     ("refuse", "plain", "refused_valid"),
+    ("flip", "plain", "flips_changed"),
 ])
 def test_the_fuzzer_finds_planted_faults(broken, hosts, monkeypatch, fault, build, finding) -> None:
     plain, sanitized, spec = broken
     monkeypatch.setenv("BROKEN_FMU_FAULT", fault)
     report = fuzzer.fuzz_binary(hosts[build], sanitized if build == "sanitized" else plain, 2, spec, seed=SEED,
                                 sequences=2, calls=100, hang_timeout=2.0, sanitized=build == "sanitized",
-                                report=fuzzer.FuzzReport(fmu="broken", build=build))
+                                report=fuzzer.FuzzReport(fmu="broken", build=build),
+                                bitflip=1 if fault == "flip" else 0)
     assert getattr(report, finding), report.line()
     assert report.sequences == 2  # the run goes on after a crash or a hang
     if fault == "heap":
         assert "heap-buffer-overflow" in report.crashes[0]["stderr"]
-    others = {"nonfinite", "crashes", "hangs", "nondeterministic", "refused_valid"} - {finding}
+    others = {"nonfinite", "crashes", "hangs", "nondeterministic", "refused_valid", "flips_changed"} - {finding}
     assert not any(getattr(report, name) for name in others), report.line()

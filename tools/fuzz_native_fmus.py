@@ -21,6 +21,15 @@ Short deterministic runs are part of the tests (``tests/test_native_fuzz.py``); 
     python tools/fuzz_native_fmus.py --fmus build/fmus --sequences 2000 --calls 300 --seed 1
 
 print one line per FMU and build and write the findings as JSON (``--json``).
+
+Bit-flip mode (``--bitflip STRIDE``): each sequence brings an instance to a state (mostly a
+plausible run: in flight, landed, at rest, after a fold limit; sometimes random calls), serializes
+it and flips every STRIDE-th bit of the bytes, one flip at a time. Each flipped state must be
+refused, leaving an FMU state it was to be deserialized into unchanged, or give a continuation
+(a few steps, every Real after each) identical to that of the unflipped state. Every single-bit
+flip of every state::
+
+    python tools/fuzz_native_fmus.py --fmus build/fmus --bitflip 1 --sequences 20 --builds plain
 """
 
 from __future__ import annotations
@@ -65,17 +74,24 @@ class FuzzReport:
     refused_valid: list[str] = field(default_factory=list)
     crashes: list[dict] = field(default_factory=list)
     hangs: list[int] = field(default_factory=list)
+    flips: int = 0
+    flips_refused: int = 0
+    flips_accepted_same: int = 0
+    flips_changed: list[str] = field(default_factory=list)
     seconds: float = 0.0
 
     @property
     def clean(self) -> bool:
         """No crash, no hang, no NaN/inf under OK, deterministic state bytes that the FMU takes back."""
-        return not (self.crashes or self.hangs or self.nonfinite or self.nondeterministic or self.refused_valid)
+        return not (self.crashes or self.hangs or self.nonfinite or self.nondeterministic or self.refused_valid
+                    or self.flips_changed)
 
     def line(self) -> str:
         return (f"{self.fmu:22s} {self.build:9s} sequences={self.sequences} calls={self.calls} "
                 f"crashes={len(self.crashes)} hangs={len(self.hangs)} nonfinite_under_ok={len(self.nonfinite)} "
                 f"nondeterministic_states={len(self.nondeterministic)} refused_own_states={len(self.refused_valid)} "
+                + (f"flips={self.flips} refused={self.flips_refused} accepted_same={self.flips_accepted_same} "
+                   f"accepted_changed={len(self.flips_changed)} " if self.flips else "")
                 + " ".join(f"{k}={v}" for k, v in self.statuses.items()) + f" ({self.seconds:.1f} s)")
 
 
@@ -188,14 +204,19 @@ def _reader(stream, lines: queue.Queue) -> None:
 
 
 def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, sequences: int, calls: int,
-                hang_timeout: float, sanitized: bool, report: FuzzReport, first: int = 0) -> FuzzReport:
-    """Run sequences ``first ... first + sequences - 1`` in child processes; fills ``report``."""
+                hang_timeout: float, sanitized: bool, report: FuzzReport, first: int = 0,
+                bitflip: int = 0) -> FuzzReport:
+    """Run sequences ``first ... first + sequences - 1`` in child processes; fills ``report``.
+
+    ``bitflip`` > 0: the bit-flip mode, every ``bitflip``-th bit of each sequence's state.
+    """
     env = dict(os.environ, **(SANITIZER_ENV if sanitized else {}))
     start = time.perf_counter()
     next_sequence, end = first, first + sequences
     while next_sequence < end:
         child = subprocess.Popen([str(host), str(binary), str(fmi), str(spec), str(seed), str(next_sequence),
-                                  str(end - next_sequence), str(calls)],
+                                  str(end - next_sequence), str(calls),
+                                  *(["bitflip", str(bitflip)] if bitflip > 0 else [])],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         lines: queue.Queue = queue.Queue()
         errors: queue.Queue = queue.Queue()
@@ -219,6 +240,8 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
                 report.nondeterministic.append(line.strip())
             elif line.startswith("REFUSEDVALID"):
                 report.refused_valid.append(line.strip())
+            elif line.startswith("FLIPCHANGED"):
+                report.flips_changed.append(line.strip())
             elif line.startswith("summary"):
                 summary = dict(item.split("=") for item in line.split()[1:])
         status = child.wait()
@@ -236,6 +259,9 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
             report.calls += int(summary["calls"])
             for key in ("ok", "warning", "discard", "error", "fatal"):
                 report.statuses[key] = report.statuses.get(key, 0) + int(summary[key])
+            report.flips += int(summary["flips"])
+            report.flips_refused += int(summary["flips_refused"])
+            report.flips_accepted_same += int(summary["flips_accepted_same"])
             break
         report.sequences += current - next_sequence + 1
         if hung:
@@ -248,7 +274,8 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
 
 
 def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls: int, builds: tuple[str, ...],
-              hang_timeout: float = 60.0, progress: bool = False, first: int = 0) -> list[FuzzReport]:
+              hang_timeout: float = 60.0, progress: bool = False, first: int = 0,
+              bitflip: int = 0) -> list[FuzzReport]:
     """Fuzz every FMU in every build; returns one report per FMU and build."""
     work.mkdir(parents=True, exist_ok=True)
     hosts = {b: build_host(work, sanitize=(b == "sanitized")) for b in builds}
@@ -261,7 +288,7 @@ def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls:
             report = FuzzReport(fmu=f"{fmu.parent.name}/{fmu.stem}", build=b)
             fuzz_binary(hosts[b], binary, fmi_version(unzipped), spec, seed=seed, sequences=sequences, calls=calls,
                         hang_timeout=hang_timeout * (3 if b == "sanitized" else 1), sanitized=(b == "sanitized"),
-                        report=report, first=first)
+                        report=report, first=first, bitflip=bitflip)
             reports.append(report)
             if progress:
                 print(report.line(), flush=True)
@@ -282,6 +309,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--hang-timeout", type=float, default=60.0,
                         help="seconds without a new sequence that count as a hang (x3 for the sanitized build)")
     parser.add_argument("--json", type=Path, help="write the reports here")
+    parser.add_argument("--bitflip", type=int, default=0, metavar="STRIDE",
+                        help="bit-flip mode: flip every STRIDE-th bit of each sequence's state (1: every bit)")
     args = parser.parse_args(argv)
     fmus = [args.fmus / f"fmi{v}" / f"{m}.fmu" for v in (2, 3) for m in MODELS
             if args.only in (None, f"fmi{v}/{m}")]
@@ -292,9 +321,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     builds = tuple(b.strip() for b in args.builds.split(",") if b.strip())
     reports = fuzz_fmus(fmus, args.work, seed=args.seed, sequences=args.sequences, calls=args.calls, builds=builds,
-                        hang_timeout=args.hang_timeout, progress=True, first=args.first)
+                        hang_timeout=args.hang_timeout, progress=True, first=args.first, bitflip=args.bitflip)
     total = {k: sum(getattr(r, k) if isinstance(getattr(r, k), int) else len(getattr(r, k)) for r in reports)
-             for k in ("sequences", "calls", "crashes", "hangs", "nonfinite", "nondeterministic", "refused_valid")}
+             for k in ("sequences", "calls", "crashes", "hangs", "nonfinite", "nondeterministic", "refused_valid",
+                       "flips", "flips_refused", "flips_accepted_same", "flips_changed")}
     print("total " + " ".join(f"{k}={v}" for k, v in total.items()))
     if args.json:
         args.json.write_text(json.dumps([asdict(r) for r in reports], indent=2))

@@ -7,6 +7,8 @@
  *   heap    fmi2DoStep writes one double past a heap block (only a sanitizer sees it)
  *   random  fmi2SerializeFMUstate leaves a byte unwritten (the state bytes differ between calls)
  *   refuse  fmi2DeSerializeFMUstate refuses every state, its own too
+ *   flip    fmi2DeSerializeFMUstate takes any bytes, and fmi2GetReal answers with their sum
+ *           (a flipped bit of a state goes unnoticed and changes the outputs)
  * Every other function answers OK and does nothing.
  */
 #include <stdlib.h>
@@ -20,6 +22,7 @@ static const char *fault(void) {
 }
 
 static int state_object;
+static double restored_sum; /* flip: the sum of the bytes last deserialized */
 
 #define OK_FUNCTION(name, ...) \
     fmi2Status name(__VA_ARGS__) { return fmi2OK; }
@@ -36,7 +39,7 @@ void fmi2FreeInstance(fmi2Component c) { (void)c; }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     (void)c, (void)vr;
-    for (size_t i = 0; i < n; i++) value[i] = strcmp(fault(), "nan") == 0 ? strtod("nan", NULL) : 0.0;
+    for (size_t i = 0; i < n; i++) value[i] = strcmp(fault(), "nan") == 0 ? strtod("nan", NULL) : restored_sum;
     return fmi2OK;
 }
 
@@ -123,6 +126,10 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
     (void)c, (void)b, (void)n;
     if (strcmp(fault(), "refuse") == 0) return fmi2Error;
+    if (strcmp(fault(), "flip") == 0) {
+        restored_sum = 0.0;
+        for (size_t i = 0; i < n; i++) restored_sum += (unsigned char)b[i];
+    }
     *s = &state_object;
     return fmi2OK;
 }

@@ -1,23 +1,33 @@
 /*
- * state_layout.c -- where the fields of a serialized TMPJumper FMU state are: prints
- * "<field> <byte offset>" for the fields tests/test_native_fmu_hardening.py edits, so that the
- * test crafts states the way an attacker with the sources would, without hard-coding a layout.
+ * state_layout.c -- where the fields of a serialized FMU state are: prints "<field> <byte offset>"
+ * for the fields tests/test_native_fmu_hardening.py edits, "var <name> <byte offset>" for every
+ * variable of the model's table, "digest" (where the integrity digest starts) and "size", so that
+ * the test crafts states the way an attacker with the sources would, without hard-coding a layout.
  *
  * Built from an FMU's own sources/ (the glue and the model are included: their structs are
- * private to them):
+ * private to them); TMPJumper by default, TMPSpringDamper with -DSPRING_DAMPER:
  *   gcc -std=c99 -I<sources> state_layout.c <sources>/tmp_physics.c <sources>/tmp_ode.c
  *       <sources>/tmp_simulate.c -lm
  */
 #include <stdio.h>
 
 #include "fmu_instance.c"
+#ifdef SPRING_DAMPER
+#include "model_springdamper.c"
+#else
 #include "model_jumper.c"
+#endif
 
 #define FIELD(name, offset) printf("%s %zu\n", name, (size_t)(offset))
 
 int main(void) {
     const size_t core = sizeof(tmp_serial_header);
     const size_t data = core + sizeof(tmp_core);
+    for (size_t i = 0; i < tmp_model.n_variables; i++)
+        printf("var %s %zu\n", tmp_model.variables[i].name, data + tmp_model.variables[i].offset);
+    FIELD("digest", data + tmp_model.data_size);
+    FIELD("size", data + tmp_model.data_size + SERIAL_DIGEST_SIZE);
+#ifndef SPRING_DAMPER
     FIELD("header.version", offsetof(tmp_serial_header, version));
     FIELD("header.identifier", offsetof(tmp_serial_header, identifier));
     FIELD("core.state", core + offsetof(tmp_core, state));
@@ -42,8 +52,14 @@ int main(void) {
     FIELD("sim.max_steps", data + offsetof(model_data, sim.max_steps));
     FIELD("sim.ahead_valid", data + offsetof(model_data, sim.ahead_valid));
     FIELD("sim.ahead.n", data + offsetof(model_data, sim.ahead.n));
+    FIELD("sim.ahead.t", data + offsetof(model_data, sim.ahead.t));
+    FIELD("sim.ahead_x_out", data + offsetof(model_data, sim.ahead_x_out));
+    FIELD("sim.ahead_z1", data + offsetof(model_data, sim.ahead_z1));
+    FIELD("sim.disc.t_liftoff", data + offsetof(model_data, sim.disc.t_liftoff));
+    FIELD("flights.launch_t_liftoff", data + offsetof(model_data, flights.launch_t_liftoff));
+    FIELD("flights.best_airtime", data + offsetof(model_data, flights.best_airtime));
     FIELD("ode.max_steps", data + offsetof(model_data, ode.max_steps));
     FIELD("jacobian_valid", data + offsetof(model_data, jacobian_valid));
-    FIELD("size", data + sizeof(model_data));
+#endif
     return 0;
 }

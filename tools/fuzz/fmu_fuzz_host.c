@@ -10,11 +10,22 @@
  *   NONFINITE seq=<i> call=<k> <what>   a call returned OK (or Warning) with a NaN or inf value
  *   NONDETERMINISTIC seq=<i> call=<k>   serializing the same FMU state twice gave different bytes
  *   REFUSEDVALID seq=<i> call=<k>       the FMU refused to deserialize bytes it had serialized itself
+ *   FLIPCHANGED seq=<i> bit=<b> <why>   (bit-flip mode) a state with bit b flipped was accepted and
+ *                                       the run from it differs from the run from the unflipped state,
+ *                                       or its refusal changed the FMU state it was to be written into
  *   seq <i>                             printed (and flushed) before sequence i starts
  *   summary sequences=<n> calls=<n> ok=<n> warning=<n> discard=<n> error=<n> fatal=<n> nonfinite=<n>
  *           nondeterministic=<n> refused_valid=<n>
  *
  *   usage: fmu_fuzz_host <binary> <2|3> <spec file> <seed> <first sequence> <sequences> <calls per sequence>
+ *                        [bitflip <stride>]
+ *
+ * Bit-flip mode: each sequence brings an instance to a state (a plausible run or random calls),
+ * serializes it, and flips every stride-th bit of the bytes, one at a time (stride 1: every
+ * single-bit flip). A flipped state must be refused (Error, and an FMU state it was to be
+ * deserialized into keeps its bytes) or, once set, give a continuation identical to that of the
+ * unflipped state, status by status and bit for bit; the summary adds flips=<n>
+ * flips_refused=<n> flips_accepted_same=<n> flips_changed=<n>.
  *
  * The spec file (written by the parent from the modelDescription.xml):
  *   token <instantiation token>
@@ -674,12 +685,225 @@ static void run_sequence(int fmi, long calls) {
     else F3(FreeInstance)(s.c);
 }
 
+/* ---- bit-flip mode -------------------------------------------------------------------------- */
+
+#define CONTINUATION_STEPS 6
+#define RECORD_SIZE (CONTINUATION_STEPS * (MAX_VARS + MAX_STATES + 1) * 2)
+
+static long n_flips, n_flips_refused, n_flips_same, n_flips_changed;
+
+/* Every Real alone (status and value) into rec, from index k; returns the new index. */
+static size_t record_reals(session *s, double *rec, size_t k) {
+    for (int i = 0; i < n_vars; i++) {
+        double x = 0.0;
+        int st;
+        if (vars[i].type != 'R') continue;
+        st = get_reals(s, &vars[i].vr, 1, &x);
+        rec[k++] = (double)st;
+        rec[k++] = st <= 1 ? x : 0.0;
+    }
+    return k;
+}
+
+/* The same calls after every restore: a few communication steps (CS) or explicit Euler steps
+ * with the event update (ME), every Real recorded after each. Returns the number recorded. */
+static size_t continuation(session *s, double t0, double *rec) {
+    double t = t0, x[MAX_STATES], dx[MAX_STATES], z[16];
+    const size_t ns = (size_t)n_states, nz = (size_t)n_indicators;
+    size_t k = 0;
+    for (int step = 0; step < CONTINUATION_STEPS; step++) {
+        const double h = step % 2 ? 1e-3 : 7e-3;
+        if (!s->me) {
+            if (s->fmi == 2) {
+                rec[k++] = (double)F2(DoStep)(s->c, t, h, fmi2True);
+            } else {
+                fmi3Boolean event = 0, terminate = 0, early = 0;
+                double last = 0.0;
+                rec[k++] = (double)F3(DoStep)(s->c, t, h, fmi3True, &event, &terminate, &early, &last);
+                rec[k++] = last;
+            }
+        } else {
+            fmi2Boolean enter = 0, terminate = 0;
+            fmi3Boolean enter3 = 0, terminate3 = 0;
+            int st = s->fmi == 2 ? F2(GetContinuousStates)(s->c, x, ns) : F3(GetContinuousStates)(s->c, x, ns);
+            rec[k++] = (double)st;
+            st = s->fmi == 2 ? F2(GetDerivatives)(s->c, dx, ns) : F3(GetContinuousStateDerivatives)(s->c, dx, ns);
+            rec[k++] = (double)st;
+            for (size_t i = 0; i < ns; i++) x[i] = st <= 1 ? x[i] + h * dx[i] : 0.0;
+            rec[k++] = (double)(s->fmi == 2 ? F2(SetTime)(s->c, t + h) : F3(SetTime)(s->c, t + h));
+            rec[k++] = (double)(s->fmi == 2 ? F2(SetContinuousStates)(s->c, x, ns) : F3(SetContinuousStates)(s->c, x, ns));
+            rec[k++] = (double)(s->fmi == 2 ? F2(GetEventIndicators)(s->c, z, nz) : F3(GetEventIndicators)(s->c, z, nz));
+            rec[k++] = (double)(s->fmi == 2 ? F2(CompletedIntegratorStep)(s->c, fmi2True, &enter, &terminate)
+                                            : F3(CompletedIntegratorStep)(s->c, fmi3True, &enter3, &terminate3));
+            if (enter || enter3) {
+                rec[k++] = (double)(s->fmi == 2 ? F2(EnterEventMode)(s->c) : F3(EnterEventMode)(s->c));
+                update_discrete_and_continue(s);
+            }
+        }
+        t += h;
+        k = record_reals(s, rec, k);
+    }
+    return k;
+}
+
+static int deserialize(session *s, const unsigned char *bytes, size_t size, void **state) {
+    return s->fmi == 2 ? F2(DeSerializeFMUstate)(s->c, (const fmi2Byte *)bytes, size, state)
+                       : F3(DeserializeFMUState)(s->c, bytes, size, state);
+}
+
+static int serialize(session *s, void *state, unsigned char *bytes, size_t size) {
+    return s->fmi == 2 ? F2(SerializeFMUstate)(s->c, state, (fmi2Byte *)bytes, size)
+                       : F3(SerializeFMUState)(s->c, state, bytes, size);
+}
+
+static int set_state(session *s, void *state) {
+    return s->fmi == 2 ? F2(SetFMUstate)(s->c, state) : F3(SetFMUState)(s->c, state);
+}
+
+static void free_state(session *s, void **state) {
+    if (*state) (void)(s->fmi == 2 ? F2(FreeFMUstate)(s->c, state) : F3(FreeFMUState)(s->c, state));
+}
+
+static void flip_changed(long bit, const char *why) {
+    n_flips_changed++;
+    printf("FLIPCHANGED seq=%ld bit=%ld %s\n", sequence_index, bit, why);
+    fflush(stdout);
+}
+
+/* One sequence of the bit-flip mode: a state, then every stride-th single-bit flip of its bytes. */
+static void run_bitflip_sequence(int fmi, long calls, long stride) {
+    static double reference[RECORD_SIZE], record[RECORD_SIZE];
+    session s;
+    void *saved = NULL, *target = NULL, *restored = NULL;
+    unsigned char *blob = NULL, *flipped = NULL, *after = NULL, *target_bytes = NULL;
+    size_t size = 0, n_reference;
+    double t0;
+    memset(&s, 0, sizeof s);
+    s.fmi = fmi;
+    s.me = chance(0.5);
+    n_calls++;
+    {
+        /* a clean instance: no wrong token, a name */
+        static fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
+        if (fmi == 2) s.c = F2(Instantiate)("flip", s.me ? fmi2ModelExchange : fmi2CoSimulation, token,
+                                            "file:///nonexistent", &callbacks, fmi2False, fmi2False);
+        else if (s.me) s.c = F3(InstantiateModelExchange)("flip", token, NULL, fmi3False, fmi3False, NULL, logger3);
+        else s.c = F3(InstantiateCoSimulation)("flip", token, NULL, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0,
+                                               NULL, logger3, NULL);
+    }
+    if (!s.c) return;
+    /* the state: mostly a plausible run (in flight, landed, at rest), sometimes random calls */
+    if (chance(0.9)) {
+        if (s.fmi == 2) {
+            count(F2(SetupExperiment)(s.c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+            count(F2(EnterInitializationMode)(s.c));
+        } else {
+            count(F3(EnterInitializationMode)(s.c, fmi3False, 0.0, 0.0, fmi3False, 0.0));
+        }
+        if (chance(0.3)) call_set_values(&s);
+        count(s.fmi == 2 ? F2(ExitInitializationMode)(s.c) : F3(ExitInitializationMode)(s.c));
+        if (s.me) update_discrete_and_continue(&s);
+        s.t = 0.0;
+        if (chance(0.8)) {
+            const long n = below(400);
+            double rec[RECORD_SIZE];
+            for (long k = 0; k < n / CONTINUATION_STEPS; k++) {
+                (void)continuation(&s, s.t, rec);
+                s.t += CONTINUATION_STEPS / 2 * 8e-3;
+            }
+        }
+    } else {
+        for (long k = below((int)calls + 1); k > 0; k--) {
+            const int pick = below(4);
+            if (pick == 0) call_set_values(&s);
+            else if (pick == 1) call_life_cycle(&s);
+            else if (s.me) call_model_exchange(&s);
+            else call_do_step(&s);
+        }
+    }
+    t0 = s.t;
+    if (count(s.fmi == 2 ? F2(GetFMUstate)(s.c, &saved) : F3(GetFMUState)(s.c, &saved)) > 1 ||
+        count(s.fmi == 2 ? F2(SerializedFMUstateSize)(s.c, saved, &size) : F3(SerializedFMUStateSize)(s.c, saved, &size)) > 1 ||
+        size == 0 || size > (1u << 20))
+        goto done;
+    blob = (unsigned char *)malloc(size);
+    flipped = (unsigned char *)malloc(size);
+    after = (unsigned char *)malloc(size);
+    target_bytes = (unsigned char *)malloc(size);
+    if (!blob || !flipped || !after || !target_bytes || count(serialize(&s, saved, blob, size)) > 1) goto done;
+    /* the reference: the continuation from the unflipped bytes */
+    if (count(deserialize(&s, blob, size, &restored)) > 1 || count(set_state(&s, restored)) > 1) {
+        n_refused_valid++;
+        printf("REFUSEDVALID seq=%ld call=%ld\n", sequence_index, n_calls);
+        fflush(stdout);
+        goto done;
+    }
+    n_reference = continuation(&s, t0, reference);
+    /* a state to deserialize into: the one after the reference run */
+    if (count(s.fmi == 2 ? F2(GetFMUstate)(s.c, &target) : F3(GetFMUState)(s.c, &target)) > 1 ||
+        count(serialize(&s, target, target_bytes, size)) > 1)
+        free_state(&s, &target);
+    for (long bit = 0; bit < (long)size * 8; bit += stride) {
+        int st;
+        memcpy(flipped, blob, size);
+        flipped[bit / 8] ^= (unsigned char)(1u << (bit % 8));
+        n_flips++;
+        if (target && (bit / stride) % 2) {
+            /* into an existing state: a refusal leaves its bytes as they were */
+            st = count(deserialize(&s, flipped, size, &target));
+            if (st > 1) {
+                n_flips_refused++;
+                if (count(serialize(&s, target, after, size)) > 1 || memcmp(after, target_bytes, size) != 0)
+                    flip_changed(bit, "refused, but the FMU state it was to be written into changed");
+                continue;
+            }
+            restored = target;
+        } else {
+            void *fresh = NULL;
+            st = count(deserialize(&s, flipped, size, &fresh));
+            if (st > 1) {
+                n_flips_refused++;
+                continue;
+            }
+            free_state(&s, &restored);
+            restored = fresh;
+        }
+        if (count(set_state(&s, restored)) > 1) {
+            flip_changed(bit, "accepted but refused by setFMUstate");
+            continue;
+        }
+        if (continuation(&s, t0, record) != n_reference || memcmp(record, reference, n_reference * sizeof(double)) != 0)
+            flip_changed(bit, "accepted and the continuation differs");
+        else
+            n_flips_same++;
+        if (restored == target) {
+            /* it was overwritten: the next target is the state now, its bytes the new reference */
+            restored = NULL;
+            if (count(s.fmi == 2 ? F2(GetFMUstate)(s.c, &target) : F3(GetFMUState)(s.c, &target)) > 1 ||
+                count(serialize(&s, target, target_bytes, size)) > 1)
+                free_state(&s, &target);
+        }
+    }
+done:
+    if (restored != target) free_state(&s, &restored);
+    free_state(&s, &target);
+    free_state(&s, &saved);
+    free(blob);
+    free(flipped);
+    free(after);
+    free(target_bytes);
+    if (fmi == 2) F2(FreeInstance)(s.c);
+    else F3(FreeInstance)(s.c);
+}
+
 int main(int argc, char **argv) {
     int fmi;
     unsigned long long seed;
-    long first, sequences, calls;
-    if (argc != 8) {
-        fprintf(stderr, "usage: %s <binary> <2|3> <spec> <seed> <first sequence> <sequences> <calls per sequence>\n",
+    long first, sequences, calls, stride = 0;
+    if (argc == 10 && strcmp(argv[8], "bitflip") == 0) stride = atol(argv[9]);
+    if (!(argc == 8 || (argc == 10 && stride > 0))) {
+        fprintf(stderr, "usage: %s <binary> <2|3> <spec> <seed> <first sequence> <sequences> <calls per sequence> "
+                        "[bitflip <stride>]\n",
                 argv[0]);
         return 2;
     }
@@ -702,12 +926,14 @@ int main(int argc, char **argv) {
         rng_state = seed * 0x100000001b3ULL + (unsigned long long)i * 0x9e3779b97f4a7c15ULL;
         printf("seq %ld\n", i);
         fflush(stdout);
-        run_sequence(fmi, calls);
+        if (stride > 0) run_bitflip_sequence(fmi, calls, stride);
+        else run_sequence(fmi, calls);
     }
     printf("summary sequences=%ld calls=%ld ok=%ld warning=%ld discard=%ld error=%ld fatal=%ld nonfinite=%ld "
-           "nondeterministic=%ld refused_valid=%ld\n",
+           "nondeterministic=%ld refused_valid=%ld flips=%ld flips_refused=%ld flips_accepted_same=%ld "
+           "flips_changed=%ld\n",
            sequences, n_calls, n_status[0], n_status[1], n_status[2], n_status[3], n_status[4], n_nonfinite,
-           n_nondeterministic, n_refused_valid);
+           n_nondeterministic, n_refused_valid, n_flips, n_flips_refused, n_flips_same, n_flips_changed);
     dlclose(lib);
     return 0;
 }

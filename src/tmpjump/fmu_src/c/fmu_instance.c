@@ -14,8 +14,9 @@
  *   a non-finite one is an Error (Model Exchange) or a Discard of the step (Co-Simulation);
  * - after a Co-Simulation doStep answered Discard the instance is in Step Discarded (FMI 2
  *   "stepFailed"): getters, FMU states, terminate, reset and freeInstance only;
- * - a deserialized FMU state is checked field by field (tmp_deserialize) before it can be set, and
- *   its computed values are recomputed from it at the next read;
+ * - a serialized FMU state ends with an integrity digest over all its bytes; a deserialized one
+ *   is checked against it, then field by field (tmp_deserialize) before it can be set, and its
+ *   computed values are recomputed from it at the next read;
  * - messages with a status above OK are always sent to the logger; logEvents and logCalls
  *   only when enabled through setDebugLogging.
  */
@@ -848,11 +849,41 @@ static tmp_fmi_status jacobian_entry(tmp_instance *inst, const char *function, u
     return st;
 }
 
+/* Seeds must be finite: a NaN or inf seed would make the sensitivities non-finite under OK. */
+static int seeds_finite(tmp_instance *inst, const char *function, const double *seed, size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(seed[i])) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: seed[%zu] = %g rejected: seeds must be finite",
+                    function, i, seed[i]);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The sensitivities are finite, or Error: finite values and a finite seed can still give an
+ * overflow, and a model in the error state (invalid parameters, read for debugging) a NaN
+ * Jacobian; no status OK goes with a NaN or inf. */
+static tmp_fmi_status sensitivities_finite(tmp_instance *inst, const char *function, const double *sensitivity,
+                                           size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(sensitivity[i])) {
+            tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                    "%s: sensitivity[%zu] = %g at t = %.17g s is not finite (the model's Jacobian or the seed is beyond "
+                    "what a double can represent here)",
+                    function, i, sensitivity[i], inst->core.time);
+            return TMP_FMI_ERROR;
+        }
+    }
+    return TMP_FMI_OK;
+}
+
 tmp_fmi_status tmp_directional_derivative(tmp_instance *inst, const char *function, const unsigned *unknowns,
                                           size_t n_unknowns, const unsigned *knowns, size_t n_knowns,
                                           const double *seed, double *sensitivity) {
     tmp_fmi_status st;
     if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    if (!seeds_finite(inst, function, seed, n_knowns)) return TMP_FMI_ERROR;
     if ((st = ensure_values(inst)) != TMP_FMI_OK) return st;
     for (size_t i = 0; i < n_unknowns; i++) {
         double sum = 0.0;
@@ -863,7 +894,7 @@ tmp_fmi_status tmp_directional_derivative(tmp_instance *inst, const char *functi
         }
         sensitivity[i] = sum;
     }
-    return TMP_FMI_OK;
+    return sensitivities_finite(inst, function, sensitivity, n_unknowns);
 }
 
 tmp_fmi_status tmp_adjoint_derivative(tmp_instance *inst, const char *function, const unsigned *unknowns,
@@ -871,6 +902,7 @@ tmp_fmi_status tmp_adjoint_derivative(tmp_instance *inst, const char *function, 
                                       const double *seed, double *sensitivity) {
     tmp_fmi_status st;
     if (!tmp_allowed(inst, function, GET_STATES, -1)) return TMP_FMI_ERROR;
+    if (!seeds_finite(inst, function, seed, n_unknowns)) return TMP_FMI_ERROR;
     if ((st = ensure_values(inst)) != TMP_FMI_OK) return st;
     for (size_t j = 0; j < n_knowns; j++) {
         double sum = 0.0;
@@ -881,15 +913,21 @@ tmp_fmi_status tmp_adjoint_derivative(tmp_instance *inst, const char *function, 
         }
         sensitivity[j] = sum;
     }
-    return TMP_FMI_OK;
+    return sensitivities_finite(inst, function, sensitivity, n_knowns);
 }
 
 /* ---- FMU state ------------------------------------------------------------------------------ */
 
 #define SNAPSHOT_MAGIC 0x544d5046u /* "TMPF" */
-/* Layout of the serialized bytes; version 2 added the model tag and the field-by-field checks. */
-#define SERIAL_VERSION 2u
+/* Layout of the serialized bytes: header, core, model data block, digest. */
+#define SERIAL_VERSION 3u
 #define SERIAL_IDENTIFIER_SIZE 32
+/* The integrity digest at the end: CRC-64/XZ (ECMA-182 polynomial, reflected) of every byte before
+ * it, stored little-endian. A CRC of degree 64 detects every error burst of up to 64 bits, so every
+ * single-bit flip and every damaged byte of a state; the field checks cannot, because a flipped bit
+ * in a double often leaves it in range (a time, a velocity, a step kept for the next doStep). It is
+ * no protection against an adversary who recomputes it: that is what the field checks are for. */
+#define SERIAL_DIGEST_SIZE 8
 
 typedef struct tmp_snapshot {
     unsigned magic;
@@ -918,6 +956,25 @@ static unsigned fnv1a(unsigned h, const void *bytes, size_t n) {
     const unsigned char *p = (const unsigned char *)bytes;
     for (size_t i = 0; i < n; i++) h = (h ^ p[i]) * 16777619u;
     return h;
+}
+
+static unsigned long long crc64(const unsigned char *p, size_t n) {
+    unsigned long long crc = ~0ULL;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= p[i];
+        for (int k = 0; k < 8; k++) crc = (crc >> 1) ^ (0xC96C5795D7870F42ULL & (0ULL - (crc & 1ULL)));
+    }
+    return ~crc;
+}
+
+static void put_digest(unsigned char *out, unsigned long long digest) {
+    for (int k = 0; k < SERIAL_DIGEST_SIZE; k++) out[k] = (unsigned char)(digest >> (8 * k));
+}
+
+static unsigned long long get_digest(const unsigned char *in) {
+    unsigned long long digest = 0;
+    for (int k = 0; k < SERIAL_DIGEST_SIZE; k++) digest |= (unsigned long long)in[k] << (8 * k);
+    return digest;
 }
 
 static unsigned token_hash(const char *s) {
@@ -1107,7 +1164,7 @@ tmp_fmi_status tmp_serialized_size(tmp_instance *inst, const char *function, con
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, "%s: the size argument is NULL", function);
         return TMP_FMI_ERROR;
     }
-    *size = sizeof(tmp_serial_header) + sizeof(tmp_core) + inst->model->data_size;
+    *size = sizeof(tmp_serial_header) + sizeof(tmp_core) + inst->model->data_size + SERIAL_DIGEST_SIZE;
     return TMP_FMI_OK;
 }
 
@@ -1115,7 +1172,8 @@ tmp_fmi_status tmp_serialize(tmp_instance *inst, const char *function, const voi
                              size_t size) {
     const tmp_snapshot *s;
     tmp_serial_header h;
-    const size_t need = sizeof h + sizeof(tmp_core) + inst->model->data_size;
+    const size_t body = sizeof h + sizeof(tmp_core) + inst->model->data_size;
+    const size_t need = body + SERIAL_DIGEST_SIZE;
     if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
     if (!(s = valid_snapshot(inst, function, state))) return TMP_FMI_ERROR;
     if (!bytes || size < need) {
@@ -1126,6 +1184,7 @@ tmp_fmi_status tmp_serialize(tmp_instance *inst, const char *function, const voi
     memcpy(bytes, &h, sizeof h);
     memcpy(bytes + sizeof h, &s->core, sizeof(tmp_core));
     memcpy(bytes + sizeof h + sizeof(tmp_core), s->data, inst->model->data_size);
+    put_digest(bytes + body, crc64(bytes, body));
     if (size > need) memset(bytes + need, 0, size - need);
     return TMP_FMI_OK;
 }
@@ -1135,7 +1194,8 @@ tmp_fmi_status tmp_deserialize(tmp_instance *inst, const char *function, const u
     tmp_serial_header h, ours;
     tmp_snapshot *s, *target = NULL;
     char why[300];
-    const size_t need = sizeof h + sizeof(tmp_core) + inst->model->data_size;
+    const size_t body = sizeof h + sizeof(tmp_core) + inst->model->data_size;
+    const size_t need = body + SERIAL_DIGEST_SIZE;
     if (!tmp_allowed(inst, function, ALL_STATES, -1)) return TMP_FMI_ERROR;
     if (!bytes || !state || size != need) {
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
@@ -1150,6 +1210,13 @@ tmp_fmi_status tmp_deserialize(tmp_instance *inst, const char *function, const u
                 "(format version, model, FMI version, interface, variable table) does not match",
                 function, inst->model->identifier, inst->fmi_version,
                 inst->interface == TMP_MODEL_EXCHANGE ? "Model Exchange" : "Co-Simulation");
+        return TMP_FMI_ERROR;
+    }
+    if (crc64(bytes, body) != get_digest(bytes + body)) {
+        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
+                "%s: refused: the integrity digest (CRC-64 at the end of the bytes) does not match the state: "
+                "the bytes were changed or damaged after serialization (nothing was changed)",
+                function);
         return TMP_FMI_ERROR;
     }
     if (*state && !(target = (tmp_snapshot *)valid_snapshot(inst, function, *state))) return TMP_FMI_ERROR;

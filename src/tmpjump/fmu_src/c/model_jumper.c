@@ -628,6 +628,61 @@ static int check_discrete(const tmp_jumper_discrete *disc, char *why, size_t n) 
     return 1;
 }
 
+/* The step kept past the last communication point (sim.ahead) against what it claims: the next
+ * doStep goes on with it when its presented point is the current one (tmp_simulate.c), so a value
+ * in range is not enough. It must be the step [t_old, t] from x_old to x whose dense output gives
+ * the presented point and whose end indicators are those of its end state, bit for bit (the same
+ * operations as when it was taken). */
+static int check_ahead(const tmp_jumper_sim *s, const tmp_jumper *j, char *why, size_t n) {
+    const tmp_ode *a = &s->ahead;
+    double x[4], z[TMP_NUMBER_OF_EVENT_INDICATORS];
+    if (!a->have_step || !(a->h_last > 0.0) || a->t_old + a->h_last != a->t)
+        return invalid(why, n, "sim.ahead: the kept step [%.17g, %.17g] s of size %.17g s is not one step", a->t_old,
+                       a->t, a->h_last);
+    if (!(a->t_old <= s->ahead_t_from && s->ahead_t_from <= s->ahead_t_out))
+        return invalid(why, n, "sim.ahead: events handled up to %.17g s, outside its step [%.17g, %.17g] s",
+                       s->ahead_t_from, a->t_old, s->ahead_t_out);
+    for (int i = 0; i < 4; i++) {
+        if (a->dense[0][i] != a->x[i] - a->x_old[i])
+            return invalid(why, n, "sim.ahead: its dense output does not join x_old[%d] to x[%d]", i, i);
+    }
+    tmp_ode_dense(a, s->ahead_t_out, x);
+    if (memcmp(x, s->ahead_x_out, sizeof x) != 0)
+        return invalid(why, n, "sim.ahead: the presented point is not its dense output at %.17g s", s->ahead_t_out);
+    tmp_jumper_event_indicators(j, a->x, s->ahead_mode, z);
+    if (memcmp(z, s->ahead_z1, sizeof z) != 0)
+        return invalid(why, n, "sim.ahead: the event indicators at its end are not those of its end state");
+    return 1;
+}
+
+/* The launch and best-flight records against the flights counted in sim.disc (record_flights):
+ * nothing before the first lift-off or landing, the launch no later than the latest flight and
+ * within the best; in Co-Simulation, where time only goes forward, no event after the FMU's time. */
+static int check_flights(const flight_records *r, const tmp_jumper_discrete *disc, int cs, double time, char *why,
+                         size_t n) {
+    if (disc->jumps == 0 && (r->launch_t_liftoff != 0.0 || disc->t_liftoff != 0.0))
+        return invalid(why, n, "flight records: a lift-off at %g s before the first jump", r->launch_t_liftoff);
+    if (disc->landings == 0 &&
+        (r->launch_t_landing != 0.0 || r->launch_airtime != 0.0 || r->launch_clearance != 0.0 || r->best_airtime != 0.0 ||
+         r->best_clearance != 0.0 || disc->t_landing != 0.0 || disc->airtime != 0.0 || disc->landed_clearance != 0.0))
+        return invalid(why, n, "flight records: a landing at %g s before the first landing", r->launch_t_landing);
+    if (disc->jumps > 0 && !(r->launch_t_liftoff <= disc->t_liftoff))
+        return invalid(why, n, "flight records: the launch at %.17g s after the latest lift-off at %.17g s",
+                       r->launch_t_liftoff, disc->t_liftoff);
+    if (disc->landings > 0 &&
+        !(r->launch_t_liftoff <= r->launch_t_landing && r->launch_t_landing <= disc->t_landing &&
+          r->launch_airtime <= r->best_airtime && disc->airtime <= r->best_airtime &&
+          r->launch_clearance <= r->best_clearance && disc->landed_clearance <= r->best_clearance))
+        return invalid(why, n, "flight records: launch %.17g s to %.17g s (airtime %g s, clearance %g m), best %g s, "
+                       "%g m, latest landing %.17g s: not in order",
+                       r->launch_t_liftoff, r->launch_t_landing, r->launch_airtime, r->launch_clearance,
+                       r->best_airtime, r->best_clearance, disc->t_landing);
+    if (cs && !(disc->t_liftoff <= time && disc->t_landing <= time))
+        return invalid(why, n, "flight records: an event at %.17g s / %.17g s after the FMU's time %.17g s",
+                       disc->t_liftoff, disc->t_landing, time);
+    return 1;
+}
+
 int model_check_data(const tmp_instance *inst, const tmp_core *core, const void *block, char *why, size_t n) {
     const model_data *d = (const model_data *)block;
     const model_values *v = &d->v;
@@ -682,6 +737,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         if ((k = first_not_finite(x, 6)) >= 0 || r->launch_airtime < 0.0 || r->launch_clearance < 0.0 ||
             r->best_airtime < 0.0 || r->best_clearance < 0.0)
             return invalid(why, n, "flight records: a time or height is not finite or negative");
+        if (!check_flights(r, &s->disc, cs, core->time, why, n)) return 0;
     }
     if (!(isfinite(d->t_seen) && isfinite(d->h_seen) && d->h_seen >= 0.0))
         return invalid(why, n, "t_seen = %g, h_seen = %g (finite, h_seen >= 0)", d->t_seen, d->h_seen);
@@ -699,6 +755,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         return invalid(why, n, "the derived constants (H0, k_eq, C, the crease constants) are not those of the parameters");
     if (!(v->u0 > j.bellow.u_lower && v->u0 < j.bellow.u_upper))
         return invalid(why, n, "u0 = %g m is outside the reachable range", v->u0);
+    if (cs && s->ahead_valid && !check_ahead(s, &j, why, n)) return 0;
 
     /* the continuous state: where this interface keeps it, consistent with the mode */
     if (cs) {
