@@ -11,6 +11,7 @@ tested with handlers that raise each kind of exception. The long random version 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import warnings
 from pathlib import Path
@@ -152,3 +153,182 @@ def test_interrupts_and_broken_pipes_pass_through() -> None:
     for exc in (KeyboardInterrupt(), BrokenPipeError()):
         with pytest.raises(type(exc)):
             run_handler(_raising(exc), argparse.Namespace())
+
+
+# -- flags that do not apply, values checked where they are not used, every number finite ---------------
+CALIBRATE_PAPER = ["calibrate", "--target", "experimental", "--max-evaluations", "1"]
+GRID = [*SWEEP, "--param", "alpha", "--values", "40,50"]
+CREASE = ["crease-stiffness", "--force-N", "0.0176", "--lever-mm", "30", "--theta-deg", "60"]
+
+NOT_APPLICABLE: list[tuple[list[str], str]] = [
+    (["jump", "--noise-mm", "0.1"], "--noise-mm"),  # reads no file without --eta-from
+    (["jump", "--preload", "keep"], "--preload"),
+    (["jump", "--flip-sign"], "--flip-sign"),
+    (["jump", "--u-unit", "mm"], "--u-unit"),
+    (["jump", "--noise-mm", "nan", "--eta-from", "missing.csv"], "--noise-mm"),  # checked before the file
+    (["jump", "--noise-mm", "-1", "--eta-from", "missing.csv"], "--noise-mm"),
+    ([*CALIBRATE_PAPER, "--g", "nan"], "--g"),  # the paper's experiments are fixed
+    ([*CALIBRATE_PAPER, "--g", "-1"], "--g"),
+    ([*CALIBRATE_PAPER, "--liftoff", "spring-only"], "--liftoff"),
+    ([*CALIBRATE_PAPER, "--noise-mm", "0.1"], "--noise-mm"),
+    ([*CALIBRATE_PAPER, "--threads", "1000000000000"], "--threads"),
+    ([*CALIBRATE_PAPER, "--threads", "0"], "--threads"),
+    ([*CALIBRATE_PAPER, "--threads", "2"], "--engine c"),  # the NumPy engine has one thread
+    ([*GRID, "--seed", "1000000000000"], "--seed"),
+    ([*GRID, "--seed", "3"], "--samples"),  # a grid is not random
+    ([*GRID, "--threads", "1000000000000"], "--threads"),
+    ([*GRID, "--threads", "2"], "--engine c"),
+    ([*SWEEP, "--samples", "3", "--seed", "4294967296"], "--seed"),
+    (["ssp", "--step", "1e-320"], "--step"),  # an archive with that step would never run to its end
+    (["ssp", "--step", "5e-324"], "--step"),
+    (["ssp", "--step", "nan"], "--step"),
+    ([*CREASE, "--length-mm", "1e-320"], "k_hat"),  # printed inf with exit 0
+    (["crease-stiffness", "--force-N", "1e300", "--lever-mm", "1e300", "--theta-deg", "60", "--length-mm", "60"],
+     "k_theta"),
+    ([*CREASE, "--length-mm", "1e-320", "--json"], "k_hat"),  # JSON null
+]
+
+
+@pytest.mark.parametrize("argv, names", NOT_APPLICABLE)
+def test_a_flag_that_does_not_apply_or_a_non_finite_result_is_one_line_and_exit_2(argv, names, capsys) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning on the way (it printed an absolute source path)
+        status, out, err = run_cli(argv, capsys)
+    assert status == 2 and out == "", (status, out, err)
+    assert len(err.splitlines()) == 1 and err.startswith("error: ") and names in err, err
+
+
+@pytest.mark.parametrize("flag, value", [("--eta", "0.5"), ("--eta", "nan"), ("--g", "nan"), ("--m1-g", "-1"),
+                                         ("--m2-g", "nan"), ("--liftoff", "spring-only")])
+def test_curve_does_not_offer_the_experiment_flags_it_would_ignore(flag, value, capsys) -> None:
+    """F(u) depends on the design and the compression only: masses, eta, gravity are refused."""
+    with pytest.raises(SystemExit) as exit_:
+        main(["curve", "--points", "21", flag, value])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and len(err.splitlines()) == 1 and "unrecognized arguments" in err
+    assert main(["curve", "--points", "21", "--compression-mm", "20", "--json"]) == 0  # the release still applies
+    capsys.readouterr()
+
+
+# -- input files: regular, bounded, and an FMU that is one -------------------------------------------------
+INPUT_FLAGS = [
+    (["cycle", "--csv"], ""),
+    (["calibrate", "--fit", "kM_hat", "--csv"], ""),
+    (["jump", "--eta-from"], ""),
+    (["crosscheck", "verify", "--case", "TMPJumper"], ""),
+    (["linearize", "--fmu"], ""),
+    (["validate", "--quick", "--no-cosim", "--fmu"], ""),
+]
+
+
+@pytest.fixture
+def special_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    """name -> (path, a word of the refusal): a FIFO, a device, a folder, a sparse file above every bound."""
+    import os
+
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    oversized = tmp_path / "oversized.csv"
+    with open(oversized, "wb") as handle:
+        handle.truncate(1100 * 2**20)  # sparse: no disk used; above 256 MiB (text) and 1 GiB (FMU)
+    folder = tmp_path / "folder.csv"
+    folder.mkdir()
+    return {"fifo": (fifo, "FIFO"), "device": (Path("/dev/zero"), "character device"),
+            "folder": (folder, "folder"), "oversized": (oversized, "bytes")}
+
+
+@contextlib.contextmanager
+def no_hang(seconds: int = 30):
+    """A blocking read (a FIFO opened for reading) fails the test instead of hanging the suite."""
+    import signal
+
+    def on_alarm(signum, frame):
+        raise TimeoutError(f"no answer within {seconds} s: the command blocked on its input")
+
+    previous = signal.signal(signal.SIGALRM, on_alarm)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.parametrize("prefix, _", INPUT_FLAGS)
+@pytest.mark.parametrize("kind", ["fifo", "device", "folder", "oversized"])
+def test_every_input_file_is_a_regular_file_of_bounded_size(prefix, _, kind, special_files, capsys) -> None:
+    path, word = special_files[kind]
+    with no_hang():
+        status, out, err = run_cli([*prefix, str(path)], capsys)
+    assert status == 2 and len(err.splitlines()) == 1 and err.startswith("error: "), err
+    assert word in err and str(path) in err, err
+
+
+def _archive(path: Path, entries: dict[str, str]) -> Path:
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, text in entries.items():
+            archive.writestr(name, text)
+    return path
+
+
+@pytest.mark.parametrize("command", [["linearize", "--fmu"], ["validate", "--quick", "--no-cosim", "--fmu"]])
+@pytest.mark.parametrize("xml, words", [
+    ('<?xml version="1.0"?><html fmiVersion="2.0"><body/></html>', "root element <html>, not <fmiModelDescription>"),
+    ("<fmiModelDescription modelName='x'/>", "fmiVersion=''"),
+    ('<fmiModelDescription fmiVersion="1.0" modelName="x"/>', "fmiVersion='1.0'"),
+    ("hello <", "is not XML"),
+    (None, "holds no modelDescription.xml"),
+])
+def test_a_model_description_that_is_not_one_says_what_the_file_is_not(tmp_path, command, xml, words, capsys) -> None:
+    fmu = _archive(tmp_path / "odd.fmu", {"modelDescription.xml": xml} if xml is not None else {"readme.txt": "x"})
+    status, out, err = run_cli([*command, str(fmu)], capsys)
+    assert status == 2 and len(err.splitlines()) == 1, err
+    assert words in err and "NoneType" not in err, err
+
+
+# -- horizons: a work bound ---------------------------------------------------------------------------------
+def test_the_integration_to_an_operating_time_has_a_work_bound(native_fmus, monkeypatch, capsys) -> None:
+    """linearize --fmu X --at-time 1e300 ran without end; its integration now stops after a number
+    of evaluations of the FMU's equations (made small here, so that the refusal comes at once)."""
+    import tmpjump.harness.fmu_linearize as fmu_linearize
+
+    fmu = str(native_fmus["fmi2/TMPJumper"])
+    monkeypatch.setattr(fmu_linearize, "MAX_EVALUATIONS_TO_THE_OPERATING_TIME", 2000)
+    with no_hang(120):
+        status, out, err = run_cli(["linearize", "--fmu", fmu, "--at-time", "1e300"], capsys)
+    assert status == 2 and len(err.splitlines()) == 1 and "more than 2,000 evaluations" in err, err
+    # a horizon inside the bound is linearised (t = 0.01 s: a few hundred evaluations)
+    assert run_cli(["linearize", "--fmu", fmu, "--at-time", "0.01", "--json"], capsys)[0] == 0
+
+
+# -- the CLI fuzzer's new runs (tools/cli_fuzz.py): special files, horizons, flags ---------------------------
+def _load_cli_fuzz():
+    import importlib.util
+    import sys
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "cli_fuzz.py"
+    spec = importlib.util.spec_from_file_location("cli_fuzz", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_cli_fuzzer_s_input_file_and_flag_runs_are_all_clean_errors(tmp_path, capsys) -> None:
+    fuzz = _load_cli_fuzz()
+    (tmp_path / "curve.csv").write_text(fuzz.GOOD_CURVE)
+    runs = fuzz.input_file_runs(tmp_path) + fuzz.horizon_runs(None) + fuzz.applicability_runs()
+    assert len(runs) > 70
+    bad = []
+    for command, argv in runs:
+        with no_hang():
+            try:
+                status = main(argv)
+            except SystemExit as exc:  # refused by the parser (a flag the command does not offer)
+                status = exc.code
+        out, err = capsys.readouterr()
+        if not (status == 2 and len(err.splitlines()) == 1 and err.startswith("error:")):
+            bad.append((argv, status, err))
+    assert bad == []

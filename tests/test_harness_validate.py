@@ -87,4 +87,5 @@ def test_cli_exit_status_counts_failed_checks(python_fmus: dict[str, Path], tmp_
     assert status == 1 and out["failed"] == 1
     assert "not one of TMPSpringDamper, TMPJumper" in out["checks"][0]["detail"]
     assert main(["validate", "--fmu", str(tmp_path / "missing.fmu")]) == 2
-    assert capsys.readouterr().err.startswith("error: no such FMU file")
+    err = capsys.readouterr().err
+    assert err.startswith("error: the FMU") and "missing.fmu does not exist" in err

@@ -2,10 +2,12 @@
 
 Every run is one ``tmpjump`` command line with one extreme or malformed value (a design flag at 0,
 -1, 5e-324, 1e308, NaN, inf, ...; a size such as ``--points 10**12``; a sweep spec such as
-``30:70:1e-9``; a malformed calibration CSV). The command runs in-process in a worker child
-(``tmpjump.cli.main``: no interpreter start per run), with its stdout and stderr captured, an
-address-space limit (a huge allocation is a MemoryError, not a swap storm) and a per-run time limit
-enforced by the parent (a hang kills and replaces the worker). Each run is classified:
+``30:70:1e-9``; a malformed calibration CSV; a FIFO, ``/dev/zero``, a folder or an oversized
+file as any input file; an FMU whose modelDescription is not one; a horizon such as
+``linearize --fmu X --at-time 1e300``; a flag that does not apply to the command it is given
+to). The command runs in-process in a worker child (``tmpjump.cli.main``: no interpreter start
+per run), with its stdout and stderr captured, an address-space limit (a huge allocation is a
+MemoryError, not a swap storm) and a per-run time limit enforced by the parent (a hang kills and replaces the worker). Each run is classified:
 
 - ``ok``: exit 0, no non-finite number in the output;
 - ``clean-error``: a non-zero exit with exactly one stderr line starting with ``error:``;
@@ -18,7 +20,10 @@ enforced by the parent (a hang kills and replaces the worker). Each run is class
 Usage::
 
     python tools/cli_fuzz.py [--timeout 60] [--jobs 2] [--commands curve,jump,...] [--stride K]
-                             [--limit N] [--json build/cli_fuzz.json]
+                             [--limit N] [--json build/cli_fuzz.json] [--fmu build/fmus/fmi2/TMPJumper.fmu]
+
+(``--fmu``: a Model Exchange FMU for the horizon runs of ``linearize --fmu``; without one that
+exists they are left out.)
 
 It prints the counts per class and per command and every run that is not ok or clean-error.
 The short, deterministic version of this matrix is ``tests/test_cli_bad_input.py``.
@@ -65,6 +70,10 @@ COMMANDS: dict[str, list[str]] = {
 GOOD_CURVE = "u_mm,F_N\n10,0.9\n30,2.3\n50,3.0\n70,3.5\n90,4.1\n110,4.7\n"
 """A plausible measured force curve (the nonlinear prototype's shape) for the calibrate runs."""
 EXPERIMENT_COMMANDS = ("jump", "linearize", "sweep", "optimize", "calibrate")
+OTHER_COMMANDS = ("cycle", "validate", "crosscheck", "ssp", "crease-stiffness")
+"""Commands tried only with the input-file, horizon and flag runs."""
+OVERSIZED_BYTES = 1100 * 2**20
+"""A sparse file larger than every input bound (256 MiB for text, 1 GiB for an FMU); no disk used."""
 
 
 def size_runs() -> list[tuple[str, list[str]]]:
@@ -127,7 +136,87 @@ def csv_runs(folder: Path) -> list[tuple[str, list[str]]]:
     return runs
 
 
-def matrix(folder: Path, commands: set[str]) -> list[tuple[str, list[str]]]:
+def _input_flags() -> list[tuple[str, list[str], str]]:
+    """(command, the command line before the file, what the file is: csv or fmu) of every input flag."""
+    return [("cycle", ["cycle", "--csv"], "csv"),
+            ("calibrate", ["calibrate", "--fit", "kM_hat", "--max-evaluations", "20", "--csv"], "csv"),
+            ("jump", ["jump", "--eta-from"], "csv"),
+            ("crosscheck", ["crosscheck", "verify", "--case", "TMPJumper"], "csv"),
+            ("linearize", ["linearize", "--fmu"], "fmu"),
+            ("validate", ["validate", "--quick", "--no-cosim", "--fmu"], "fmu")]
+
+
+def _fmu_with(folder: Path, name: str, entries: dict[str, str]) -> Path:
+    import zipfile
+
+    path = folder / f"{name}.fmu"
+    with zipfile.ZipFile(path, "w") as archive:
+        for entry, text in entries.items():
+            archive.writestr(entry, text)
+    return path
+
+
+def input_file_runs(folder: Path) -> list[tuple[str, list[str]]]:
+    """Every input flag given a FIFO, a device, a folder, an oversized (sparse) file, a missing
+    file; the FMU flags also archives whose modelDescription is not one."""
+    special = folder / "special"
+    special.mkdir(exist_ok=True)
+    fifo = special / "fifo.csv"
+    if not fifo.exists():
+        os.mkfifo(fifo)
+    oversized = special / "oversized.csv"
+    with open(oversized, "wb") as handle:
+        handle.truncate(OVERSIZED_BYTES)
+    files = [str(fifo), "/dev/zero", str(special), str(oversized), str(special / "missing.csv")]
+    fmus = [_fmu_with(special, "wrong_root", {"modelDescription.xml": '<?xml version="1.0"?><html fmiVersion="2.0"/>'}),
+            _fmu_with(special, "no_version", {"modelDescription.xml": "<fmiModelDescription modelName='x'/>"}),
+            _fmu_with(special, "not_xml", {"modelDescription.xml": "hello <"}),
+            _fmu_with(special, "no_description", {"readme.txt": "x"})]
+    not_zip = special / "not_zip.fmu"
+    not_zip.write_text("not a zip archive\n")
+    runs = []
+    for command, prefix, kind in _input_flags():
+        for path in files + ([*map(str, fmus), str(not_zip)] if kind == "fmu" else []):
+            runs.append((command, [*prefix, path]))
+    return runs
+
+
+def horizon_runs(fmu: Path | None) -> list[tuple[str, list[str]]]:
+    """Simulated horizons without bound: the operating time of linearize --fmu, the SSP's step."""
+    runs = []
+    if fmu is not None and fmu.is_file():
+        for t in ("1e300", "1e9", "inf", "nan", "-1", "1e-320"):
+            runs.append(("linearize", ["linearize", "--fmu", str(fmu), "--at-time", t]))
+    for step in ("1e-320", "5e-324", "0", "-1", "nan", "inf", "1e-9", "1"):
+        runs.append(("ssp", ["ssp", "--step", step]))
+    return runs
+
+
+def applicability_runs() -> list[tuple[str, list[str]]]:
+    """Flags given where they do not apply, or with bad values where they are not used."""
+    runs: list[tuple[str, list[str]]] = []
+    for flag in ("--eta", "--g", "--m1-g", "--m2-g", "--liftoff"):
+        runs.append(("curve", ["curve", "--points", "21", flag, "nan" if flag != "--liftoff" else "spring-only"]))
+    for flag, value in (("--noise-mm", "0.1"), ("--noise-mm", "nan"), ("--u-unit", "mm"), ("--F-unit", "N"),
+                        ("--flip-sign", None), ("--preload", "keep")):
+        runs.append(("jump", ["jump", flag, *([value] if value else [])]))
+        runs.append(("calibrate", ["calibrate", "--target", "experimental", "--max-evaluations", "1", flag,
+                                   *([value] if value else [])]))
+    for flag, value in (("--g", "nan"), ("--g", "-1"), ("--liftoff", "spring-only"), ("--threads", "1000000000000"),
+                        ("--threads", "2"), ("--threads", "0")):
+        runs.append(("calibrate", ["calibrate", "--target", "experimental", "--max-evaluations", "1", flag, value]))
+    sweep = ["sweep", "--param", "alpha", "--values", "40,50", "--serial", "--no-progress"]
+    for flag, value in (("--seed", "1000000000000"), ("--seed", "3"), ("--threads", "1000000000000"),
+                        ("--threads", "2")):
+        runs.append(("sweep", [*sweep, flag, value]))
+    for values in (("--length-mm", "1e-320"), ("--force-N", "1e300", "--lever-mm", "1e300")):
+        base = {"--force-N": "0.0176", "--lever-mm": "30", "--theta-deg": "60", "--length-mm": "60"}
+        base.update(dict(zip(values[::2], values[1::2])))
+        runs.append(("crease-stiffness", ["crease-stiffness", *[x for kv in base.items() for x in kv]]))
+    return runs
+
+
+def matrix(folder: Path, commands: set[str], fmu: Path | None = None) -> list[tuple[str, list[str]]]:
     """Every run, in a fixed order."""
     runs: list[tuple[str, list[str]]] = []
     curve = folder / "curve.csv"
@@ -140,7 +229,7 @@ def matrix(folder: Path, commands: set[str]) -> list[tuple[str, list[str]]]:
                 runs.append((command, [*base, flag, value]))
         for value in EXTREME_INTS:
             runs.append((command, [*base, "--N", value]))
-    runs += size_runs() + csv_runs(folder)
+    runs += size_runs() + csv_runs(folder) + input_file_runs(folder) + horizon_runs(fmu) + applicability_runs()
     return [r for r in runs if r[0] in commands]
 
 
@@ -246,7 +335,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds per run before it is a hang")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
-    parser.add_argument("--commands", default=",".join(COMMANDS), help="comma-separated subset")
+    parser.add_argument("--commands", default=",".join((*COMMANDS, *OTHER_COMMANDS)), help="comma-separated subset")
+    parser.add_argument("--fmu", type=Path, default=Path("build/fmus/fmi2/TMPJumper.fmu"),
+                        help="a Model Exchange FMU for the linearize --fmu horizon runs")
     parser.add_argument("--limit", type=int, default=None, help="only the first N runs")
     parser.add_argument("--stride", type=int, default=1, help="only every STRIDE-th run (a spread-out subset)")
     parser.add_argument("--json", type=Path, default=None, help="write every result here")
@@ -258,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     from queue import Queue
 
     with tempfile.TemporaryDirectory(prefix="tmpjump-cli-fuzz-") as tmp:
-        runs = matrix(Path(tmp), set(args.commands.split(",")))[:: max(1, args.stride)][: args.limit]
+        runs = matrix(Path(tmp), set(args.commands.split(",")), args.fmu)[:: max(1, args.stride)][: args.limit]
         log = open(args.json.with_suffix(".jsonl"), "w") if args.json else None  # noqa: SIM115 - progress
         pool: Queue = Queue()
         workers = [Worker() for _ in range(max(1, args.jobs))]
@@ -288,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
     by_command = Counter((r["command"], r["class"]) for r in results)
     print(f"{len(results)} runs in {time.time() - start:.0f} s: " +
           ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
-    for command in COMMANDS:
+    for command in (*COMMANDS, *OTHER_COMMANDS):
         row = {k: v for (c, k), v in by_command.items() if c == command}
         if row:
             print(f"  {command:10s} " + ", ".join(f"{k} {v}" for k, v in sorted(row.items())))

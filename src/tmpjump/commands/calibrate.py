@@ -10,22 +10,24 @@ from pathlib import Path
 from tmpjump.studies.calibrate import (SPECS, ForceTarget, calibrate, csv_targets, cycle_target, paper_targets,
                                        reproduce_tables)
 from tmpjump.errors import InvalidParameterError
+from tmpjump.input_files import checked_input_file
 from tmpjump.file_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file
 from tmpjump.commands.study_args import add_batch_arguments, batch_options, check_count
-from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
+from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args, check_cycle_reading_arguments
 from tmpjump.measurements.cycle import is_cycle
 from tmpjump.measurements.cycle_file import CycleFileError, read_cycle_file
 
 MAX_EVALUATIONS = 100_000
 """Largest --max-evaluations (each is a batch of jumps or force curves)."""
 
-# Flags that set a particular design, meaningless for the two prototypes of the paper's tables.
+# Flags that set a particular design or experiment, meaningless for the two prototypes of the
+# paper's tables (their experiments are the paper's, gravity and lift-off criterion included).
 _GEOMETRY_FLAGS = ("N", "alpha_deg", "c_mm", "d_mm", "l_mm", "m_mm", "kM_hat", "kS_hat", "eta", "m1_g", "m2_g",
-                   "compression_mm", "folding_ratio")
+                   "compression_mm", "folding_ratio", "g", "liftoff")
 _OPTION_FIELDS = {"theta_M0_deg": "theta_M0", "theta_1_deg": "theta_1", "theta_2_deg": "theta_2",
                   "main_fold_coefficient": "main_fold_coefficient", "crease_law": "crease_law"}
 
@@ -71,11 +73,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _targets(args: argparse.Namespace) -> list:
+    check_cycle_reading_arguments(args, applies=args.csv is not None, needs="--csv FILE")
+    if args.csv is not None:
+        checked_input_file(args.csv, "--csv")
     if args.target is not None:
         given = [f for f in _GEOMETRY_FLAGS if getattr(args, f, None) is not None]
         if given:
             raise InvalidParameterError("--" + given[0].replace("_", "-"), getattr(args, given[0]),
-                                        "no design flags with --target (the paper's two prototypes are fixed; "
+                                        "no design flags with --target (the paper's two prototypes and their "
+                                        "experiments are fixed; "
                                         "only the model options --theta-M0-deg, --theta-1-deg, --theta-2-deg, "
                                         "--main-fold-coefficient, --crease-law apply)")
         design = design_from_args(argparse.Namespace(**{**vars(args), "preset": "nonlinear"}))
@@ -95,8 +101,8 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     check_count("--max-evaluations", args.max_evaluations, 1, MAX_EVALUATIONS)
-    targets = _targets(args)
     options = batch_options(args)
+    targets = _targets(args)
     result = calibrate(targets, names, options=options, max_evaluations=args.max_evaluations)
     # standard errors may be undefined (NaN) without spare data; the fit itself must be finite
     require_finite("the calibration", {**{n: f["value"] for n, f in result.fitted().items()}, "cost": result.cost})

@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table, print_json
 from tmpjump.errors import InvalidParameterError
 from tmpjump.measurements.crease_test import CreaseTest
@@ -45,10 +46,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
+def _finite_test(args: argparse.Namespace) -> CreaseTest:
+    """The test of the command line, its inputs and results finite in SI (or refused in one line).
+
+    A finite input in user units can overflow in SI (1e308 mm) or make a result overflow
+    (``--length-mm 1e-320``: k_hat = inf; ``--force-N 1e300 --lever-mm 1e300``: k_theta = inf).
+    """
+    with np.errstate(all="ignore"):  # the overflow is reported below, not as a RuntimeWarning
+        test = CreaseTest.from_user_units(_values(args.force_N, "--force-N"), _values(args.lever_mm, "--lever-mm"),
+                                          _values(args.theta0_deg, "--theta0-deg"),
+                                          _values(args.theta_deg, "--theta-deg"), args.length_mm)
+        values = {"F_perp [N]": test.F_perp, "d_perp [m]": test.d_perp, "theta_0 [rad]": test.theta_0,
+                  "theta_l [rad]": test.theta_l, "length [m]": test.length, "k_theta [N m/rad]": test.k_theta,
+                  "k_hat [N/rad]": test.k_hat}
+    require_finite("the crease stiffness", values, lambda name, i: f"(load {i + 1})")
+    return test
+
+
 def run(args: argparse.Namespace) -> int:
-    test = CreaseTest.from_user_units(_values(args.force_N, "--force-N"), _values(args.lever_mm, "--lever-mm"),
-                                      _values(args.theta0_deg, "--theta0-deg"), _values(args.theta_deg, "--theta-deg"),
-                                      args.length_mm)
+    test = _finite_test(args)
     if args.json:
         print_json(test.to_dict())
         return 0

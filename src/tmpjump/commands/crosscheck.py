@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from tmpjump.input_files import checked_input_file
+
 EXAMPLES = """\
 examples:
   tmpjump crosscheck export --out xc                      (the fmus/ tree from build/fmus/)
@@ -88,6 +90,8 @@ def run_verify(args: argparse.Namespace) -> int:
     else:
         case = xc.check_case_name(args.case) if args.case else xc.case_of_folder(args.result.parent)
         files = [(args.result, case)]
+    for path, _ in files:  # every file before the first verdict: a FIFO or /dev/zero is never read
+        checked_input_file(path, "the result file")
     failures = 0
     references: dict[str, np.ndarray] = {}
     for path, case in files:

@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("curve", help="force-displacement curve F(u) and stored energy U(u)",
                        description="Force F (N, positive pushing the ends apart) and stored energy U (J) "
                                    "at K compressions u (m) from 0 to u_max.")
-    add_design_arguments(p)
+    add_design_arguments(p, experiment=False, release=True)  # masses, eta, g: not in F(u)
     p.add_argument("--points", type=int, default=201, help="number of compressions K (default 201)")
     p.add_argument("--json", action="store_true", help="print one JSON object (u_m, F_N, energy_J, ...)")
     p.add_argument("--plot", metavar="FILE.png", default=None,

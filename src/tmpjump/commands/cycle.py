@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
+from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args, check_cycle_reading_arguments
 from tmpjump.commands.design_args import _DESIGN_FLAGS, add_design_arguments, design_from_args
 from tmpjump.commands.output import format_table, print_json
 from tmpjump.commands.output_files import check_figure_file
 from tmpjump.errors import OutOfRangeError
+from tmpjump.input_files import checked_input_file
 from tmpjump.measurements.cycle import METRICS, CycleAnalysis
 from tmpjump.model.bellow_force import force, nonlinearity_ratio, stored_energy
 
@@ -74,6 +75,8 @@ def _model(args: argparse.Namespace, analysis: CycleAnalysis) -> dict | None:
 def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         check_figure_file(args.plot, "--plot")
+    check_cycle_reading_arguments(args, applies=True, needs="--csv")
+    checked_input_file(args.csv, "--csv")
     analysis = analyse_from_args(args.csv, args)
     model = _model(args, analysis)
     figure = None

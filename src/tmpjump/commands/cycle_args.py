@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
+from tmpjump.errors import InvalidParameterError
 from tmpjump.measurements.cycle import PRELOAD_MODES, CycleAnalysis, analyse_cycle_file
 from tmpjump.measurements.cycle_file import FORCE_UNITS, LENGTH_UNITS
 from tmpjump.units import MM
@@ -19,15 +21,37 @@ def add_cycle_reading_arguments(parser: argparse.ArgumentParser) -> None:
                        help="force unit when the header states none (" + ", ".join(FORCE_UNITS) + ")")
     group.add_argument("--flip-sign", action="store_true",
                        help="the tester writes compression as negative displacement and force")
-    group.add_argument("--preload", choices=PRELOAD_MODES, default="tare",
+    group.add_argument("--preload", choices=PRELOAD_MODES, default=None,
                        help="tare (default): the force at the start of loading is a load-cell offset, subtracted; "
                             "keep: forces as measured")
     group.add_argument("--noise-mm", type=float, default=None, metavar="MM",
                        help="displacement reversals smaller than this are noise, mm (default 2%% of the range)")
 
 
+CYCLE_READING_FLAGS = (("--u-unit", "u_unit"), ("--F-unit", "F_unit"), ("--flip-sign", "flip_sign"),
+                       ("--preload", "preload"), ("--noise-mm", "noise_mm"))
+
+
+def check_cycle_reading_arguments(args: argparse.Namespace, applies: bool, needs: str) -> None:
+    """Refuse a bad ``--noise-mm`` (also where it is not used), and every reading flag given
+    where no load-unload file is read (``applies`` False; ``needs`` says what would read one).
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming the flag.
+    """
+    if args.noise_mm is not None and not (math.isfinite(args.noise_mm) and args.noise_mm > 0.0):
+        raise InvalidParameterError("--noise-mm", args.noise_mm, "a finite tolerance > 0 mm")
+    if applies:
+        return
+    for flag, dest in CYCLE_READING_FLAGS:
+        if getattr(args, dest) not in (None, False):
+            raise InvalidParameterError(flag, getattr(args, dest), f"only with {needs} (it reads no file here)")
+
+
 def analyse_from_args(path: Path, args: argparse.Namespace) -> CycleAnalysis:
     """The analysis of the file ``path`` with the reading flags."""
     return analyse_cycle_file(path, u_unit=args.u_unit, F_unit=args.F_unit, flip_sign=args.flip_sign,
-                              preload=args.preload,
+                              preload=args.preload or "tare",
                               noise_tolerance=None if args.noise_mm is None else args.noise_mm * MM)

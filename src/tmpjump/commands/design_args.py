@@ -30,8 +30,12 @@ _DESIGN_FLAGS: tuple[tuple[str, str, type, str], ...] = (
 )
 
 
-def add_design_arguments(parser: argparse.ArgumentParser, *, experiment: bool = True) -> None:
-    """Add ``--preset`` and the design flags (and, with ``experiment``, the jumper flags)."""
+def add_design_arguments(parser: argparse.ArgumentParser, *, experiment: bool = True,
+                         release: bool | None = None) -> None:
+    """Add ``--preset`` and the design flags; with ``experiment`` the jumper's flags (masses,
+    eta, gravity, lift-off, release compression); with ``release`` only the release compression
+    (``--compression-mm`` / ``--folding-ratio``; default: as ``experiment``). A command offers
+    only the flags it uses: one it would ignore is refused as unrecognised."""
     group = parser.add_argument_group("design (SI inside; units in the flag names)")
     group.add_argument("--preset", choices=PRESET_NAMES, default="nonlinear",
                        help="start from a preset of the paper (default: nonlinear); other flags override it")
@@ -39,20 +43,30 @@ def add_design_arguments(parser: argparse.ArgumentParser, *, experiment: bool = 
         group.add_argument(flag, dest=dest, type=kind, default=None, help=text)
     group.add_argument("--crease-law", dest="crease_law", choices=CREASE_LAWS, default=None,
                        help="crease moment law: secant (printed, default) or tangent")
+    release = experiment if release is None else release
+    if not (experiment or release):
+        return
+    exp = parser.add_argument_group("experiment" if experiment else "release compression")
+    if experiment:
+        exp.add_argument("--eta", type=float, default=None, help="efficiency ratio, 0 < eta <= 1 (sets damping)")
+        exp.add_argument("--m1-g", dest="m1_g", type=float, default=None, help="lower mass, g")
+        exp.add_argument("--m2-g", dest="m2_g", type=float, default=None, help="upper mass, g")
+    if release:
+        _add_release_arguments(exp)
     if not experiment:
         return
-    exp = parser.add_argument_group("experiment")
-    exp.add_argument("--eta", type=float, default=None, help="efficiency ratio, 0 < eta <= 1 (sets damping)")
-    exp.add_argument("--m1-g", dest="m1_g", type=float, default=None, help="lower mass, g")
-    exp.add_argument("--m2-g", dest="m2_g", type=float, default=None, help="upper mass, g")
-    how = exp.add_mutually_exclusive_group()
+    exp.add_argument("--liftoff", choices=LIFTOFF_CRITERIA, default=None,
+                     help="lift-off criterion: contact-force (default) or spring-only (the paper's wording)")
+    exp.add_argument("--g", dest="g", type=float, default=None, help="gravity, m/s^2 (default 9.81)")
+
+
+def _add_release_arguments(group: Any) -> None:
+    """``--compression-mm`` or ``--folding-ratio``: how far the bellow is compressed."""
+    how = group.add_mutually_exclusive_group()
     how.add_argument("--compression-mm", dest="compression_mm", type=float, default=None,
                      help="release compression u_max, mm")
     how.add_argument("--folding-ratio", dest="folding_ratio", type=float, default=None,
                      help="release folding ratio R_F = (90 deg - theta_Mf)/90 deg")
-    exp.add_argument("--liftoff", choices=LIFTOFF_CRITERIA, default=None,
-                     help="lift-off criterion: contact-force (default) or spring-only (the paper's wording)")
-    exp.add_argument("--g", dest="g", type=float, default=None, help="gravity, m/s^2 (default 9.81)")
 
 
 def design_from_args(args: argparse.Namespace) -> TMPDesign:

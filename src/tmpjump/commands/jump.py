@@ -6,12 +6,13 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args
+from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args, check_cycle_reading_arguments
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import print_json
 from tmpjump.commands.output_files import check_figure_file
 from tmpjump.errors import InvalidParameterError
+from tmpjump.input_files import checked_input_file
 from tmpjump.simulation.solver import SolverOptions, release_jump
 
 
@@ -33,8 +34,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _eta_from(args: argparse.Namespace) -> dict | None:
     """Set ``args.eta`` from ``--eta-from FILE``; what was measured, for the report."""
+    check_cycle_reading_arguments(args, applies=args.eta_from is not None, needs="--eta-from FILE")
     if args.eta_from is None:
         return None
+    checked_input_file(args.eta_from, "--eta-from")
     if args.eta is not None:
         raise InvalidParameterError("--eta", args.eta, "either --eta or --eta-from FILE, not both")
     analysis = analyse_from_args(args.eta_from, args)

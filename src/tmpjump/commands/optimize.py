@@ -16,8 +16,8 @@ from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file
-from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, check_count,
-                                         check_seed, execution, progress_bar, release_from_args)
+from tmpjump.commands.study_args import (MAX_SEED, add_batch_arguments, add_execution_arguments, batch_options,
+                                         check_count, check_seed, execution, progress_bar, release_from_args)
 
 MAX_POPSIZE = 1_000
 """Largest --popsize (population per parameter; scipy's default is 15)."""
@@ -166,7 +166,7 @@ def run_jump(args: argparse.Namespace) -> int:
                                         f"(--{PARAMETERS[name].column.replace('_', '-')})")
     check_count("--popsize", args.popsize, 1, MAX_POPSIZE, "population per parameter")
     check_count("--maxiter", args.maxiter, 1, MAX_GENERATIONS, "generations")
-    check_seed("--seed", args.seed, high=2**32 - 1)  # scipy's differential_evolution seeds a 32-bit generator
+    check_seed("--seed", args.seed, high=MAX_SEED)
     candidates = args.popsize * len(bounds) * (args.maxiter + 1)
     if candidates > MAX_STUDY_POINTS:
         raise InvalidParameterError("--popsize/--maxiter", f"{candidates:,} candidate designs "

@@ -11,6 +11,10 @@ from tmpjump.commands.output_files import check_output_file
 from tmpjump.errors import TMPJumpError
 from tmpjump.paths import output_root
 
+MAX_EXPERIMENT_STEPS = 10_000_000
+"""Most communication steps of the archive's default experiment (an importer that runs it pays
+one step each: a step of 1e-320 s would never end)."""
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("ssp", help="write the jumper system as an SSP archive (FMUs, .ssd, .ssv presets)",
@@ -29,11 +33,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from tmpjump.fmi.native_fmus import build_fmu
     from tmpjump.harness.massfmu import build_mass_fmu
-    from tmpjump.harness.ssp import DEFAULT_STEP, validate_ssp, write_system_ssp
+    from tmpjump.harness.ssp import DEFAULT_STEP, STOP_TIME, validate_ssp, write_system_ssp
 
     step = DEFAULT_STEP if args.step is None else args.step
-    if not (step > 0.0 and step < 1.0):
-        raise TMPJumpError(f"invalid --step {step!r} s: allowed 0 s < step < 1 s")
+    smallest = STOP_TIME / MAX_EXPERIMENT_STEPS
+    if not (step >= smallest and step < 1.0):
+        raise TMPJumpError(f"invalid --step {step!r} s: allowed {smallest:g} s <= step < 1 s (at most "
+                           f"{MAX_EXPERIMENT_STEPS:,} steps to the experiment's stop time {STOP_TIME:g} s)")
     out = args.out if args.out is not None else output_root() / "build" / "ssp" / "TMPJumperSystem.ssp"
     if out.suffix != ".ssp":
         raise TMPJumpError(f"invalid --out {str(out)!r}: an SSP archive's name ends in .ssp")

@@ -26,13 +26,23 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--engine", choices=ENGINES, default=defaults.engine,
                        help="numpy: the vectorised NumPy integrator (default, pure Python, runs on any dask "
                             "worker); c: the native C release jump (faster; compiled with gcc on first use)")
-    group.add_argument("--threads", type=int, default=defaults.threads,
-                       help=f"C engine: threads per batch (default {defaults.threads})")
+    group.add_argument("--threads", type=int, default=None,
+                       help=f"C engine: threads per batch, 1 to {MAX_THREADS} (default {defaults.threads})")
+
+
+MAX_THREADS = 256
+"""Largest --threads (a batch is split into this many row blocks at most)."""
 
 
 def batch_options(args: argparse.Namespace) -> BatchOptions:
-    """The batch options of the flags (validated)."""
-    return BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=args.threads)
+    """The batch options of the flags (validated; ``--threads`` only with the C engine)."""
+    threads = BatchOptions().threads
+    if args.threads is not None:
+        threads = check_count("--threads", args.threads, 1, MAX_THREADS)
+        if args.engine != "c":
+            raise InvalidParameterError("--threads", args.threads, "only with --engine c (the NumPy engine "
+                                        "runs in one thread)")
+    return BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=threads)
 
 
 def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
@@ -56,6 +66,10 @@ def check_count(flag: str, value: int, low: int, high: int, what: str = "") -> i
         raise InvalidParameterError(flag, value, f"an integer, at least {low:,} and at most {high:,}"
                                     + (f" ({what})" if what else ""))
     return value
+
+
+MAX_SEED = 2**32 - 1
+"""Largest random seed (scipy's differential_evolution seeds a 32-bit generator; one range for all)."""
 
 
 def check_seed(flag: str, value: int, high: int | None = None) -> int:

@@ -17,8 +17,8 @@ from tmpjump.studies.sweep import (PARAMETERS, PointResult, StudyBase, check_gri
 from tmpjump.commands.design_args import add_design_arguments, jumper_from_args
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file, check_output_folder
-from tmpjump.commands.study_args import (add_batch_arguments, add_execution_arguments, batch_options, execution, progress_bar,
-                         release_from_args)
+from tmpjump.commands.study_args import (MAX_SEED, add_batch_arguments, add_execution_arguments, batch_options,
+                                         check_seed, execution, progress_bar, release_from_args)
 
 EXAMPLES = """\
 examples:
@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help="START:STOP:STEP or V1,V2,... (user units); with --samples, LO:HI bounds")
     study.add_argument("--samples", type=int, default=None, metavar="K",
                        help="K random designs inside the bounds (--values LO:HI, default the study's bounds)")
-    study.add_argument("--seed", type=int, default=0, help="random seed of --samples (default 0)")
+    study.add_argument("--seed", type=int, default=None, help="random seed of --samples, 0 to 2^32 - 1 (default 0)")
     out = p.add_argument_group("output")
     out.add_argument("--csv", metavar="FILE", type=Path, default=None, help="write every row to a CSV file")
     out.add_argument("--json", action="store_true", help="print the study as one JSON object")
@@ -98,6 +98,10 @@ def study_points(args: argparse.Namespace, base: StudyBase) -> tuple[str, list[s
     if len(set(names)) != len(names):
         raise InvalidParameterError("--param", ", ".join(names), "each parameter at most once")
     _check_fixed_flags(args, names)
+    if args.seed is not None:
+        check_seed("--seed", args.seed, high=MAX_SEED)
+        if args.samples is None:
+            raise InvalidParameterError("--seed", args.seed, "only with --samples K (a grid is not random)")
     if args.samples is not None:
         if args.samples < 1:
             raise InvalidParameterError("--samples", args.samples, "an integer >= 1")
@@ -106,7 +110,7 @@ def study_points(args: argparse.Namespace, base: StudyBase) -> tuple[str, list[s
             _check_fixed_flags(args, list(bounds))
         for n, (lo, hi) in bounds.items():
             base.check_values(n, [lo, hi])
-        return "samples", list(bounds), random_points(bounds, args.samples, args.seed)
+        return "samples", list(bounds), random_points(bounds, args.samples, args.seed or 0)
     if not axes:
         raise InvalidParameterError("--param", "none", "at least one --param NAME --values SPEC, or --samples K")
     value_axes = [(n, parse_values(n, spec)) for n, spec in axes]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi.archive_safety import check_fmu_archive
+from tmpjump.input_files import MAX_FMU_INPUT_BYTES, checked_input_file
 from tmpjump.paths import default_fmu_dir
 from tmpjump.commands.output import print_json
 from tmpjump.commands.output_files import check_output_folder
@@ -35,17 +36,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _fmus(args: argparse.Namespace) -> list[Path]:
     if args.fmu:
-        missing = [str(p) for p in args.fmu if not p.is_file()]
-        if missing:
-            raise TMPJumpError(f"no such FMU file: {', '.join(missing)}")
-        found = [p.resolve() for p in args.fmu]
+        found = [checked_input_file(p, "the FMU", MAX_FMU_INPUT_BYTES).resolve() for p in args.fmu]
     else:
         root = default_fmu_dir()
         found = sorted(root.glob("*/*.fmu")) if root.is_dir() else []
         if not found:
             raise TMPJumpError(f"no FMUs under {root}: run 'tmpjump build' first, or pass --fmu PATH")
-    for path in found:  # a zip-slip archive is refused before any importer extracts it
+    from tmpjump.harness.fmus import check_model_description_root
+
+    for path in found:  # a zip-slip archive, or one that is not an FMU, is refused before any importer opens it
         check_fmu_archive(path)
+        check_model_description_root(path)
     return found
 
 

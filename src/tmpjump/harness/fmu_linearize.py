@@ -175,6 +175,11 @@ def _steady_state(inst: Instance, u: np.ndarray, inputs: Sequence[str], nominals
     return x, worst
 
 
+MAX_EVALUATIONS_TO_THE_OPERATING_TIME = 100_000
+"""The work bound of ``at_time``: right-hand-side evaluations of the integration to it, about
+10 s here (the TMPJumper takes 15,000 to t = 1 s, through its jump, and 38,000 to t = 5 s)."""
+
+
 def linearization(path: Path | str, *, at_time: float | None = None, steady_state: bool = False,
                   inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None,
                   start_values: dict[str, Any] | None = None) -> FMULinearization:
@@ -243,7 +248,8 @@ def _linearize_instance(inst: Instance, info: FMUInfo, state_names: list[str], i
     u = inst.get(in_names) if in_names else np.zeros(0)
     time = 0.0
     if at_time is not None and at_time > 0.0:
-        integrate(inst, lambda t: u, at_time, at_time, (), input_names=in_names)
+        integrate(inst, lambda t: u, at_time, at_time, (), input_names=in_names,
+                  max_evaluations=MAX_EVALUATIONS_TO_THE_OPERATING_TIME)
         time = at_time
     x_nominals = np.array([_nominal(info, n) for n in state_names])
     residual = None

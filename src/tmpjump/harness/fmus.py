@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,7 @@ from tmpjump.model.jumper import Jumper
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import interface
 from tmpjump.fmi.archive_safety import UnsafeFMUError, check_fmu_archive
+from tmpjump.input_files import MAX_FMU_INPUT_BYTES, InputFileError, checked_input_file
 
 MODELS: tuple[str, ...] = tuple(interface.MODELS)
 """The models of the project (the interface table's list)."""
@@ -89,6 +92,44 @@ def fmu_label(path: Path) -> str:
     return f"{path.parent.name}/{path.stem}"
 
 
+MAX_MODEL_DESCRIPTION_BYTES = 64 * 1024 * 1024
+"""The largest modelDescription.xml read (uncompressed), bytes."""
+
+
+def check_model_description_root(path: Path) -> None:
+    """Raise HarnessError unless the archive's modelDescription.xml starts with an
+    ``<fmiModelDescription>`` element that declares an FMI version 2 or 3.
+
+    fmpy reads any XML file and fails on a wrong root with an AttributeError about ``None``;
+    this says what the file is not. Only the first element is parsed.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            try:
+                info = archive.getinfo("modelDescription.xml")
+            except KeyError:
+                raise HarnessError(f"{path} is not an FMU: it holds no modelDescription.xml") from None
+            if info.file_size > MAX_MODEL_DESCRIPTION_BYTES:
+                raise HarnessError(f"{path}: its modelDescription.xml is {info.file_size:,} bytes; at most "
+                                   f"{MAX_MODEL_DESCRIPTION_BYTES:,} are read")
+            with archive.open(info) as xml:
+                _, root = next(ET.iterparse(xml, events=("start",)))
+    except HarnessError:
+        raise
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+        raise HarnessError(f"{path} is not a readable FMU: {exc}") from exc
+    except (ET.ParseError, StopIteration) as exc:
+        raise HarnessError(f"{path} is not an FMU: its modelDescription.xml is not XML ({exc})") from None
+    tag = root.tag.rsplit("}", 1)[-1]
+    if tag != "fmiModelDescription":
+        raise HarnessError(f"{path} is not an FMU: its modelDescription.xml has the root element <{tag}>, "
+                           "not <fmiModelDescription>")
+    version = root.get("fmiVersion") or ""
+    if not version.startswith(("2.", "3.")):
+        raise HarnessError(f"{path} is not an FMI 2 or FMI 3 FMU: its modelDescription.xml declares "
+                           f"fmiVersion={version!r} (2.0 or 3.0 expected)")
+
+
 def inspect_fmu(path: Path | str, models: tuple[str, ...] | None = MODELS) -> FMUInfo:
     """Read and extract one FMU.
 
@@ -101,12 +142,12 @@ def inspect_fmu(path: Path | str, models: tuple[str, ...] | None = MODELS) -> FM
         (:mod:`tmpjump.fmi.archive_safety`), or its model is not one of ``models``.
     """
     path = Path(path)
-    if not path.exists():
-        raise HarnessError(f"{path}: no such file")
     try:
+        checked_input_file(path, "the FMU", MAX_FMU_INPUT_BYTES)  # a FIFO or /dev/zero is never opened
         check_fmu_archive(path)  # before fmpy or libcosim extract anything
-    except UnsafeFMUError as exc:
+    except (InputFileError, UnsafeFMUError) as exc:
         raise HarnessError(str(exc)) from exc
+    check_model_description_root(path)
     try:
         description = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain Exceptions for unreadable archives

@@ -47,7 +47,8 @@ def _indicator(inst: Instance, i: int, direction: float, F_ext: Callable[[float]
 
 def integrate(inst: Instance, F_ext: Callable[[float], Any], t_end: float, dt: float,
               outputs: Sequence[str], breakpoints: Sequence[float] = (), rtol: float = RTOL,
-              atol: float = ATOL, input_names: Sequence[str] = ("F_ext",), t_start: float = 0.0) -> np.ndarray:
+              atol: float = ATOL, input_names: Sequence[str] = ("F_ext",), t_start: float = 0.0,
+              max_evaluations: int | None = None) -> np.ndarray:
     """Integrate an initialised ME instance from t_start to t_end under the input ``F_ext(t)``.
 
     ``F_ext(t)`` gives the values of the Real inputs ``input_names`` (default: the TMPJumper's
@@ -57,6 +58,9 @@ def integrate(inst: Instance, F_ext: Callable[[float], Any], t_end: float, dt: f
     z <= 0); one that is exactly zero just after an event is watched again after
     :data:`HOLD_OFF`, so that the segment does not end at its own start. The integration also
     restarts at the input's ``breakpoints`` (s), where F_ext is not smooth.
+
+    ``max_evaluations`` bounds the work: more right-hand-side and event-indicator evaluations
+    than that raise :class:`HarnessError` (a horizon such as 1e300 s would otherwise run for ever).
 
     Returns
     -------
@@ -72,7 +76,14 @@ def integrate(inst: Instance, F_ext: Callable[[float], Any], t_end: float, dt: f
         _set_inputs(inst, input_names, F_ext(t))
         inst.set_states(x)
 
+    evaluations = [0]
+
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        evaluations[0] += 1
+        if max_evaluations is not None and evaluations[0] > max_evaluations:
+            raise HarnessError(f"{inst.info.label}: integrating to t = {t_end:g} s takes more than "
+                               f"{max_evaluations:,} evaluations of its equations (stopped at t = {t:.6g} s); "
+                               "choose an earlier time")
         put(t, x)
         return inst.derivatives()
 
