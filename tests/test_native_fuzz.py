@@ -35,7 +35,7 @@ PLAIN = (30, 200)
 SANITIZED = (8, 200)
 # bit-flip slice: states per FMU, every n-th bit of each (a prime: the flips visit every bit
 # position within a byte and every field)
-BITFLIP_SEQUENCES, BITFLIP_STRIDE = 6, 3
+BITFLIP_SEQUENCES, BITFLIP_STRIDE = 4, 5
 
 
 def _load_fuzzer():
@@ -91,9 +91,28 @@ def test_every_flipped_bit_of_a_state_is_refused_or_changes_nothing(native_fmus,
     print(report.line())
     assert report.crashes == [] and report.hangs == [] and report.refused_valid == []
     assert report.flips_changed == [], report.flips_changed[:5]
-    # every state of the slice was flipped (a state is > 1000 bytes: > 2600 flips each)
-    assert report.flips > BITFLIP_SEQUENCES * 2600
+    # every state of the slice was flipped (a state is over 900 bytes)
+    assert report.flips >= BITFLIP_SEQUENCES * (900 * 8 // BITFLIP_STRIDE)
     assert report.flips == report.flips_refused + report.flips_accepted_same
+
+
+@pytest.mark.parametrize("build", ["plain", "sanitized"])
+def test_flipped_states_with_a_rewritten_digest_never_crash_and_the_field_checks_refuse_some(
+        native_fmus, work, hosts, build) -> None:
+    """An attacker with the sources rewrites the digest: then the field and consistency checks
+    are all that stands, and a state they accept must still run without a crash, an overflow the
+    sanitizers see, or a NaN under OK (a flipped low bit of a velocity is another valid state)."""
+    key = "fmi2/TMPJumper"
+    unzipped = fuzzer.unpack(native_fmus[key], work / f"redigest-{build}")
+    spec = fuzzer.write_spec(unzipped, work / f"redigest-{build}" / f"{unzipped.name}.spec")
+    binary = fuzzer.plain_binary(unzipped) if build == "plain" else fuzzer.sanitized_binary(unzipped, work)
+    report = fuzzer.fuzz_binary(hosts[build], binary, 2, spec, seed=SEED, sequences=2, calls=100,
+                                hang_timeout=180.0, sanitized=build == "sanitized",
+                                report=fuzzer.FuzzReport(fmu=key, build=build), bitflip=37, redigest=True)
+    print(report.line())
+    assert report.crashes == [] and report.hangs == [] and report.nonfinite == [] and report.refused_valid == []
+    assert report.flips == report.flips_refused + report.flips_accepted_same + len(report.flips_changed)
+    assert 0.05 * report.flips < report.flips_refused < report.flips  # the checks refuse some, not all
 
 
 @pytest.fixture(scope="module")

@@ -30,6 +30,10 @@ refused, leaving an FMU state it was to be deserialized into unchanged, or give 
 flip of every state::
 
     python tools/fuzz_native_fmus.py --fmus build/fmus --bitflip 1 --sequences 20 --builds plain
+
+With ``--redigest`` the host rewrites the state's trailing CRC-64 after each flip, as an attacker
+with the sources would: the refusals are then those of the field and consistency checks alone (a
+measurement, not a pass criterion: a flipped low bit of a velocity is a different valid state).
 """
 
 from __future__ import annotations
@@ -205,7 +209,7 @@ def _reader(stream, lines: queue.Queue) -> None:
 
 def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, sequences: int, calls: int,
                 hang_timeout: float, sanitized: bool, report: FuzzReport, first: int = 0,
-                bitflip: int = 0) -> FuzzReport:
+                bitflip: int = 0, redigest: bool = False) -> FuzzReport:
     """Run sequences ``first ... first + sequences - 1`` in child processes; fills ``report``.
 
     ``bitflip`` > 0: the bit-flip mode, every ``bitflip``-th bit of each sequence's state.
@@ -216,7 +220,8 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
     while next_sequence < end:
         child = subprocess.Popen([str(host), str(binary), str(fmi), str(spec), str(seed), str(next_sequence),
                                   str(end - next_sequence), str(calls),
-                                  *(["bitflip", str(bitflip)] if bitflip > 0 else [])],
+                                  *(["bitflip", str(bitflip)] if bitflip > 0 else []),
+                                  *(["redigest"] if bitflip > 0 and redigest else [])],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         lines: queue.Queue = queue.Queue()
         errors: queue.Queue = queue.Queue()
@@ -275,7 +280,7 @@ def fuzz_binary(host: Path, binary: Path, fmi: int, spec: Path, *, seed: int, se
 
 def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls: int, builds: tuple[str, ...],
               hang_timeout: float = 60.0, progress: bool = False, first: int = 0,
-              bitflip: int = 0) -> list[FuzzReport]:
+              bitflip: int = 0, redigest: bool = False) -> list[FuzzReport]:
     """Fuzz every FMU in every build; returns one report per FMU and build."""
     work.mkdir(parents=True, exist_ok=True)
     hosts = {b: build_host(work, sanitize=(b == "sanitized")) for b in builds}
@@ -288,7 +293,7 @@ def fuzz_fmus(fmus: list[Path], work: Path, *, seed: int, sequences: int, calls:
             report = FuzzReport(fmu=f"{fmu.parent.name}/{fmu.stem}", build=b)
             fuzz_binary(hosts[b], binary, fmi_version(unzipped), spec, seed=seed, sequences=sequences, calls=calls,
                         hang_timeout=hang_timeout * (3 if b == "sanitized" else 1), sanitized=(b == "sanitized"),
-                        report=report, first=first, bitflip=bitflip)
+                        report=report, first=first, bitflip=bitflip, redigest=redigest)
             reports.append(report)
             if progress:
                 print(report.line(), flush=True)
@@ -311,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the reports here")
     parser.add_argument("--bitflip", type=int, default=0, metavar="STRIDE",
                         help="bit-flip mode: flip every STRIDE-th bit of each sequence's state (1: every bit)")
+    parser.add_argument("--redigest", action="store_true",
+                        help="bit-flip mode: rewrite the state's digest after each flip (the field checks alone)")
     args = parser.parse_args(argv)
     fmus = [args.fmus / f"fmi{v}" / f"{m}.fmu" for v in (2, 3) for m in MODELS
             if args.only in (None, f"fmi{v}/{m}")]
@@ -321,13 +328,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     builds = tuple(b.strip() for b in args.builds.split(",") if b.strip())
     reports = fuzz_fmus(fmus, args.work, seed=args.seed, sequences=args.sequences, calls=args.calls, builds=builds,
-                        hang_timeout=args.hang_timeout, progress=True, first=args.first, bitflip=args.bitflip)
+                        hang_timeout=args.hang_timeout, progress=True, first=args.first, bitflip=args.bitflip,
+                        redigest=args.redigest)
     total = {k: sum(getattr(r, k) if isinstance(getattr(r, k), int) else len(getattr(r, k)) for r in reports)
              for k in ("sequences", "calls", "crashes", "hangs", "nonfinite", "nondeterministic", "refused_valid",
                        "flips", "flips_refused", "flips_accepted_same", "flips_changed")}
     print("total " + " ".join(f"{k}={v}" for k, v in total.items()))
     if args.json:
         args.json.write_text(json.dumps([asdict(r) for r in reports], indent=2))
+    if args.redigest:  # a measurement of the field checks: an accepted, changed flip is no failure here
+        return 0 if all(r.clean or (r.flips_changed and not (r.crashes or r.hangs or r.nonfinite or
+                                                             r.refused_valid)) for r in reports) else 1
     return 0 if all(r.clean for r in reports) else 1
 
 

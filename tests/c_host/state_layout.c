@@ -58,6 +58,13 @@ int main(void) {
     FIELD("sim.disc.t_liftoff", data + offsetof(model_data, sim.disc.t_liftoff));
     FIELD("flights.launch_t_liftoff", data + offsetof(model_data, flights.launch_t_liftoff));
     FIELD("flights.best_airtime", data + offsetof(model_data, flights.best_airtime));
+    FIELD("block.jumper", data + offsetof(model_data, jumper));
+    FIELD("block.sim", data + offsetof(model_data, sim));
+    FIELD("block.sim.ahead", data + offsetof(model_data, sim.ahead));
+    FIELD("block.ode", data + offsetof(model_data, ode));
+    FIELD("block.A", data + offsetof(model_data, A));
+    FIELD("block.flights", data + offsetof(model_data, flights));
+    FIELD("block.t_seen", data + offsetof(model_data, t_seen));
     FIELD("ode.max_steps", data + offsetof(model_data, ode.max_steps));
     FIELD("jacobian_valid", data + offsetof(model_data, jacobian_valid));
 #endif

@@ -18,14 +18,17 @@
  *           nondeterministic=<n> refused_valid=<n>
  *
  *   usage: fmu_fuzz_host <binary> <2|3> <spec file> <seed> <first sequence> <sequences> <calls per sequence>
- *                        [bitflip <stride>]
+ *                        [bitflip <stride> [redigest]]
  *
  * Bit-flip mode: each sequence brings an instance to a state (a plausible run or random calls),
  * serializes it, and flips every stride-th bit of the bytes, one at a time (stride 1: every
  * single-bit flip). A flipped state must be refused (Error, and an FMU state it was to be
  * deserialized into keeps its bytes) or, once set, give a continuation identical to that of the
  * unflipped state, status by status and bit for bit; the summary adds flips=<n>
- * flips_refused=<n> flips_accepted_same=<n> flips_changed=<n>.
+ * flips_refused=<n> flips_accepted_same=<n> flips_changed=<n>. With "redigest" the host rewrites
+ * the state's trailing CRC-64/XZ digest after each flip, as an attacker with the sources would: what
+ * is refused then is refused by the FMU's field and consistency checks alone (a measurement: a
+ * flipped low bit of a velocity is a different valid state, accepted and changing the outputs).
  *
  * The spec file (written by the parent from the modelDescription.xml):
  *   token <instantiation token>
@@ -691,6 +694,24 @@ static void run_sequence(int fmi, long calls) {
 #define RECORD_SIZE (CONTINUATION_STEPS * (MAX_VARS + MAX_STATES + 1) * 2)
 
 static long n_flips, n_flips_refused, n_flips_same, n_flips_changed;
+static int redigest_flips;
+
+#define DIGEST_SIZE 8
+
+/* CRC-64/XZ, bit by bit (the published algorithm; the FMU's own is not used here). */
+static uint64_t crc64_xz(const unsigned char *p, size_t n) {
+    uint64_t crc = ~(uint64_t)0;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= p[i];
+        for (int k = 0; k < 8; k++) crc = (crc >> 1) ^ ((crc & 1) ? 0xC96C5795D7870F42ULL : 0);
+    }
+    return ~crc;
+}
+
+static void redigest(unsigned char *bytes, size_t size) {
+    const uint64_t d = crc64_xz(bytes, size - DIGEST_SIZE);
+    for (int k = 0; k < DIGEST_SIZE; k++) bytes[size - DIGEST_SIZE + k] = (unsigned char)(d >> (8 * k));
+}
 
 /* Every Real alone (status and value) into rec, from index k; returns the new index. */
 static size_t record_reals(session *s, double *rec, size_t k) {
@@ -843,10 +864,11 @@ static void run_bitflip_sequence(int fmi, long calls, long stride) {
     if (count(s.fmi == 2 ? F2(GetFMUstate)(s.c, &target) : F3(GetFMUState)(s.c, &target)) > 1 ||
         count(serialize(&s, target, target_bytes, size)) > 1)
         free_state(&s, &target);
-    for (long bit = 0; bit < (long)size * 8; bit += stride) {
+    for (long bit = 0; bit < (long)(redigest_flips ? size - DIGEST_SIZE : size) * 8; bit += stride) {
         int st;
         memcpy(flipped, blob, size);
         flipped[bit / 8] ^= (unsigned char)(1u << (bit % 8));
+        if (redigest_flips) redigest(flipped, size);
         n_flips++;
         if (target && (bit / stride) % 2) {
             /* into an existing state: a refusal leaves its bytes as they were */
@@ -857,6 +879,7 @@ static void run_bitflip_sequence(int fmi, long calls, long stride) {
                     flip_changed(bit, "refused, but the FMU state it was to be written into changed");
                 continue;
             }
+            if (restored != target) free_state(&s, &restored);
             restored = target;
         } else {
             void *fresh = NULL;
@@ -868,11 +891,10 @@ static void run_bitflip_sequence(int fmi, long calls, long stride) {
             free_state(&s, &restored);
             restored = fresh;
         }
-        if (count(set_state(&s, restored)) > 1) {
+        if (count(set_state(&s, restored)) > 1)
             flip_changed(bit, "accepted but refused by setFMUstate");
-            continue;
-        }
-        if (continuation(&s, t0, record) != n_reference || memcmp(record, reference, n_reference * sizeof(double)) != 0)
+        else if (continuation(&s, t0, record) != n_reference ||
+                 memcmp(record, reference, n_reference * sizeof(double)) != 0)
             flip_changed(bit, "accepted and the continuation differs");
         else
             n_flips_same++;
@@ -900,10 +922,11 @@ int main(int argc, char **argv) {
     int fmi;
     unsigned long long seed;
     long first, sequences, calls, stride = 0;
-    if (argc == 10 && strcmp(argv[8], "bitflip") == 0) stride = atol(argv[9]);
-    if (!(argc == 8 || (argc == 10 && stride > 0))) {
+    if ((argc == 10 || argc == 11) && strcmp(argv[8], "bitflip") == 0) stride = atol(argv[9]);
+    if (argc == 11) redigest_flips = strcmp(argv[10], "redigest") == 0;
+    if (!(argc == 8 || (argc == 10 && stride > 0) || (argc == 11 && stride > 0 && redigest_flips))) {
         fprintf(stderr, "usage: %s <binary> <2|3> <spec> <seed> <first sequence> <sequences> <calls per sequence> "
-                        "[bitflip <stride>]\n",
+                        "[bitflip <stride> [redigest]]\n",
                 argv[0]);
         return 2;
     }
