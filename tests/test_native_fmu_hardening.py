@@ -187,9 +187,11 @@ def test_a_state_before_initialisation_with_a_nan_parameter_is_refused(unzipped,
     inst = Instance(unzipped[key], "CS")
     state = inst.fmu.getFMUState()  # Instantiated
     blob = bytes(inst.fmu.serializeFMUState(state))
-    assert call_status(inst.fmu.deserializeFMUState, _edit(blob, layout[key]["v.alpha"], "d", float("nan"), layout[key])) == ERROR
+    nan_alpha = _edit(blob, layout[key]["v.alpha"], "d", float("nan"), layout[key])
+    assert call_status(inst.fmu.deserializeFMUState, nan_alpha) == ERROR
     assert "parameter alpha = nan is not finite" in inst.messages[-1][2]
-    restored = inst.fmu.deserializeFMUState(_edit(blob, layout[key]["v.alpha"], "d", 2.0, layout[key]))  # out of bounds: later
+    # out of bounds: checked when initialisation ends
+    restored = inst.fmu.deserializeFMUState(_edit(blob, layout[key]["v.alpha"], "d", 2.0, layout[key]))
     inst.fmu.freeFMUState(restored)
     inst.fmu.freeFMUState(state)
     inst.free()
@@ -671,3 +673,57 @@ def test_after_a_failed_initialisation_every_call_follows_the_state_machine(unzi
     inst.initialize()
     assert finite_outputs(inst)
     inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+@pytest.mark.parametrize("kind", ["ME", "CS"])
+def test_a_state_whose_values_are_dirty_may_hold_a_refused_update_and_is_taken_back(unzipped, layout, key,
+                                                                                     kind) -> None:
+    """Found by the long fuzz run: an update that gave der(v2) = inf was answered with Error and
+    left in the values, marked dirty; the FMU refused its own state then. Dirty values are
+    recomputed at the next read, so only clean ones are held to be finite."""
+    inst = running(unzipped[key], kind)
+    state = inst.fmu.getFMUState()
+    blob = bytes(inst.fmu.serializeFMUState(state))
+    where = layout[key]
+    expected = inst.get("der(v2)")
+    with_inf = _edit(blob, where["var:der(v2)"], "d", float("inf"))
+    dirty = _edit(with_inf, where["core.values_dirty"], "i", 1, where)
+    clean = _edit(with_inf, where["core.values_dirty"], "i", 0, where)
+    assert call_status(inst.fmu.deserializeFMUState, clean) == ERROR
+    assert "der(v2) = inf" in inst.messages[-1][2]
+    restored = inst.fmu.deserializeFMUState(dirty)
+    inst.fmu.setFMUState(restored)
+    assert inst.get("der(v2)") == expected  # recomputed from the state, not read from the bytes
+    inst.fmu.freeFMUState(restored)
+    inst.fmu.freeFMUState(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("key", JUMPERS)
+def test_states_the_fmu_can_be_brought_to_are_taken_back(unzipped, key) -> None:
+    """Found by the long fuzz run: a Model Exchange state with y1 < 0 on the ground (the
+    importer sets the continuous state; setContinuousStates takes any finite one) and a
+    Co-Simulation run that starts at t = -1 s (no lift-off yet, recorded as 0 s) were refused
+    when deserialized although the FMU had made them itself."""
+    me = Instance(unzipped[key], "ME")
+    me.initialize()
+    x = me.states()
+    me.set_states([-1.0, x[1], x[2], x[3]])
+    cs = Instance(unzipped[key], "CS")
+    if cs.fmi == 2:
+        cs.fmu.setupExperiment(startTime=-1.0)
+        cs.fmu.enterInitializationMode()
+    else:
+        cs.fmu.enterInitializationMode(startTime=-1.0)
+    cs.fmu.exitInitializationMode()
+    cs.step(-1.0, 0.01)
+    for inst in (me, cs):
+        state = inst.fmu.getFMUState()
+        before = inst.get(*STATES)
+        restored = inst.fmu.deserializeFMUState(bytes(inst.fmu.serializeFMUState(state)))
+        inst.fmu.setFMUState(restored)
+        assert inst.get(*STATES) == before
+        inst.fmu.freeFMUState(restored)
+        inst.fmu.freeFMUState(state)
+        inst.free()

@@ -36,6 +36,9 @@ SANITIZED = (8, 200)
 # bit-flip slice: states per FMU, every n-th bit of each (a prime: the flips visit every bit
 # position within a byte and every field)
 BITFLIP_SEQUENCES, BITFLIP_STRIDE = 4, 5
+# sequences of the planted-fault runs: enough that each reaches its fault (a state serialized twice
+# needs a saved state first); a hang costs its timeout per sequence
+PLANTED_SEQUENCES = {"hang": 2, "crash": 2, "heap": 2}
 
 
 def _load_fuzzer():
@@ -141,12 +144,13 @@ def broken(work, native_fmus) -> tuple[Path, Path, Path]:
 def test_the_fuzzer_finds_planted_faults(broken, hosts, monkeypatch, fault, build, finding) -> None:
     plain, sanitized, spec = broken
     monkeypatch.setenv("BROKEN_FMU_FAULT", fault)
+    sequences = PLANTED_SEQUENCES.get(fault, 6)
     report = fuzzer.fuzz_binary(hosts[build], sanitized if build == "sanitized" else plain, 2, spec, seed=SEED,
-                                sequences=2, calls=100, hang_timeout=2.0, sanitized=build == "sanitized",
-                                report=fuzzer.FuzzReport(fmu="broken", build=build),
+                                sequences=sequences, calls=100, hang_timeout=2.0,
+                                sanitized=build == "sanitized", report=fuzzer.FuzzReport(fmu="broken", build=build),
                                 bitflip=1 if fault == "flip" else 0)
     assert getattr(report, finding), report.line()
-    assert report.sequences == 2  # the run goes on after a crash or a hang
+    assert report.sequences == sequences  # the run goes on after a crash or a hang
     if fault == "heap":
         assert "heap-buffer-overflow" in report.crashes[0]["stderr"]
     others = {"nonfinite", "crashes", "hangs", "nondeterministic", "refused_valid", "flips_changed"} - {finding}

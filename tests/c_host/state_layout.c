@@ -32,6 +32,7 @@ int main(void) {
     FIELD("header.identifier", offsetof(tmp_serial_header, identifier));
     FIELD("core.state", core + offsetof(tmp_core, state));
     FIELD("core.time", core + offsetof(tmp_core, time));
+    FIELD("core.values_dirty", core + offsetof(tmp_core, values_dirty));
     FIELD("v.y1", data + offsetof(model_data, v.y1));
     FIELD("v.alpha", data + offsetof(model_data, v.alpha));
     FIELD("v.crease_law", data + offsetof(model_data, v.crease_law));

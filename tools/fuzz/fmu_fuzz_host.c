@@ -946,7 +946,10 @@ int main(int argc, char **argv) {
     }
     for (long i = first; i < first + sequences; i++) {
         sequence_index = i;
-        rng_state = seed * 0x100000001b3ULL + (unsigned long long)i * 0x9e3779b97f4a7c15ULL;
+        /* the stream of sequence i starts at a hash of (seed, i): a linear start would make
+         * sequence i + 1 the stream of sequence i shifted by one draw */
+        rng_state = seed * 0x100000001b3ULL ^ (unsigned long long)i * 0xd1b54a32d192ed03ULL;
+        rng_state = next_u64();
         printf("seq %ld\n", i);
         fflush(stdout);
         if (stride > 0) run_bitflip_sequence(fmi, calls, stride);

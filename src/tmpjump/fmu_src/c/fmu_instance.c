@@ -1080,15 +1080,28 @@ static int check_core(const tmp_instance *inst, const tmp_core *c, char *why, si
     return 1;
 }
 
+static int is_state(const tmp_instance *inst, unsigned vr) {
+    for (size_t i = 0; i < inst->model->n_states; i++) {
+        if (inst->model->state_vrs[i] == vr) return 1;
+    }
+    return 0;
+}
+
 /* The values struct of a deserialized state against the variable table: booleans 0 or 1, every
- * computed Real and every input finite and inside its bounds; parameters as well after
- * initialisation (before its end any value may be stored: exitInitializationMode checks them). */
+ * input finite and inside its bounds, every computed Real too unless the values are dirty;
+ * parameters as well after initialisation (before its end any value may be stored:
+ * exitInitializationMode checks them). */
 static int check_values(const tmp_instance *inst, const tmp_core *c, const unsigned char *data, char *why, size_t n) {
     const int parameters_in_use = (c->state & (RUN_STATES | TMP_STATE_STEP_DISCARDED)) != 0;
     for (size_t i = 0; i < inst->model->n_variables; i++) {
         const tmp_variable *v = &inst->model->variables[i];
         double value;
         if (v->type == TMP_TYPE_REAL) {
+            /* Computed values are recomputed after deserialization; while they are dirty they may
+             * hold the non-finite result of an update the FMU answered with Error (its own state,
+             * which it must take back). Clean, they are what the last read returned: finite. The
+             * continuous states are not recomputed: they are the state, always checked. */
+            if (is_computed_real(v) && c->values_dirty && !is_state(inst, v->vr)) continue;
             memcpy(&value, data + v->offset, sizeof value);
             /* parameters may be out of bounds before initialisation ends, never non-finite
              * (setReal refuses that): a NaN would be read back under OK */

@@ -677,7 +677,7 @@ static int check_flights(const flight_records *r, const tmp_jumper_discrete *dis
                        "%g m, latest landing %.17g s: not in order",
                        r->launch_t_liftoff, r->launch_t_landing, r->launch_airtime, r->launch_clearance,
                        r->best_airtime, r->best_clearance, disc->t_landing);
-    if (cs && !(disc->t_liftoff <= time && disc->t_landing <= time))
+    if (cs && ((disc->jumps > 0 && !(disc->t_liftoff <= time)) || (disc->landings > 0 && !(disc->t_landing <= time))))
         return invalid(why, n, "flight records: an event at %.17g s / %.17g s after the FMU's time %.17g s",
                        disc->t_liftoff, disc->t_landing, time);
     return 1;
@@ -781,9 +781,10 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
             }
         }
     } else {
+        /* Model Exchange: the importer sets the continuous state (any finite value, also y1 < 0
+         * on the ground, fmi2SetContinuousStates takes it), and the FMU must take back every
+         * state it can be brought to */
         get_state(v, x);
-        if (s->disc.mode == TMP_GROUND && x[0] < 0.0)
-            return invalid(why, n, "on the ground with y1 = %g m (below the ground)", x[0]);
     }
     if (!core->values_dirty && d->jacobian_valid) {
         /* a cached Jacobian is served as it is (until the next update drops it): it must be the

@@ -151,10 +151,9 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
     char message[300];
     double theta;
     (void)inst;
-    if (!isfinite(d->k_t) || !isfinite(d->dtheta_M_du)) {
-        snprintf(why, n, "k_t = %g, dtheta_M_du = %g (finite)", d->k_t, d->dtheta_M_du);
-        return 0;
-    }
+    /* k_t and dtheta_M_du, the slopes of the last update, are not checked: a deserialized state's
+     * values are recomputed (model_update) before any use, and the FMU's own state may hold a
+     * slope that is not finite at a valid u (the directional derivative then answers Error) */
     if (!core->prepared || core->parameters_dirty) return 1; /* the derived part is rebuilt before use */
     if (derive_jumper(v, &j, message, sizeof message) != TMP_OK) {
         snprintf(why, n, "parameters: %s", message);
