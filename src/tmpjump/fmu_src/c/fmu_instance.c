@@ -1019,7 +1019,7 @@ static const tmp_snapshot *valid_snapshot(tmp_instance *inst, const char *functi
     return s;
 }
 
-static int is_flag(int x) { return x == 0 || x == 1; }
+int tmp_is_flag(int x) { return x == 0 || x == 1; }
 
 /* The states an instance of this interface can be in. */
 static int state_allowed_for(int state, int interface) {
@@ -1056,7 +1056,7 @@ static int check_core(const tmp_instance *inst, const tmp_core *c, char *why, si
         const int values[7] = {c->stop_time_defined, c->tolerance_defined, c->parameters_dirty, c->values_dirty,
                                c->prepared, c->terminated_by_model, c->event_pending};
         for (int i = 0; i < 7; i++) {
-            if (!is_flag(values[i])) {
+            if (!tmp_is_flag(values[i])) {
                 snprintf(why, n, "core.%s = %d is not 0 or 1", names[i], values[i]);
                 return 0;
             }
@@ -1114,7 +1114,7 @@ static int check_values(const tmp_instance *inst, const tmp_core *c, const unsig
             int k;
             if (v->causality == TMP_CAUSALITY_PARAMETER && !parameters_in_use) continue;
             memcpy(&k, data + v->offset, sizeof k);
-            if (v->type == TMP_TYPE_BOOLEAN && !is_flag(k)) {
+            if (v->type == TMP_TYPE_BOOLEAN && !tmp_is_flag(k)) {
                 snprintf(why, n, "%s = %d is not a Boolean", v->name, k);
                 return 0;
             }

@@ -157,6 +157,8 @@ void tmp_log(tmp_instance *inst, tmp_fmi_status status, int category, const char
     __attribute__((format(printf, 4, 5)))
 #endif
     ;
+/* Is x a flag, 0 or 1 (a deserialized state's Booleans and switches)? */
+int tmp_is_flag(int x);
 /* Is logging on for a category (to skip formatting work)? */
 int tmp_log_enabled(const tmp_instance *inst, int category);
 

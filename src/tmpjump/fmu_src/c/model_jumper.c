@@ -236,8 +236,18 @@ tmp_fmi_status model_update(tmp_instance *inst) {
     return TMP_FMI_OK;
 }
 
-static const char *limit_name(int which) {
-    return which == 1 ? "full stretch (theta_M = 90 deg)" : "fully folded (theta_M = 0 deg)";
+/* The fold-limit and chatter messages with this status (Error in Model Exchange and Co-Simulation
+ * event mode, Discard of a doStep). */
+static void log_fold_limit(tmp_instance *inst, tmp_fmi_status status, int category, double t, int which, double u) {
+    char message[200];
+    tmp_fold_limit_message(message, sizeof message, t, which, u);
+    tmp_log(inst, status, category, "%s", message);
+}
+
+static void log_chatter(tmp_instance *inst, tmp_fmi_status status, int category, double t) {
+    char message[200];
+    tmp_chatter_message(message, sizeof message, t);
+    tmp_log(inst, status, category, "%s", message);
 }
 
 static void log_events(tmp_instance *inst, double t, int events, const double x[4], const tmp_jumper_discrete *disc) {
@@ -271,15 +281,11 @@ static tmp_fmi_status cs_event_update(tmp_instance *inst, int *states_changed, i
     *states_changed = 0;
     *again = 0;
     if (st == TMP_ERR_FOLD_LIMIT) {
-        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
-                "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
-                out.t_stop, limit_name(out.which_limit), out.u_stop * 1e3);
+        log_fold_limit(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, out.t_stop, out.which_limit, out.u_stop);
         return TMP_FMI_ERROR;
     }
     if (st == TMP_ERR_CHATTER) {
-        tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
-                "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
-                TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, out.t_stop);
+        log_chatter(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, out.t_stop);
         return TMP_FMI_ERROR;
     }
     return TMP_FMI_OK;
@@ -299,32 +305,24 @@ tmp_fmi_status model_event_update(tmp_instance *inst, int *states_changed, int *
         /* Often not the physics but a naive importer: explicit Euler at a fixed step gains energy
          * on this lightly damped contact each step; measured with fmpy's Euler, the start-value
          * design runs up to 2.3e-4 s = 0.23 C/k_eq (docs/MODEL.md, fmu_src/c/README.md). */
+        char message[200];
+        tmp_fold_limit_message(message, sizeof message, t, limit, tmp_jumper_compression(&d->jumper, x));
         tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
-                "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there. "
-                "If the importer integrates with fixed steps (its last step here: %.3g s), an explicit method such "
+                "%s. If the importer integrates with fixed steps (its last step here: %.3g s), an explicit method such "
                 "as Euler can cause this: use a variable-step solver (e.g. CVode) or a smaller step, well below "
                 "C/k_eq = %.3g s (the start values need h <= 2.3e-4 s with explicit Euler; the DefaultExperiment "
                 "stepSize 1e-4 s works)",
-                t, limit_name(limit), tmp_jumper_compression(&d->jumper, x) * 1e3, d->h_seen,
-                d->jumper.C / d->jumper.k_eq);
+                message, d->h_seen, d->jumper.C / d->jumper.k_eq);
         return TMP_FMI_ERROR;
     }
     if (changed) put_state(&d->v, x);
     *states_changed = changed;
     record_flights(&d->flights, events, &d->sim.disc);
     log_events(inst, t, events, x, &d->sim.disc);
-    if (d->sim.disc.mode != mode_before || (events & TMP_EVENT_LANDING)) {
-        if (t - d->t_last_switch < TMP_CHATTER_WINDOW) {
-            if (++d->quick_switches > TMP_CHATTER_SWITCHES) {
-                tmp_log(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR,
-                        "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
-                        TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, t);
-                return TMP_FMI_ERROR;
-            }
-        } else {
-            d->quick_switches = 0;
-        }
-        d->t_last_switch = t;
+    if ((d->sim.disc.mode != mode_before || (events & TMP_EVENT_LANDING)) &&
+        tmp_chatter_switch(t, &d->t_last_switch, &d->quick_switches)) {
+        log_chatter(inst, TMP_FMI_ERROR, TMP_LOG_STATUS_ERROR, t);
+        return TMP_FMI_ERROR;
     }
     return TMP_FMI_OK;
 }
@@ -465,14 +463,10 @@ tmp_fmi_status model_do_step(tmp_instance *inst, double t_end, double *t_reached
                     work, out.t_stop, t_end);
             return TMP_FMI_DISCARD;
         case TMP_ERR_FOLD_LIMIT:
-            tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
-                    "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
-                    out.t_stop, limit_name(out.which_limit), out.u_stop * 1e3);
+            log_fold_limit(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD, out.t_stop, out.which_limit, out.u_stop);
             return TMP_FMI_DISCARD;
         case TMP_ERR_CHATTER:
-            tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
-                    "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
-                    TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, out.t_stop);
+            log_chatter(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD, out.t_stop);
             return TMP_FMI_DISCARD;
         default:
             tmp_log(inst, TMP_FMI_DISCARD, TMP_LOG_STATUS_DISCARD,
@@ -554,7 +548,6 @@ tmp_fmi_status model_partial_derivative(tmp_instance *inst, unsigned unknown, un
 
 /* ---- checking a deserialized state ------------------------------------------------------------ */
 
-static int is_flag_(int x) { return x == 0 || x == 1; }
 
 static int invalid(char *why, size_t n, const char *format, ...)
 #if defined(__GNUC__)
@@ -594,7 +587,8 @@ static int check_integrator(const tmp_ode *o, char *why, size_t n) {
         return invalid(why, n, "sim.ode: t = %g, h = %g, err_accepted = %g, h_accepted = %g (finite, h >= 0)", o->t,
                        o->h, o->err_accepted, o->h_accepted);
     if ((k = first_not_finite(o->x, TMP_ODE_MAX_DIM)) >= 0) return invalid(why, n, "sim.ode.x[%d] = %g", k, o->x[k]);
-    if (!(is_flag_(o->have_f) && is_flag_(o->have_step) && is_flag_(o->have_dense) && is_flag_(o->rejected_last)) ||
+    if (!(tmp_is_flag(o->have_f) && tmp_is_flag(o->have_step) && tmp_is_flag(o->have_dense) &&
+          tmp_is_flag(o->rejected_last)) ||
         (o->have_dense && !o->have_step))
         return invalid(why, n, "sim.ode flags have_f = %d, have_step = %d, have_dense = %d, rejected_last = %d (0 or 1)",
                        o->have_f, o->have_step, o->have_dense, o->rejected_last);
@@ -708,7 +702,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         return invalid(why, n, "sim.event_pending = %d (0 to %d)", s->event_pending, TMP_NUMBER_OF_EVENT_INDICATORS);
     if (s->max_steps < 0 || s->max_steps > REST_CHECK_STEPS)
         return invalid(why, n, "sim.max_steps = %ld (0 to %ld)", s->max_steps, REST_CHECK_STEPS);
-    if (!is_flag_(s->step_past_end) || !is_flag_(s->ahead_valid))
+    if (!tmp_is_flag(s->step_past_end) || !tmp_is_flag(s->ahead_valid))
         return invalid(why, n, "sim.step_past_end = %d, sim.ahead_valid = %d (0 or 1)", s->step_past_end, s->ahead_valid);
     if (s->ahead_valid) {
         /* the step taken past the last communication point, resumed by the next doStep */
@@ -727,7 +721,8 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
             return invalid(why, n, "sim.ahead: mode %d, dense output %d, times %g <= %g <= %g", s->ahead_mode,
                            s->ahead.have_dense, s->ahead_t_from, s->ahead_t_out, s->ahead.t);
     }
-    if (!is_flag_(s->ended) || s->which_limit < 0 || s->which_limit > 2 || (s->ended != (s->which_limit != 0)))
+    if (!tmp_is_flag(s->ended) || s->which_limit < TMP_LIMIT_NONE || s->which_limit > TMP_LIMIT_FULLY_FOLDED ||
+        (s->ended != (s->which_limit != TMP_LIMIT_NONE)))
         return invalid(why, n, "sim.ended = %d with which_limit = %d", s->ended, s->which_limit);
     if ((k = first_not_finite(&d->A[0][0], 16)) >= 0) return invalid(why, n, "Jacobian entry A[%d] is not finite", k);
     {
@@ -743,7 +738,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
         return invalid(why, n, "t_seen = %g, h_seen = %g (finite, h_seen >= 0)", d->t_seen, d->h_seen);
     if ((k = first_not_finite(d->B, 4)) >= 0 || !isfinite(d->k_t))
         return invalid(why, n, "Jacobian B or spring stiffness k_t is not finite");
-    if (!is_flag_(d->jacobian_valid)) return invalid(why, n, "jacobian_valid = %d (0 or 1)", d->jacobian_valid);
+    if (!tmp_is_flag(d->jacobian_valid)) return invalid(why, n, "jacobian_valid = %d (0 or 1)", d->jacobian_valid);
     o = ode_options(core);
     /* field by field: the struct has padding where long is 4 bytes (Windows), which memcmp would read */
     if (o.rtol != d->ode.rtol || o.atol != d->ode.atol || o.h_max != d->ode.h_max || o.max_steps != d->ode.max_steps)
@@ -774,7 +769,7 @@ int model_check_data(const tmp_instance *inst, const tmp_core *core, const void 
                  * times du/dt): it must lie at or past the limit it reports. */
                 if (tmp_jumper_fold_limit(&j, u) != s->which_limit)
                     return invalid(why, n, "the run ended at %s but its compression u = %g m is not there",
-                                   s->which_limit == 2 ? "the fully folded limit" : "full stretch", u);
+                                   s->which_limit == TMP_LIMIT_FULLY_FOLDED ? "the fully folded limit" : "full stretch", u);
             } else if (!(u >= j.bellow.u_lower && u <= j.bellow.u_upper)) {
                 return invalid(why, n, "compression u = %g m outside the reachable range [%g, %g] m", u, j.bellow.u_lower,
                                j.bellow.u_upper);

@@ -157,10 +157,7 @@ TMP_API int tmp_release_jump(const double *params, int linear, double rtol, doub
         fill_results(&r, results);
     } else if (msg && n) {
         if (st == TMP_ERR_FOLD_LIMIT) {
-            snprintf(msg, n,
-                     "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there",
-                     r.t_stop, r.which_limit == 1 ? "full stretch (theta_M = 90 deg)" : "fully folded (theta_M = 0 deg)",
-                     r.u_stop * 1e3);
+            tmp_fold_limit_message(msg, n, r.t_stop, r.which_limit, r.u_stop);
         } else if (st == TMP_ERR_NO_LIFTOFF) {
             snprintf(msg, n, "no lift-off within %.6g s: the bellow's pull never exceeded m1 g = %.6g N",
                      t_max, j.p.m1 * j.p.g);

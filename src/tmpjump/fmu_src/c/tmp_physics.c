@@ -629,9 +629,18 @@ int tmp_jumper_fold_limit(const tmp_jumper *j, double u) {
     double span;
     if (j->p.spring != TMP_SPRING_BELLOW) return 0;
     span = j->bellow.u_upper - j->bellow.u_lower;
-    if (!(u > j->bellow.u_lower_admissible + TMP_DOMAIN_MARGIN * span)) return 1;
-    if (!(u < j->bellow.u_upper_admissible - TMP_DOMAIN_MARGIN * span)) return 2;
-    return 0;
+    if (!(u > j->bellow.u_lower_admissible + TMP_DOMAIN_MARGIN * span)) return TMP_LIMIT_FULL_STRETCH;
+    if (!(u < j->bellow.u_upper_admissible - TMP_DOMAIN_MARGIN * span)) return TMP_LIMIT_FULLY_FOLDED;
+    return TMP_LIMIT_NONE;
+}
+
+const char *tmp_fold_limit_name(int which) {
+    return which == TMP_LIMIT_FULL_STRETCH ? "full stretch (theta_M = 90 deg)" : "fully folded (theta_M = 0 deg)";
+}
+
+int tmp_fold_limit_message(char *buf, size_t n, double t, int which, double u) {
+    return snprintf(buf, n, "fold limit reached at t = %.9g s: %s at compression u = %.9g mm; the rigid-folding model ends there", t,
+                    tmp_fold_limit_name(which), u * 1e3);
 }
 
 int tmp_jumper_event_update(const tmp_jumper *j, double t, double x[4], tmp_jumper_discrete *d,

@@ -267,12 +267,26 @@ void tmp_jumper_release_state(const tmp_jumper *j, double u0, double x[4]);
 /* A fresh discrete state: on the ground, no flights yet. */
 void tmp_jumper_discrete_init(tmp_jumper_discrete *d);
 
-/* Has compression u reached a fold limit (where the event update ends the model)? 0: no, 1 full
- * stretch, 2 fully folded; always 0 for the linear spring. */
+/* The fold limits, where the rigid-folding model ends. */
+typedef enum tmp_fold_limit {
+    TMP_LIMIT_NONE = 0,
+    TMP_LIMIT_FULL_STRETCH = 1, /* theta_M = 90 deg */
+    TMP_LIMIT_FULLY_FOLDED = 2  /* theta_M = 0 deg */
+} tmp_fold_limit;
+
+/* Has compression u reached a fold limit (where the event update ends the model)? A
+ * tmp_fold_limit; always TMP_LIMIT_NONE for the linear spring. */
 int tmp_jumper_fold_limit(const tmp_jumper *j, double u);
 
+/* "full stretch (theta_M = 90 deg)" or "fully folded (theta_M = 0 deg)". */
+const char *tmp_fold_limit_name(int which);
+
+/* The one-line message of a fold limit reached at time t (s) and compression u (m), into buf
+ * (snprintf's return value). */
+int tmp_fold_limit_message(char *buf, size_t n, double t, int which, double u);
+
 /* The event update at time t (MODEL.md "Jump dynamics"): fold limits end the model
- * (TMP_ERR_FOLD_LIMIT, which_limit set to 1 for full stretch and 2 for fully folded); on the
+ * (TMP_ERR_FOLD_LIMIT, which_limit set to the tmp_fold_limit reached); on the
  * ground a non-positive lift-off indicator starts a flight (m1 nudged past the landing
  * surface); in flight y1 <= 0 with v1 < 0 is a perfectly inelastic landing (y1 = v1 = 0), after
  * which a non-positive lift-off indicator starts the next flight at once; at every event in

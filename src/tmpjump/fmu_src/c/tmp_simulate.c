@@ -4,6 +4,7 @@
 #include "tmp_simulate.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 /* What the vector field and the event functions need besides (t, x). */
@@ -61,15 +62,25 @@ static int handle_event(tmp_jumper_sim *s, const tmp_jumper *j, double t, double
     }
     out->events |= events;
     if (observer && events) observer(observer_context, t, events, x, &s->disc);
-    if (s->disc.mode != mode_before || (events & TMP_EVENT_LANDING)) {
-        if (t - s->t_last_switch < TMP_CHATTER_WINDOW) {
-            if (++s->quick_switches > TMP_CHATTER_SWITCHES) return TMP_ERR_CHATTER;
-        } else {
-            s->quick_switches = 0;
-        }
-        s->t_last_switch = t;
-    }
+    if ((s->disc.mode != mode_before || (events & TMP_EVENT_LANDING)) &&
+        tmp_chatter_switch(t, &s->t_last_switch, &s->quick_switches))
+        return TMP_ERR_CHATTER;
     return TMP_OK;
+}
+
+int tmp_chatter_switch(double t, double *t_last_switch, int *quick_switches) {
+    if (t - *t_last_switch < TMP_CHATTER_WINDOW) {
+        if (++*quick_switches > TMP_CHATTER_SWITCHES) return 1;
+    } else {
+        *quick_switches = 0;
+    }
+    *t_last_switch = t;
+    return 0;
+}
+
+int tmp_chatter_message(char *buf, size_t n, double t) {
+    return snprintf(buf, n, "the ground contact chatters: more than %d lift-offs and landings within %g s at t = %.9g s",
+                    TMP_CHATTER_SWITCHES, TMP_CHATTER_WINDOW, t);
 }
 
 static int finish(tmp_jumper_sim *s, const tmp_jumper *j, tmp_sim_outcome *out, int status) {

@@ -30,13 +30,21 @@ extern "C" {
 #define TMP_CHATTER_WINDOW 1e-9
 #define TMP_CHATTER_SWITCHES 100
 
+/* The chatter guard: a mode switch (or landing) at time t, counted against the previous one at
+ * *t_last_switch (both updated unless it chatters). Returns 1 when the contact chatters (more than
+ * TMP_CHATTER_SWITCHES switches in a row, each within TMP_CHATTER_WINDOW of the one before). */
+int tmp_chatter_switch(double t, double *t_last_switch, int *quick_switches);
+
+/* The one-line message of a chattering contact at time t (s), into buf (snprintf's return value). */
+int tmp_chatter_message(char *buf, size_t n, double t);
+
 typedef struct tmp_jumper_sim {
     tmp_ode ode;                 /* time, continuous state [y1, v1, y2, v2], step size, dense output */
     tmp_jumper_discrete disc;    /* mode and flight record */
     double t_last_switch;        /* time of the last mode switch, s */
     int quick_switches;          /* mode switches in a row closer than TMP_CHATTER_WINDOW */
     int ended;                   /* a fold limit was reached: the model ended at ode.t */
-    int which_limit;             /* 1 full stretch, 2 fully folded (when ended) */
+    int which_limit;             /* the tmp_fold_limit reached (when ended), else TMP_LIMIT_NONE */
     int event_pending;           /* TMP_SIM_STOP_AT_EVENT stopped at an event (index + 1 of its
                                     indicator) whose update tmp_sim_event_update has not yet applied */
     /* Set by the caller (Co-Simulation): the integrator may take its step past t_end; the state
@@ -69,7 +77,7 @@ typedef struct tmp_sim_outcome {
     int status;       /* TMP_OK or an error code */
     int events;       /* TMP_EVENT_* bits of every event in the call */
     double t_stop;    /* time reached, s (t_end unless an error or a landing stopped the call) */
-    int which_limit;  /* with TMP_ERR_FOLD_LIMIT: 1 full stretch, 2 fully folded */
+    int which_limit;  /* with TMP_ERR_FOLD_LIMIT: the tmp_fold_limit reached */
     double u_stop;    /* compression at t_stop, m */
     int pending;      /* with TMP_SIM_STOP_AT_EVENT: index + 1 of the indicator of the event at t_stop
                          whose update is pending (0: none, t_stop = t_end) */
@@ -113,7 +121,7 @@ typedef struct tmp_jump_result {
     double rhs_evaluations;
     double t_stop;         /* where the simulation stopped, s (the landing, or a failure) */
     double u_stop;         /* compression there, m */
-    int which_limit;       /* after TMP_ERR_FOLD_LIMIT: 1 full stretch, 2 fully folded */
+    int which_limit;       /* after TMP_ERR_FOLD_LIMIT: the tmp_fold_limit reached */
 } tmp_jump_result;
 
 /* Run the release jump of a validated jumper (its spring law: the bellow or the equivalent
