@@ -12,13 +12,15 @@ import numpy as np
 from tmpjump.studies.calibrate import (JUMP_COLUMNS, SPECS, ForceTarget, calibrate, csv_targets, cycle_target,
                                        force_points_target, paper_targets, reproduce_tables)
 from tmpjump.errors import InvalidParameterError, TMPJumpError
+from tmpjump.input_files import checked_input_file
 from tmpjump.file_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
 from tmpjump.commands.output import format_table
 from tmpjump.commands.output_files import check_output_file
 from tmpjump.commands.study_args import add_batch_arguments, batch_options, check_count
-from tmpjump.commands.cycle_args import add_cycle_reading_arguments, analyse_from_args, reading_options
+from tmpjump.commands.cycle_args import (add_cycle_reading_arguments, analyse_from_args, check_cycle_reading_arguments,
+                                         reading_options)
 from tmpjump.input_files import read_input_bytes
 from tmpjump.measurements.cycle import DEFAULT_NOISE_FRACTION, CycleAnalysis, apply_sign, check_not_degenerate, is_cycle
 from tmpjump.measurements.cycle_file import read_cycle_file
@@ -27,9 +29,10 @@ from tmpjump.model.bellow_force import nonlinearity_ratio
 MAX_EVALUATIONS = 100_000
 """Largest --max-evaluations (each is a batch of jumps or force curves)."""
 
-# Flags that set a particular design, meaningless for the two prototypes of the paper's tables.
+# Flags that set a particular design or experiment, meaningless for the two prototypes of the
+# paper's tables (their experiments are the paper's, gravity and lift-off criterion included).
 _GEOMETRY_FLAGS = ("N", "alpha_deg", "c_mm", "d_mm", "l_mm", "m_mm", "kM_hat", "kS_hat", "eta", "m1_g", "m2_g",
-                   "compression_mm", "folding_ratio")
+                   "compression_mm", "folding_ratio", "g", "liftoff")
 _OPTION_FIELDS = {"theta_M0_deg": "theta_M0", "theta_1_deg": "theta_1", "theta_2_deg": "theta_2",
                   "main_fold_coefficient": "main_fold_coefficient", "crease_law": "crease_law"}
 
@@ -77,6 +80,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _targets(args: argparse.Namespace) -> tuple[list, CycleAnalysis | None, list[str]]:
     """The targets of the flags, the analysis of a load-unload file (None for other data), and
     what the reader of a force-points file noted (sign convention, format)."""
+    check_cycle_reading_arguments(args, applies=args.csv is not None, needs="--csv FILE")
+    if args.csv is not None:
+        checked_input_file(args.csv, "--csv")
     analysis: list[CycleAnalysis] = []
     notes: list[str] = []
     targets = _read_targets(args, analysis, notes)
@@ -88,7 +94,8 @@ def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis], notes
         given = [f for f in _GEOMETRY_FLAGS if getattr(args, f, None) is not None]
         if given:
             raise InvalidParameterError("--" + given[0].replace("_", "-"), getattr(args, given[0]),
-                                        "no design flags with --target (the paper's two prototypes are fixed; "
+                                        "no design flags with --target (the paper's two prototypes and their "
+                                        "experiments are fixed; "
                                         "only the model options --theta-M0-deg, --theta-1-deg, --theta-2-deg, "
                                         "--main-fold-coefficient, --crease-law apply)")
         design = design_from_args(argparse.Namespace(**{**vars(args), "preset": "nonlinear"}))
@@ -107,7 +114,7 @@ def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis], notes
         return csv_targets(args.csv, jumper_from_args(args))  # force points with their spreads
     notes += data.notes
     if data.u.size > 1:
-        data = apply_sign(data, "flip" if args.flip_sign else args.sign,
+        data = apply_sign(data, "flip" if args.flip_sign else (args.sign or "auto"),
                           DEFAULT_NOISE_FRACTION * float(np.ptp(data.u)), notes)
     return [force_points_target("csv", jumper_from_args(args), data.u, data.F)]
 
@@ -136,8 +143,8 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     names = [n.strip() for n in args.fit.split(",") if n.strip()]
     check_count("--max-evaluations", args.max_evaluations, 1, MAX_EVALUATIONS)
-    targets, analysis, reading_notes = _targets(args)
     options = batch_options(args)
+    targets, analysis, reading_notes = _targets(args)
     result = calibrate(targets, names, options=options, max_evaluations=args.max_evaluations)
     # standard errors may be undefined (NaN) without spare data; the fit itself must be finite
     require_finite("the calibration", {**{n: f["value"] for n, f in result.fitted().items()}, "cost": result.cost})

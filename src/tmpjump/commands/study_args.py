@@ -28,13 +28,25 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
                             "in the package for the FMUs' platforms; 'tmpjump --version' says which), else "
                             "numpy with a note; numpy: the vectorised NumPy integrator; c: the C engine or "
                             "an error")
-    group.add_argument("--threads", type=int, default=defaults.threads,
-                       help=f"C engine: threads per batch (default {defaults.threads})")
+    group.add_argument("--threads", type=int, default=None,
+                       help=f"C engine: threads per batch, 1 to {MAX_THREADS} (default {defaults.threads})")
+
+
+MAX_THREADS = 256
+"""Largest --threads (a batch is split into this many row blocks at most)."""
 
 
 def batch_options(args: argparse.Namespace) -> BatchOptions:
-    """The batch options of the flags (validated; ``auto`` replaced by the engine that runs, for the record)."""
-    return resolve_options(BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=args.threads))
+    """The batch options of the flags (validated; ``auto`` replaced by the engine that runs, for the
+    record; ``--threads`` only where the C engine runs)."""
+    threads = BatchOptions().threads
+    if args.threads is not None:
+        threads = check_count("--threads", args.threads, 1, MAX_THREADS)
+    options = resolve_options(BatchOptions(rtol=args.rtol, atol=args.atol, engine=args.engine, threads=threads))
+    if args.threads is not None and options.engine != "c":
+        raise InvalidParameterError("--threads", args.threads, "only with the C engine (--engine c, or auto where "
+                                    "its library loads): the NumPy engine runs in one thread")
+    return options
 
 
 def add_execution_arguments(parser: argparse.ArgumentParser) -> None:
@@ -58,6 +70,10 @@ def check_count(flag: str, value: int, low: int, high: int, what: str = "") -> i
         raise InvalidParameterError(flag, value, f"an integer, at least {low:,} and at most {high:,}"
                                     + (f" ({what})" if what else ""))
     return value
+
+
+MAX_SEED = 2**32 - 1
+"""Largest random seed (scipy's differential_evolution seeds a 32-bit generator; one range for all)."""
 
 
 def check_seed(flag: str, value: int, high: int | None = None) -> int:
