@@ -205,7 +205,7 @@ def test_an_unknown_platform_is_a_one_line_error(tmp_path, capsys, platforms, me
 
 
 @pytest.mark.parametrize("zig, message", [
-    (None, "needs the zig C compiler: the Python package 'ziglang' is not installed (pip install ziglang"),
+    (None, "needs the zig compiler: the Python package 'ziglang' is not installed (pip install 'tmpjump[build]'"),
     ("no-such-zig-tmpjump", "ZIG is set to 'no-such-zig-tmpjump', which was not found"),
 ])
 def test_a_missing_cross_compiler_is_a_one_line_error(tmp_path, capsys, monkeypatch, zig, message) -> None:

@@ -65,17 +65,17 @@ def build(out_dir: Path) -> list[Path]:
     Raises
     ------
     TMPJumpError
-        If pythonfmu (with an export library for this platform) or fmpy is missing, if pythonfmu
-        fails, or if the finished FMU does not validate.
+        If pythonfmu (with an export library for this platform), fmpy or zig (``tmpjump[build]``)
+        is missing, if pythonfmu fails, or if the finished FMU does not validate.
     """
     _check_tools()
     problems = fmu_interface.table_problems()
     if problems:
         raise TMPJumpError("the FMU interface table tmpjump.fmi.interface is inconsistent: " + "; ".join(problems))
+    wrapper = pythonfmu_wrapper.build_wrapper()  # before anything is written: it needs zig
     target = Path(out_dir) / "python"
     target.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    wrapper = pythonfmu_wrapper.build_wrapper()
     with tempfile.TemporaryDirectory(prefix="tmpjump-pythonfmu-") as tmp:
         stage = _stage_sources(fmu_src_dir(), Path(tmp) / "stage")
         interface = _load_interface(stage / "tmpjump_interface.py")

@@ -153,8 +153,8 @@ def zig_command() -> list[str]:
             raise TMPJumpError(f"ZIG is set to '{zig}', which was not found; unset it to use the ziglang package")
         return [path]
     if importlib.util.find_spec("ziglang") is None:
-        raise TMPJumpError("building the native FMU binaries needs the zig C compiler: the Python package "
-                           "'ziglang' is not installed (pip install ziglang, or set ZIG to a zig executable)")
+        raise TMPJumpError("building FMU binaries needs the zig compiler: the Python package 'ziglang' is not "
+                           "installed (pip install 'tmpjump[build]', or set ZIG to a zig executable)")
     return [sys.executable, "-m", "ziglang"]
 
 
