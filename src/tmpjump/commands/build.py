@@ -1,4 +1,4 @@
-"""``tmpjump build``: build the FMUs into ``build/fmus/``."""
+"""``tmpjump build``: build the FMUs into ``--out`` (default :func:`tmpjump.paths.default_fmu_dir`)."""
 
 from __future__ import annotations
 
@@ -15,10 +15,11 @@ from tmpjump.paths import default_fmu_dir
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("build", help="build the FMUs (pythonfmu FMI 2 CS; native FMI 2/3 ME+CS)",
-                       description="Write build/fmus/python/*.fmu, build/fmus/fmi2/*.fmu and "
-                                   "build/fmus/fmi3/*.fmu. Re-running rebuilds them in place.")
+                       description="Write OUT/python/*.fmu, OUT/fmi2/*.fmu and OUT/fmi3/*.fmu. Re-running "
+                                   "rebuilds them in place. Needs zig (pip install 'tmpjump[build]').")
     p.add_argument("--target", choices=("all", *TARGETS), default="all", help="which FMUs (default all)")
-    p.add_argument("--out", type=Path, default=None, help="output directory (default build/fmus)")
+    p.add_argument("--out", type=Path, default=None, help="output directory (default build/fmus of the clone when run from one, "
+                                                       "else build/fmus of the current folder)")
     p.add_argument("--platforms", default="all", metavar="all|host|LIST",
                    help="platforms of the native FMUs' binaries: all (default), host (this machine only), "
                         "or a comma-separated list of x86_64-linux, aarch64-linux, x86_64-windows, "
