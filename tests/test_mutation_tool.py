@@ -27,7 +27,7 @@ def test_every_mutant_applies_and_changes_the_code(mu: tool.Mutation) -> None:
     target, text, mutated = tool.mutant(ROOT, mu)  # NotApplied fails the test with the reason
     language = anchors.language_of(target.name)
     if language == "python":
-        assert ast.dump(ast.parse(mutated)) != ast.dump(ast.parse(text))
+        assert ast.dump(ast.parse(mutated)) != anchors._tree_dump(text)
     else:
         assert [t.text for t in anchors.tokens_of(mutated, "c")] != [t.text for t in anchors.tokens_of(text, "c")]
     assert tool.test_paths(ROOT, mu.tests), f"{mu.name}: none of {mu.tests} exists under tests/"

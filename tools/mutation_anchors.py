@@ -17,6 +17,7 @@ token sequence.
 from __future__ import annotations
 
 import ast
+import functools
 import io
 import re
 import tokenize
@@ -121,7 +122,18 @@ def _c_tokens(text: str) -> list[Token]:
 
 def tokens_of(text: str, language: str) -> list[Token]:
     """The tokens of ``text`` (``language`` ``"python"`` or ``"c"``), comments and layout dropped."""
-    return _python_tokens(text) if language == "python" else _c_tokens(text)
+    return list(_tokens_cached(text, language))
+
+
+@functools.lru_cache(maxsize=64)
+def _tokens_cached(text: str, language: str) -> tuple[Token, ...]:
+    # many mutants anchor in one file: its tokens once
+    return tuple(_python_tokens(text) if language == "python" else _c_tokens(text))
+
+
+@functools.lru_cache(maxsize=64)
+def _tree_dump(text: str) -> str:
+    return ast.dump(ast.parse(text))
 
 
 # ---- scopes -------------------------------------------------------------------------------------
@@ -212,6 +224,6 @@ def apply_anchor(text: str, language: str, anchor: str, replacement: str, *, cou
             mutated = ast.parse(out)
         except SyntaxError as exc:
             raise NotApplied(f"the mutant does not parse: {exc}") from None
-        if ast.dump(mutated) == ast.dump(ast.parse(text)):
+        if ast.dump(mutated) == _tree_dump(text):
             raise NotApplied("the mutant has the same syntax tree as the source")
     return out

@@ -413,7 +413,8 @@ MUTATIONS: list[Mutation] = [
       "rows += [(times[k], values[k - 1]), (times[k], values[k])]", "rows += [(times[k], values[k])]", XC_TESTS,
       "an F_ext step written as one row (an importer then ramps it over the previous interval)"),
     m("xc-input-last-row", "cross-check kit", XC, "rows.append((case.stop, values[-1]))",
-      "rows.append((case.stop, values[0]))", XC_TESTS, "the input table's last row holds the first value"),
+      "rows.append((case.stop - case.step, values[-1]))", XC_TESTS,
+      "the input table ends one output interval before the stop (an importer extrapolates the last step)"),
     m("xc-spring-first-slope", "cross-check kit", XC, "rows = [(times[0], values[0], float(slopes[0]))]",
       "rows = [(times[0], values[0], float(slopes[1]))]", XC_TESTS, "u_dot at t = 0 the second segment's slope"),
     m("xc-spring-left-limit", "cross-check kit", XC, 'np.searchsorted(times, t, side="right") - 1',
@@ -718,6 +719,9 @@ def run_one(mu: Mutation, src: Path, label: str, args: argparse.Namespace, fmu_d
         target.write_text(text)
     failed = [line for line in out.splitlines() if line.startswith(("FAILED", "ERROR"))]
     status = {0: "survived", 1: "killed", -999: "timeout"}.get(rc, "killed")
+    # a C mutant that does not compile (-Werror) is killed by the compiler, not by a test: say so
+    if status == "killed" and not any(line.startswith("FAILED") for line in failed) and " error: " in out:
+        record["detail"] = "does not compile"
     if rc == 5:  # pytest: no test collected (a -k that selects nothing) is no verdict
         status = "not applied"
         record["detail"] = "no test selected"
@@ -756,6 +760,8 @@ def report(results: list[dict]) -> str:
     for r in results:
         detail = (r.get("caught_by") or [r.get("detail", "")])[0]
         status = r["status"] + (" (equivalent)" if r["equivalent"] else "")
+        if r.get("detail") == "does not compile":
+            status += " (does not compile)"
         lines.append(f"| {r['name']} | {r.get('layer', '')} | {status} | {detail[:120]} |")
     return "\n".join(lines) + "\n"
 
