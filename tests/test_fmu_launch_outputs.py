@@ -31,7 +31,7 @@ REL = 1e-5
 # preset with these overrides, converted by tests/helpers.py, not by the package)
 CASES = {
     "printed model": ({}, {}),
-    # the example: this design ends a default-length run on a 14.7 ms hop
+    # this design ends a default-length run on a 14.7 ms hop
     "tangent law, theta_M0 = 52 deg": (
         {"crease_law": 1, "theta_M0": math.radians(52.0)}, {"crease_law": "tangent", "theta_M0_deg": 52.0}),
 }

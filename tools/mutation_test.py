@@ -72,6 +72,7 @@ XC_TESTS = ["test_crosscheck_kit.py", "test_crosscheck.py"]
 CHECK_ROWS = ["test_check_rows.py", "test_harness_checks.py"]
 STUDY_TESTS = ["test_study_internals.py", "test_dask.py"]
 CAL_TESTS = ["test_study_internals.py", "test_calibrate.py"]
+CHECKPOINT_TESTS = ["test_checkpoint.py"]
 UNIT_TESTS = ["test_measurement_units.py", "test_cli_outputs.py"]
 DISPLAY_MESSAGES = ["test_display_units.py"]
 DISPLAY_FMU = ["test_display_units.py"]
@@ -198,7 +199,7 @@ MUTATIONS: list[Mutation] = [
     m("c-liftoff-acceptance", "C events", PHYS_C,
       "const double liftoff_tolerance = 1e-12 * j->p.m1 * j->p.g;",
       "const double liftoff_tolerance = 5e-2 * j->p.m1 * j->p.g;", C_EVENTS,
-      "the issue's planted bug: lift-off accepted while R < 5e-2 m1 g"),
+      "a planted bug: lift-off accepted while R < 5e-2 m1 g"),
     m("c-landing-tolerance", "C events", PHYS_C,
       "const double landing_tolerance = 0.5 * TMP_LIFTOFF_NUDGE;", "const double landing_tolerance = 1e-4;",
       C_EVENTS, "a flight event below 0.1 mm with v1 < 0 counts as a landing"),
@@ -459,10 +460,35 @@ MUTATIONS: list[Mutation] = [
       "serial batches grow past their limit"),
     m("dist-serial-part", "studies", "studies/distributed.py", "ev.part(start, start + size)", "ev.part(0, size)",
       STUDY_TESTS, "every chunk of a serial batch gets the batch's first rows"),
-    m("dist-chunk-count", "studies", "studies/distributed.py", "return math.ceil(n / chunk_size)",
-      "return n // chunk_size", STUDY_TESTS, "the last, shorter chunk not counted"),
     m("dist-chunk-slice", "studies", "studies/distributed.py", "list(items[i:i + chunk_size])",
       "list(items[i + 1:i + chunk_size])", STUDY_TESTS, "each chunk drops its first design"),
+    # ---------------- studies: checkpoint records ----------------
+    m("ckpt-inputs-unchecked", "studies", "studies/checkpoint.py", 'if record["inputs"] != expected[index].inputs:',
+      "if False:", CHECKPOINT_TESTS, "a record computed for another chunk's designs is taken"),
+    m("ckpt-digest-unchecked", "studies", "studies/checkpoint.py",
+      'if record["digest"] != _record_digest(record["inputs"], text):', "if False:", CHECKPOINT_TESTS,
+      "an edited or swapped result is taken"),
+    m("ckpt-digest-without-inputs", "studies", "studies/checkpoint.py",
+      'return hashlib.sha256(f"{inputs}\\n{result_text}".encode()).hexdigest()',
+      "return hashlib.sha256(result_text.encode()).hexdigest()", CHECKPOINT_TESTS,
+      "the record digest does not bind the result to its chunk's inputs"),
+    m("ckpt-float-index", "studies", "studies/checkpoint.py", "if type(index) is not int or not 0 <= index < len(expected):",
+      "if not isinstance(index, (int, float)) or not 0 <= index < len(expected):", CHECKPOINT_TESTS,
+      "a float or bool chunk index is taken"),
+    m("ckpt-index-range", "studies", "studies/checkpoint.py", "if type(index) is not int or not 0 <= index < len(expected):",
+      "if type(index) is not int or not 0 <= index <= len(expected):", CHECKPOINT_TESTS,
+      "an index one past the last chunk is taken (IndexError)"),
+    m("ckpt-nan-allowed", "studies", "studies/checkpoint.py",
+      "elif math.isinf(v) or (math.isnan(v) and not errors[k]):", "elif math.isinf(v):", CHECKPOINT_TESTS,
+      "a NaN in a lane without an error is taken"),
+    m("ckpt-length-unchecked", "studies", "studies/checkpoint.py", "if not isinstance(values, list) or len(values) != n:",
+      "if not isinstance(values, list):", CHECKPOINT_TESTS, "a longer or shorter array is taken"),
+    m("ckpt-dtype-unchecked", "studies", "studies/checkpoint.py",
+      'or value["__array__"] != dtype.str:', 'or value["__array__"] == "":', CHECKPOINT_TESTS,
+      "an array of another dtype is taken"),
+    m("ckpt-gap-resume", "studies", "studies/distributed.py", "todo = [i for i in range(len(chunks)) if i not in done]",
+      "todo = [i for i in range(max(done, default=-1) + 1, len(chunks))]", CHECKPOINT_TESTS,
+      "resume computes only the chunks after the highest finished one"),
     # ---------------- studies: calibration ----------------
     m("cal-start-value-units", "studies", "studies/calibrate.py", "return getattr(design, p.spec.key) / p.spec.to_si",
       "return getattr(design, p.spec.key) * p.spec.to_si", CAL_TESTS, "start values in SI squared, not user units"),
@@ -485,7 +511,7 @@ MUTATIONS: list[Mutation] = [
     m("cal-csv-millimetres", "studies", "studies/calibrate.py",
       'u = np.array([csv_float(r, "u_mm", path) for r in rows]) * MM',
       'u = np.array([csv_float(r, "u_mm", path) for r in rows]) * 1e-2', CAL_TESTS, "u_mm read as centimetres"),
-    m("cal-failed-residual", "studies", "studies/calibrate.py", "return np.where(np.isfinite(r), r, FAILED_RESIDUAL)",
+    m("cal-failed-residual", "studies", "studies/calibrate.py", "return np.where(np.isfinite(r), r, self.failed_residual)",
       "return np.where(np.isfinite(r), r, 0.0)", CAL_TESTS, "a point the model cannot compute counts as a perfect fit"),
     # ---------------- measurements: the crease-stiffness test ----------------
     m("crease-test-denominator", "measurements", "crease_test.py", "/ (self.theta_0 - self.theta_l)",
@@ -505,10 +531,6 @@ MUTATIONS: list[Mutation] = [
     m("units-gram", "units", "units.py", "GRAM = 1e-3", "GRAM = 1e-2", UNIT_TESTS, "a gram of 10 g"),
     m("units-degree", "units", "units.py", "DEG = math.pi / 180.0", "DEG = math.pi / 200.0", UNIT_TESTS,
       "a degree of 0.9 deg (a gradian)"),
-    m("units-to-grams", "units", "units.py", "return value_kg / GRAM", "return value_kg * GRAM", UNIT_TESTS,
-      "kilograms to grams multiplied instead of divided"),
-    m("units-to-mm", "units", "units.py", "return value_m / MM", "return value_m * 1e2", UNIT_TESTS,
-      "metres to millimetres by 100"),
     m("bounds-shown-mm", "units", "bounds.py", 'return f"{value:.6g} m ({value / MM:.6g} mm)"',
       'return f"{value:.6g} m ({value * MM:.6g} mm)"', DISPLAY_MESSAGES, "messages show lengths in km",
       select="messages"),

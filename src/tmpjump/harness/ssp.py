@@ -16,6 +16,17 @@ engine that selects a configuration by name (libcosim's parameter-set names) pic
 enumeration ``crease_law`` is left at the FMU's start value (secant, as in both presets): libcosim
 cannot set enumerations. The upper mass's ``F_down`` is free: the external force on the system.
 
+The connectors are grouped by terminal: the bellow's FMI 3 terminals (:mod:`tmpjump.fmi.terminals`;
+the FMI 2 FMU in the archive has the same variables) and the point mass's (:data:`MASS_TERMINALS`).
+The system's connections are what the terminal connections :data:`TERMINAL_CONNECTIONS` make
+(:func:`connections_from_terminals`; the tests check they are the harness's ``SYSTEM_CONNECTIONS``,
+every value taken with sign +1). SSP 1.0 has no connector groups, so the grouping
+is written with what it does have: the connectors are listed terminal by terminal, each with a
+``ConnectorGeometry`` at its terminal's place on the icon (the connectors of one terminal share
+it), and the component carries an annotation of type :data:`TERMINALS_ANNOTATION` holding the FMI 3
+``<Terminals>`` element itself, limited to the members that are connectors, so that a tool that
+reads FMI 3 terminals reads these with the same code.
+
 :func:`validate_ssp` checks the archive against the SSP 1.0 XML schemas that FMPy ships
 (``fmpy/ssp/schema``), with lxml.
 """
@@ -30,6 +41,7 @@ from xml.sax.saxutils import quoteattr
 
 from fmpy import read_model_description
 
+from tmpjump.fmi import terminals as fmi_terminals
 from tmpjump.fmi.fmu_archive import archive_bytes
 from tmpjump.harness.cosim import SYSTEM_CONNECTIONS, SystemSetup, _mass_starts
 from tmpjump.harness.fmus import HarnessError, inspect_fmu, parameter_values
@@ -39,6 +51,8 @@ SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+TERMINALS_ANNOTATION = "tmpjump.fmi3.terminals"
+"""The annotation type of a component's FMI 3 terminals (a project-scoped name: tmpjump owns no domain)."""
 
 PRESETS: tuple[str, ...] = ("nonlinear", "linear")
 SSD_NAME = "SystemStructure.ssd"
@@ -95,17 +109,141 @@ def _units_xml(md_list: Sequence[Any], prefix: str, indent: str) -> list[str]:
     return lines
 
 
+MASS_TERMINALS: tuple[fmi_terminals.Terminal, ...] = (
+    fmi_terminals.Terminal(
+        "flange_top", "bus", fmi_terminals.FLANGE_B,
+        "The mass's top face. Axis up: s = y, v = v (outputs); f is the input F_down, the force pushing "
+        "the mass down, so the cut force on the mass along the axis is -F_down (outflow)",
+        (fmi_terminals.Member("y", "s"), fmi_terminals.Member("v", "v"), fmi_terminals.Member("F_down", "f", "outflow")),
+        "flange_b", (-10.0, 90.0, 10.0, 110.0)),
+    fmi_terminals.Terminal(
+        "flange_bottom", "bus", fmi_terminals.FLANGE_A,
+        "The mass's bottom face: s = y, v = v (outputs); f is the input F_up, the force pushing the mass "
+        "up (inflow)",
+        (fmi_terminals.Member("y", "s"), fmi_terminals.Member("v", "v"), fmi_terminals.Member("F_up", "f", "inflow")),
+        "flange_a", (-10.0, -110.0, 10.0, -90.0)),
+    fmi_terminals.Terminal(
+        "reference", "bus", fmi_terminals.MASS_MOTION_KIND,
+        "The motion of the body the link starts from (inputs y_ref, v_ref)",
+        (fmi_terminals.Member("y_ref", "s"), fmi_terminals.Member("v_ref", "v")), "signal_input",
+        (-110.0, -10.0, -90.0, 10.0)),
+    fmi_terminals.Terminal(
+        "compression", "plug", fmi_terminals.COMPRESSION_KIND,
+        "The link's compression u = offset - (y - y_ref) and rate u_dot = v_ref - v (outputs): the "
+        "inputs of a bellow between the reference body and this mass",
+        (fmi_terminals.Member("u", "u"), fmi_terminals.Member("u_dot", "u_dot")), "signal_output",
+        (90.0, -10.0, 110.0, 10.0)),
+    fmi_terminals.Terminal(
+        "observables", "bus", fmi_terminals.OBSERVABLES_KIND, "The other outputs (no physical connection)",
+        tuple(fmi_terminals.Member(n, n) for n in ("R", "t_liftoff", "t_landing", "y_max", "liftoffs", "airtime",
+                                                  "clearance", "contact")),
+        "signal_output", (90.0, -80.0, 110.0, -60.0)),
+)
+"""Terminals of the harness's point mass TMPMass (an FMI 2 FMU: written only here, for the SSP),
+in the conventions of :mod:`tmpjump.fmi.terminals`."""
+
+TERMINAL_TABLES: dict[str, tuple[fmi_terminals.Terminal, ...]] = {
+    "TMPSpringDamper": fmi_terminals.TERMINALS["TMPSpringDamper"], "TMPMass": MASS_TERMINALS}
+"""The terminals of each model of the system, by model name."""
+
+TERMINAL_CONNECTIONS: tuple[tuple[str, str, str, str], ...] = (
+    ("lower", "flange_top", "bellow", "flange_a"), ("upper", "flange_bottom", "bellow", "flange_b"),
+    ("upper", "reference", "lower", "flange_top"), ("upper", "compression", "bellow", "compression"))
+"""The system as terminal connections: (instance, terminal, instance, terminal)."""
+
+
+def _group(terminals: tuple[fmi_terminals.Terminal, ...]) -> dict[str, fmi_terminals.Terminal]:
+    """variable -> the first terminal it is a member of."""
+    out: dict[str, fmi_terminals.Terminal] = {}
+    for t in terminals:
+        for m in t.members:
+            out.setdefault(m.variable, t)
+    return out
+
+
+def connections_from_terminals(causalities: dict[str, dict[str, str]]) -> list[tuple[str, str, str, str, float]]:
+    """The variable connections that :data:`TERMINAL_CONNECTIONS` make, each from an output to an
+    input, with the sign the input takes (:func:`tmpjump.fmi.terminals.value_sign`).
+
+    ``causalities``: instance -> variable -> causality.
+
+    Raises
+    ------
+    HarnessError
+        If a member pair joins two inputs or two outputs (no causal connection can realise it).
+    """
+    models = {name: "TMPSpringDamper" if source == SPRING_RESOURCE else "TMPMass" for name, source in COMPONENTS}
+    out = []
+    for a, ta, b, tb in TERMINAL_CONNECTIONS:
+        first = next(t for t in TERMINAL_TABLES[models[a]] if t.name == ta)
+        second = next(t for t in TERMINAL_TABLES[models[b]] if t.name == tb)
+        for ma, mb in fmi_terminals.connect(first, second):
+            ca, cb = causalities[a][ma.variable], causalities[b][mb.variable]
+            sign = fmi_terminals.value_sign(ma, mb)
+            if (ca, cb) == ("output", "input"):
+                out.append((a, ma.variable, b, mb.variable, sign))
+            elif (ca, cb) == ("input", "output"):
+                out.append((b, mb.variable, a, ma.variable, sign))
+            else:
+                raise HarnessError(f"{a}.{ta}.{ma.member_name} ({ca}) and {b}.{tb}.{mb.member_name} ({cb}): "
+                                   "a connection needs one output and one input")
+    return out
+
+
+def _connector_variables(md: Any) -> list[Any]:
+    """The inputs and outputs of an FMU with a type SSP engines connect (Real, Integer, Boolean), in
+    the order of its terminals (:data:`TERMINAL_TABLES`) where it has some."""
+    variables = [v for v in md.modelVariables if v.causality in ("input", "output") and v.type in _SSC_TYPE]
+    terminals = TERMINAL_TABLES.get(md.modelName)
+    if terminals is None:
+        return variables
+    order = {t.name: i for i, t in enumerate(terminals)}
+    group = _group(terminals)
+    return sorted(variables, key=lambda v: order[group[v.name].name] if v.name in group else len(order))
+
+
+def _connector_geometry(model: str, name: str) -> str:
+    """``ConnectorGeometry`` at the centre of the connector's terminal on the icon (SSP: 0..1, y up)."""
+    t = _group(TERMINAL_TABLES.get(model, ())).get(name)
+    if t is None:
+        return ""
+    x1, y1, x2, y2 = fmi_terminals.COORDINATES
+    cx, cy = (t.extent[0] + t.extent[2]) / 2.0, (t.extent[1] + t.extent[3]) / 2.0
+    x = min(1.0, max(0.0, (cx - x1) / (x2 - x1)))
+    y = min(1.0, max(0.0, (cy - y1) / (y2 - y1)))
+    return f'<ssd:ConnectorGeometry x="{_number(x)}" y="{_number(y)}"/>'
+
+
 def _connectors(md: Any, indent: str) -> list[str]:
-    """Every input and output of an FMU with a type SSP engines connect (Real, Integer, Boolean)."""
+    """Every connectable input and output of an FMU, grouped by terminal (module docstring)."""
     lines = [f"{indent}<ssd:Connectors>"]
-    for v in md.modelVariables:
-        if v.causality not in ("input", "output") or v.type not in _SSC_TYPE:
-            continue
+    for v in _connector_variables(md):
         unit = f" unit={quoteattr(v.unit)}" if v.type == "Real" and v.unit else ""
         lines.append(f'{indent}  <ssd:Connector name={quoteattr(v.name)} kind="{v.causality}">'
-                     f'<ssc:{_SSC_TYPE[v.type]}{unit}/></ssd:Connector>')
+                     f'<ssc:{_SSC_TYPE[v.type]}{unit}/>{_connector_geometry(md.modelName, v.name)}</ssd:Connector>')
     lines.append(f"{indent}</ssd:Connectors>")
     return lines
+
+
+def _terminals_annotation(md: Any, indent: str) -> list[str]:
+    """The component's FMI 3 ``<Terminals>``, members limited to its connectors, as an SSP annotation."""
+    terminals = TERMINAL_TABLES.get(md.modelName)
+    if terminals is None:
+        return []
+    connectors = {v.name for v in _connector_variables(md)}
+    body = []
+    for t in terminals:
+        members = [m for m in t.members if m.variable in connectors]
+        if not members:
+            continue
+        body.append(f"{indent}      <Terminal name={quoteattr(t.name)} matchingRule={quoteattr(t.matching_rule)} "
+                    f"terminalKind={quoteattr(t.kind)} description={quoteattr(t.description)}>")
+        body += [f"{indent}        <TerminalMemberVariable variableName={quoteattr(m.variable)} "
+                 f"memberName={quoteattr(m.member_name)} variableKind={quoteattr(m.kind)}/>" for m in members]
+        body.append(f"{indent}      </Terminal>")
+    return [f"{indent}<ssd:Annotations>", f"{indent}  <ssc:Annotation type={quoteattr(TERMINALS_ANNOTATION)}>",
+            f"{indent}    <Terminals>", *body, f"{indent}    </Terminals>",
+            f"{indent}  </ssc:Annotation>", f"{indent}</ssd:Annotations>"]
 
 
 def ssv_text(preset: str, component: str, values: dict[str, Any], md: Any) -> str:
@@ -149,7 +287,9 @@ def ssd_text(spring_md: Any, mass_md: Any, step: float = DEFAULT_STEP, stop_time
         lines.append("        <ssd:ParameterBindings>")
         for preset in PRESETS:
             lines.append(f'          <ssd:ParameterBinding source="resources/{preset}/{name}.ssv"/>')
-        lines += ["        </ssd:ParameterBindings>", "      </ssd:Component>"]
+        lines.append("        </ssd:ParameterBindings>")
+        lines += _terminals_annotation(mds[source], "        ")
+        lines.append("      </ssd:Component>")
     lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
     for src, out, dst, inp in SYSTEM_CONNECTIONS:
         lines.append(f'      <ssd:Connection startElement="{src}" startConnector="{out}" endElement="{dst}" '
