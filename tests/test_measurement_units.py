@@ -44,10 +44,10 @@ def test_user_unit_design_and_jumper_overrides() -> None:
 
 
 def test_the_unit_helpers_are_the_definitions() -> None:
-    assert units.mm(21.1) == pytest.approx(0.0211, rel=1e-15) and units.to_mm(0.0211) == pytest.approx(21.1)
-    assert units.grams(17.7) == pytest.approx(0.0177, rel=1e-15) and units.to_grams(0.0177) == pytest.approx(17.7)
+    assert units.mm(21.1) == pytest.approx(0.0211, rel=1e-15)
+    assert units.grams(17.7) == pytest.approx(0.0177, rel=1e-15)
     assert units.deg(30.0) == pytest.approx(math.pi / 6, rel=1e-15)
-    assert units.to_deg(math.pi / 6) == pytest.approx(30.0, rel=1e-15)
+    assert (units.MM, units.GRAM, units.DEG) == pytest.approx((MM, GRAM, DEG), rel=1e-15)
 
 
 def test_crease_stiffness_from_a_load_test_in_user_units() -> None:

@@ -26,7 +26,7 @@ def test_chunks_cover_the_items_in_order() -> None:
     items = list(range(10))
     chunks = dist.chunked(items, 3)
     assert chunks == [[0, 1, 2], [3, 4, 5], [6, 7, 8], [9]]
-    assert dist.chunk_count(10, 3) == 4 and dist.chunk_count(9, 3) == 3 and dist.chunk_count(1, 1000) == 1
+    assert dist.chunked(items, 5) == [items[:5], items[5:]] and dist.chunked(items[:1], 1000) == [[0]]
 
 
 def test_serial_batches_group_chunks_up_to_the_limit() -> None:
