@@ -47,6 +47,7 @@ def test_the_unit_helpers_are_the_definitions() -> None:
     assert units.mm(21.1) == pytest.approx(0.0211, rel=1e-15)
     assert units.grams(17.7) == pytest.approx(0.0177, rel=1e-15)
     assert units.deg(30.0) == pytest.approx(math.pi / 6, rel=1e-15)
+    assert (units.MM, units.GRAM, units.DEG) == pytest.approx((MM, GRAM, DEG), rel=1e-15)
 
 
 def test_crease_stiffness_from_a_load_test_in_user_units() -> None:
