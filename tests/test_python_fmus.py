@@ -197,6 +197,31 @@ def test_linux_binary_needs_only_glibc_2_17_and_exports_only_the_fmi_api(python_
         if len(fields) == 8 and fields[4] in ("GLOBAL", "WEAK") and fields[6] != "UND":
             exported.add(fields[7].split("@")[0])
     assert exported and all(symbol.startswith("fmi2") for symbol in exported), sorted(exported)
+    # the interpreter keeps pointers into the binary after fmi2FreeInstance: it must never be unmapped
+    assert "NODELETE" in readelf("-d", str(binary))
+
+
+LIBCOSIM_AND_EXIT = """
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimSlave import CosimLocalSlave
+
+log_output_level(CosimLogLevel.ERROR)
+execution = CosimExecution.from_step_size(5_000_000)
+execution.add_local_slave(CosimLocalSlave(sys.argv[1], "fmu"))
+assert all(execution.step() for _ in range(40))
+print("stepped", flush=True)
+"""
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_host_that_unloads_the_fmu_exits_cleanly(python_fmus: dict[str, Path], name: str) -> None:
+    """libcosim frees the instance and dlcloses the binary before its process exits; a binary that
+    was unmapped then (zig's libc++ build without -z nodelete) segfaulted at every exit."""
+    done = subprocess.run([sys.executable, "-c", LIBCOSIM_AND_EXIT, str(python_fmus[name])],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "stepped" in done.stdout, (done.returncode, done.stderr[-2000:])
 
 
 def test_rebuilding_gives_byte_identical_fmus(python_fmus: dict[str, Path], tmp_path: Path) -> None:

@@ -45,6 +45,10 @@ COMPILE_TIMEOUT_S = 600.0
 _FLAGS: tuple[str, ...] = (
     "-std=c++17", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Werror", "-Wno-sign-compare",
     f"-DPy_LIMITED_API={PYTHON_LIMITED_API}", "-g0", "-s",
+    # never unmapped by dlclose: the interpreter outlives the instance (it is left to the process's
+    # end) and keeps pointers into this library (the slave's types and callbacks), which a host that
+    # unloads FMUs (libcosim does, before exit) would leave dangling: a segfault at exit
+    "-Wl,-z,nodelete",
     # zig links libc++ in statically, so the FMU needs only the C library of the importing machine;
     # the version script exports only the FMI functions (two pythonfmu FMUs in one process must
     # not share C++ symbols).
