@@ -380,3 +380,28 @@ def test_the_cli_fuzzer_s_input_file_and_flag_runs_are_all_clean_errors(tmp_path
         if not (status == 2 and len(err.splitlines()) == 1 and err.startswith("error:")):
             bad.append((argv, status, err))
     assert bad == []
+
+
+# -- the cross-check command's help and its case ------------------------------------------------------------
+@pytest.mark.parametrize("argv", [["crosscheck", "--help"], ["crosscheck", "export", "--help"],
+                                  ["crosscheck", "run", "--help"], ["crosscheck", "verify", "--help"]])
+def test_the_crosscheck_help_is_plain_text_with_a_description(argv, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    out = capsys.readouterr().out
+    assert exit_.value.code == 0 and "``" not in out
+    description = out.split("\n\n", 2)[1]  # argparse: usage, blank line, the description
+    assert not description.startswith(("positional", "options")) and len(description.split()) >= 8, out
+
+
+def test_verify_without_case_outside_a_case_folder_names_the_flag(tmp_path, capsys) -> None:
+    result = tmp_path / "out.csv"
+    result.write_text('"time","y1"\n0,0\n')
+    status, out, err = run_cli(["crosscheck", "verify", str(result)], capsys)
+    assert status == 2 and len(err.splitlines()) == 1 and "pass --case NAME" in err and "TMPJumper" in err, err
+
+
+def test_the_band_figure_axes_carry_units() -> None:
+    from tmpjump.harness.crosscheck import _axis_label
+
+    assert [_axis_label(n) for n in ("y1", "v2", "F", "theta_M")] == ["y1 [m]", "v2 [m/s]", "F [N]", "theta_M [rad]"]

@@ -1,4 +1,4 @@
-"""``tmpjump crosscheck``: our FMUs as FMI cross-check test cases (export, run, verify)."""
+"""The ``tmpjump crosscheck`` command: our FMUs as FMI cross-check test cases (export, run, verify)."""
 
 from __future__ import annotations
 
@@ -20,21 +20,32 @@ examples:
 """
 
 
+DESCRIPTION = "Our FMUs as FMI cross-check test cases: export them, run them in fmpy and libcosim, verify a result."
+"""The command's --help text (plain text: argparse shows it as written)."""
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("crosscheck", help="the FMI cross-check kit: export our FMUs as test cases, run, verify",
-                       description=__doc__, epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=DESCRIPTION, epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     actions = p.add_subparsers(dest="action", required=True, metavar="{export,run,verify}")
-    ex = actions.add_parser("export", help="write fmus/<fmi>/<me|cs>/<platform>/tmpjump/<version>/<Case>/")
+    ex = actions.add_parser("export", help="write fmus/<fmi>/<me|cs>/<platform>/tmpjump/<version>/<Case>/",
+                            description="Write the cases (FMU, reference, inputs, options, ReadMe) in the FMI "
+                                        "cross-check layout: fmus/<fmi>/<me|cs>/<platform>/tmpjump/<version>/<Case>/.")
     ex.add_argument("--out", type=Path, required=True, help="root of the tree (fmus/ is written below it)")
     ex.add_argument("--fmu-dir", type=Path, default=None, help="the built FMUs (default build/fmus/)")
     ex.add_argument("--platforms", default=None,
                     help="platforms of the variant FMUs (default: those the built FMUs carry)")
     ex.set_defaults(handler=run_export)
-    rn = actions.add_parser("run", help="run the exported cases in fmpy (ME, CS) and libcosim (CS)")
+    rn = actions.add_parser("run", help="run the exported cases in fmpy (ME, CS) and libcosim (CS)",
+                            description="Run every exported case in fmpy (Model Exchange and Co-Simulation) and "
+                                        "libcosim (Co-Simulation) and write results/ with passed or failed.")
     rn.add_argument("--tree", type=Path, required=True, help="an exported tree (holding fmus/)")
     rn.add_argument("--out", type=Path, required=True, help="root of the results (results/ is written below it)")
     rn.set_defaults(handler=run_importers)
-    vf = actions.add_parser("verify", help="compare an importer's result with a case's reference")
+    vf = actions.add_parser("verify", help="compare an importer's result with a case's reference",
+                            description="Judge an importer's <Case>_out.csv against the case's reference: every "
+                                        "sample inside the band (3 output samples wide, 2e-3 of the range high). "
+                                        "Exit status: the number of failed results; 2 for a file that cannot be read.")
     vf.add_argument("result", nargs="?", type=Path, help="a <Case>_out.csv (time first)")
     vf.add_argument("--case", help="the case of RESULT (default: the name of its folder)")
     vf.add_argument("--dir", type=Path, help="verify every <Case>_out.csv below this folder instead")
@@ -88,7 +99,13 @@ def run_verify(args: argparse.Namespace) -> int:
             raise xc.CrossCheckError(f"no <Case>_out.csv below {args.dir}")
         files = [(f / f"{f.name}_out.csv", xc.case_of_folder(f)) for f in folders]
     else:
-        case = xc.check_case_name(args.case) if args.case else xc.case_of_folder(args.result.parent)
+        if args.case:
+            case = xc.check_case_name(args.case)
+        elif args.result.parent.name in xc.CASES:
+            case = xc.case_of_folder(args.result.parent)
+        else:
+            raise xc.CrossCheckError(f"cannot tell the case of {args.result} from its folder's name "
+                                     f"{args.result.parent.name!r}: pass --case NAME (one of {', '.join(xc.CASES)})")
         files = [(args.result, case)]
     for path, _ in files:  # every file before the first verdict: a FIFO or /dev/zero is never read
         checked_input_file(path, "the result file")

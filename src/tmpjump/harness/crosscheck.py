@@ -402,6 +402,14 @@ def verify_result(result: np.ndarray, ref: np.ndarray, case: Case, *, dx: int = 
     return verdict
 
 
+def _axis_label(name: str) -> str:
+    """``"y1 [m]"``: an output's name with its SI unit from the interface table."""
+    from tmpjump.fmi.interface import VARIABLES
+
+    unit = next((v.unit for v in VARIABLES if v.name == name and v.unit), None)
+    return f"{name} [{unit}]" if unit else name
+
+
 def band_figure(result: np.ndarray, ref: np.ndarray, verdict: Verdict, path: Path) -> Path:
     """Reference, band and result of every compared output (one panel each)."""
     import matplotlib
@@ -419,7 +427,7 @@ def band_figure(result: np.ndarray, ref: np.ndarray, verdict: Verdict, path: Pat
         ax.fill_between(t_band, y_min, y_max, color="0.85", label="band")
         ax.plot(t_ref, ref[s.name], "k-", lw=0.8, label="reference")
         ax.plot(t, result[s.name], "C1--", lw=0.8, label="result")
-        ax.set_ylabel(s.name)
+        ax.set_ylabel(_axis_label(s.name))
         ax.set_title(f"{s.name}: {'passed' if s.passed else 'FAILED'} ({s.detail})", fontsize=8, loc="left")
     axes[0, 0].legend(fontsize=7, loc="best")
     axes[-1, 0].set_xlabel("time [s]")
