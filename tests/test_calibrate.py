@@ -120,6 +120,10 @@ def test_paper_table_fit_command_reports_both_rows(capsys):
     ("u_mm,F_N\n10,abc\n", ["--fit", "kS_hat"], "not a number"),
     ("height,force\n1,2\n", ["--fit", "kS_hat"], "pass --u-column"),
     ("u_mm,F_N\n10,1_0\n20,2\n", ["--fit", "kS_hat"], "line 2, column 'F_N': '1_0' is not a number"),
+    # the spreads of force points and the columns of jump metrics: the same strict numbers
+    ("u_mm,F_N,F_sd_N\n10,1,0.1\n20,2,1_0\n", ["--fit", "kS_hat"], "column F_sd_N: '1_0' is not a plain number"),
+    ("u_mm,F_N,F_sd_N\n10,1,0.1\n20,2,nan\n", ["--fit", "kS_hat"], "column F_sd_N: 'nan' is not a plain number"),
+    ("airtime_s,clearance_m\n0.5,0_3\n", ["--fit", "kS_hat"], "column clearance_m: '0_3' is not a plain number"),
     ("u_mm,F_N\n0,0\n0,0\n0,0\n", ["--fit", "kS_hat"], "every force is 0 N"),
     ("u_mm,F_N\n10,1\n10,2\n10,3\n", ["--fit", "kS_hat"], "the displacement never changes"),
     ("u_mm,F_N\n10,1\n20,1\n30,1\n", ["--fit", "kS_hat"], "the force never changes"),

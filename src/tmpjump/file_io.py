@@ -16,6 +16,7 @@ import io
 import json
 import math
 import os
+import re
 import stat
 import tempfile
 from contextlib import contextmanager
@@ -182,14 +183,19 @@ def read_csv_table(path: str | Path, required: Sequence[Sequence[str]]) -> tuple
     return header, rows
 
 
+PLAIN_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+"""A number as data files write one: digits with an optional point and exponent. Python's ``float``
+also reads ``1_0`` (as 10), ``inf`` and ``nan``, which no measurement means."""
+
+
 def csv_float(row: dict[str, str], column: str, path: str | Path) -> float:
-    """A finite number from a CSV cell, or a clear error naming the file, line and column."""
+    """A finite plain number (:data:`PLAIN_NUMBER`) from a CSV cell, or a clear error naming the
+    file, line and column."""
     text, line = row.get(column, ""), row.get(LINE, "?")
-    try:
-        value = float(text)
-    except ValueError:
+    if not PLAIN_NUMBER.fullmatch(text.strip()):
         raise StudyInputError(f"CSV file {str(path)!r}, line {line}, column {column}: "
-                              f"{text!r} is not a number") from None
+                              f"{text!r} is not a plain number (digits, a point, an exponent)")
+    value = float(text)
     if not math.isfinite(value):
         raise StudyInputError(f"CSV file {str(path)!r}, line {line}, column {column}: {text!r} is not finite")
     return value

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tmpjump.errors import TMPJumpError
+from tmpjump.file_io import PLAIN_NUMBER
 from tmpjump.input_files import InputFileError, read_input_bytes
 
 FloatArray = NDArray[np.float64]
@@ -67,7 +68,6 @@ DECIMALS = ("point", "comma")
 
 _BRACKETED = re.compile(r"^(?P<name>.*?)\s*[\[(]\s*(?P<unit>[^\[\]()]*?)\s*[\])]\s*$")
 _SUFFIXED = re.compile(r"^(?P<name>.+?)[_ ](?P<unit>[A-Za-zµμ]+)$")
-_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 _NUMBER_LIKE = re.compile(r"[+-]?[\d.,]*\d[\d.,]*(?:[eE][+-]?\d+)?")
 _KNOWN_UNITS = {k.lower() for k in (*LENGTH_UNITS, *FORCE_UNITS, *TIME_UNITS)}
 
@@ -159,7 +159,7 @@ def _units_row_unit(cell: str) -> str | None:
 def _is_units_row(cells: list[str]) -> bool:
     units = [_units_row_unit(c) for c in cells]
     return any(u is not None and u.lower() in _KNOWN_UNITS for u in units) and not any(
-        _NUMBER.fullmatch(c.strip()) for c in cells)
+        PLAIN_NUMBER.fullmatch(c.strip()) for c in cells)
 
 
 def _resolve_unit(kind: str, column: str, stated: str | None, flag: str | None, table: dict[str, float]) -> str:
@@ -236,7 +236,7 @@ def _number(text: str, decimal: str) -> float | None:
         if "." in cell:
             return None
         cell = cell.replace(",", ".")
-    if not _NUMBER.fullmatch(cell):
+    if not PLAIN_NUMBER.fullmatch(cell):
         return None
     return float(cell)
 
