@@ -25,7 +25,7 @@ def test_ctrl_c_during_a_local_cluster_sweep_prints_one_line_and_exits_130(tmp_p
     checkpoint = tmp_path / "sweep.ckpt"
     # 4000 designs in chunks of 100 on the NumPy engine: long enough to be interrupted mid-run
     run = subprocess.Popen([sys.executable, "-m", "tmpjump.cli", "sweep", "--samples", "4000", "--seed", "3",
-                            "--chunk-size", "100", "--workers", "2", "--no-progress", "--csv", str(tmp_path / "out.csv"),
+                            "--chunk-size", "100", "--engine", "numpy", "--workers", "2", "--no-progress", "--csv", str(tmp_path / "out.csv"),
                             "--checkpoint", str(checkpoint)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

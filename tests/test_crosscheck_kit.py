@@ -91,7 +91,7 @@ def test_csv_and_opt_files_read_back_exactly(tmp_path: Path) -> None:
     rows = np.array([[0.0, 0.1 + 0.2, math.pi], [1e-3, -1e-17, 1.0 / 3.0]])
     text = xc.csv_text(["time", "y1", "v1"], rows)
     assert text.splitlines()[0] == '"time","y1","v1"'
-    back = xc.read_csv_text(text)
+    back = xc.parse_csv(text, "the written CSV")
     assert back.dtype.names == ("time", "y1", "v1")
     assert np.array_equal(np.column_stack([back[n] for n in back.dtype.names]), rows)  # every digit
     case = xc.CASES["TMPJumperLinear"]
@@ -105,7 +105,7 @@ def test_csv_and_opt_files_read_back_exactly(tmp_path: Path) -> None:
 def test_a_csv_of_one_row_and_unknown_cases_are_refused(tmp_path: Path) -> None:
     path = tmp_path / "short.csv"
     path.write_text('"time","y1"\n0.0,0.0\n')
-    with pytest.raises(xc.CrossCheckError, match="at least two rows"):
+    with pytest.raises(xc.CrossCheckError, match="at least two"):
         xc.read_csv(path)
     path.write_text('"time","y1"\n0.0,0.0\n0.001,0.0\n')
     assert xc.read_csv(path).size == 2

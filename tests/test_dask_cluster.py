@@ -109,9 +109,10 @@ def test_ctrl_c_leaves_no_partial_output_and_the_previous_file_intact(cluster, t
     out = tmp_path / "result.csv"
     out.write_text("the previous result\n")
     checkpoint = tmp_path / "sweep.ckpt"
-    # the NumPy engine: its fixed cost per chunk (most of a second) keeps the sweep running after the
-    # first chunk lands, long enough for the Ctrl-C to arrive mid-run (the C engine's chunks take milliseconds)
-    slow = [("numpy" if a == "c" and SWEEP[k - 1] == "--engine" else a) for k, a in enumerate(SWEEP)]
+    # 40 chunks on the NumPy engine (a fixed cost per chunk, most of a second): the sweep is still
+    # running when the Ctrl-C arrives after the first chunk, even on an idle machine (8 chunks of the
+    # C engine, or even of NumPy, could all finish before the signal is sent)
+    slow = ["sweep", "--samples", "4000", "--seed", "16", "--chunk-size", "100", "--engine", "numpy", "--no-progress"]
     run = _cli(*slow, "--scheduler", cluster.address, "--csv", str(out), "--checkpoint", str(checkpoint))
     _wait_until(lambda: _chunk_lines(checkpoint) >= 1, "the first chunk", run)
     run.send_signal(signal.SIGINT)
@@ -123,31 +124,36 @@ def test_ctrl_c_leaves_no_partial_output_and_the_previous_file_intact(cluster, t
 
 
 def test_checkpoint_resume_after_kill_9(tmp_path, serial_csv, monkeypatch, capsys):
-    """Kill the whole sweep mid-run; --resume computes only the chunks the checkpoint lacks."""
+    """Kill the whole sweep mid-run; --resume computes only the chunks the checkpoint lacks.
+
+    The designs of SWEEP in 200 chunks of 2: a sweep of 8 C-engine chunks can end before the kill
+    arrives on an idle machine, one of 200 (each fsynced) cannot."""
+    sweep = [("2" if SWEEP[k - 1] == "--chunk-size" else a) for k, a in enumerate(SWEEP)]
+    chunks = DESIGNS // 2
     out = tmp_path / "resumed.csv"
     checkpoint = tmp_path / "sweep.ckpt"
-    run = _cli(*SWEEP, "--serial", "--csv", str(out), "--checkpoint", str(checkpoint))
+    run = _cli(*sweep, "--serial", "--csv", str(out), "--checkpoint", str(checkpoint))
     _wait_until(lambda: _chunk_lines(checkpoint) >= 2, "two finished chunks", run)
     run.send_signal(signal.SIGKILL)
     run.wait()
     assert not out.exists()
     kept = _chunk_lines(checkpoint)
-    assert 2 <= kept < CHUNKS
+    assert 2 <= kept < chunks
     # without --resume the checkpoint is not silently overwritten
-    assert main(SWEEP + ["--serial", "--csv", str(out), "--checkpoint", str(checkpoint)]) == 2
+    assert main(sweep + ["--serial", "--csv", str(out), "--checkpoint", str(checkpoint)]) == 2
     assert "--resume" in capsys.readouterr().err
     import tmpjump.studies.distributed as dist
 
     computed = []
     real = dist.evaluate_chunk
     monkeypatch.setattr(dist, "evaluate_chunk", lambda chunk, *a, **k: computed.append(len(chunk)) or real(chunk, *a, **k))
-    assert main(SWEEP + ["--serial", "--csv", str(out), "--checkpoint", str(checkpoint), "--resume", "--json"]) == 0
+    assert main(sweep + ["--serial", "--csv", str(out), "--checkpoint", str(checkpoint), "--resume", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)["study"]["execution"]
-    assert len(computed) == CHUNKS - kept                         # the finished chunks were not recomputed
-    assert report["from_checkpoint"] == kept and report["computed"] == CHUNKS - kept
+    assert len(computed) == chunks - kept                         # the finished chunks were not recomputed
+    assert report["from_checkpoint"] == kept and report["computed"] == chunks - kept
     assert out.read_text() == serial_csv                      # bit for bit the uninterrupted run
     assert not checkpoint.exists()                            # complete: nothing left to resume
     # a checkpoint of another sweep (other designs: another fingerprint) is refused
-    checkpoint.write_text('{"format": "tmpjump-checkpoint-2", "fingerprint": "0123", "chunks": %d}\n' % CHUNKS)
-    assert main(SWEEP + ["--serial", "--checkpoint", str(checkpoint), "--resume"]) == 2
+    checkpoint.write_text('{"format": "tmpjump-checkpoint-2", "fingerprint": "0123", "chunks": %d}\n' % chunks)
+    assert main(sweep + ["--serial", "--checkpoint", str(checkpoint), "--resume"]) == 2
     assert "belongs to another run" in capsys.readouterr().err
