@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 
+import dask
+
 import numpy as np
 import pytest
 
@@ -94,3 +96,25 @@ def test_chunks_and_bad_execution_settings(monkeypatch):
     monkeypatch.setattr("tmpjump.studies.distributed.CONNECT_TIMEOUT", "1s")  # nothing listens on port 9
     with pytest.raises(TMPJumpError, match="cannot connect"):
         evaluate([preset_jumper("nonlinear")], scheduler="tcp://127.0.0.1:9")
+
+
+# a lambda: cloudpickle sends it by value (the workers cannot import this test module)
+_profiler_running = (lambda dask_worker: bool(dask.config.get("distributed.worker.profile.enabled"))
+                     or ("profile" in dask_worker.periodic_callbacks
+                         and dask_worker.periodic_callbacks["profile"].is_running()))
+
+
+def test_the_workers_tmpjump_starts_run_without_the_statistical_profiler(tmp_path):
+    """The profiler's 10 ms stack samples cost 30 % of a two-worker C sweep on two cores
+    (tmpjump.studies.distributed.WORKER_CONFIG): off in a local cluster and in the loopback one."""
+    from tmpjump.studies.distributed import local_client
+    from tmpjump.studies.loopback_cluster import LoopbackCluster
+
+    with local_client(1) as client:
+        assert list(client.run(_profiler_running).values()) == [False]
+    with LoopbackCluster(tmp_path, workers=1) as loopback, loopback.client() as client:
+        assert list(client.run(_profiler_running).values()) == [False]
+    # and dask's own default, which this guards against, has it on
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, silence_logs=40) as lc, distributed.Client(lc) as client:
+        assert list(client.run(_profiler_running).values()) == [True]

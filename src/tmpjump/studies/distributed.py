@@ -114,6 +114,16 @@ def _interrupt_ignored_while_starting() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
 
 
+WORKER_CONFIG: dict[str, Any] = {"distributed.worker.profile.enabled": False}
+"""The dask configuration of the workers tmpjump starts. A worker's statistical profiler samples
+the running task's stack every 10 ms, in a thread of its own: on a C-engine sweep with two workers
+on two cores it cost 30 % of the run's wall time (16,000 designs: 3.47 s with it, 2.66 s without;
+benchmarks/README.md). Workers started by hand can be given the same with the environment variable
+``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``."""
+WORKER_ENVIRONMENT: dict[str, str] = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}
+""":data:`WORKER_CONFIG` as the environment of a ``dask worker`` process."""
+
+
 @contextmanager
 def local_client(workers: int) -> Iterator["distributed.Client"]:
     """A dask client on a fresh LocalCluster of ``workers`` processes (one thread each, loopback)."""
@@ -121,7 +131,11 @@ def local_client(workers: int) -> Iterator["distributed.Client"]:
 
     if not (isinstance(workers, int) and workers >= 1):
         raise InvalidParameterError("workers", workers, "an integer >= 1")
-    with _interrupt_ignored_while_starting():
+    import dask
+
+    # Without the workers' statistical profiler (WORKER_CONFIG): the nannies hand this config to the
+    # worker processes they start.
+    with _interrupt_ignored_while_starting(), dask.config.set(WORKER_CONFIG):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)

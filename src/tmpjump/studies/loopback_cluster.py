@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Mapping
 
 from tmpjump.errors import TMPJumpError
+from tmpjump.studies.distributed import WORKER_ENVIRONMENT
 
 HOST = "127.0.0.1"
 START_TIMEOUT = 60.0
@@ -89,10 +90,12 @@ class LoopbackCluster:
         """Start one more worker (one thread, no nanny, loopback only); returns its process."""
         self._started += 1
         name = f"worker{self._started}"
+        # started as docs/STUDIES.md tells a user to start workers: without the statistical profiler
+        env = {**(os.environ if self._worker_env is None else self._worker_env), **WORKER_ENVIRONMENT}
         worker = self._spawn(name, [
             "distributed.cli.dask_worker", self.address, "--host", HOST, "--nthreads", "1", "--no-nanny",
             "--no-dashboard", "--name", name, "--local-directory", str(self.workdir / name)],
-            self._worker_env, self._python)
+            env, self._python)
         self.workers.append(worker)
         return worker
 
