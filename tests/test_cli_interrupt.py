@@ -18,6 +18,12 @@ import pytest
 
 pytest.importorskip("distributed")
 
+def _as_at_a_terminal() -> None:
+    """SIGINT as a foreground command at a terminal has it: a test run started in the background
+    (``cmd &`` in a script) ignores SIGINT, and its children would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 WAIT = 90.0  # s: the longest the cluster's start and the first chunk may take on a loaded machine
 
 
@@ -27,7 +33,8 @@ def test_ctrl_c_during_a_local_cluster_sweep_prints_one_line_and_exits_130(tmp_p
     run = subprocess.Popen([sys.executable, "-m", "tmpjump.cli", "sweep", "--samples", "4000", "--seed", "3",
                             "--chunk-size", "100", "--engine", "numpy", "--workers", "2", "--no-progress", "--csv", str(tmp_path / "out.csv"),
                             "--checkpoint", str(checkpoint)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                           preexec_fn=_as_at_a_terminal)
     try:
         deadline = time.monotonic() + WAIT
         while not (checkpoint.exists() and len(checkpoint.read_text().splitlines()) >= 2):

@@ -45,9 +45,15 @@ def serial_csv(tmp_path_factory) -> str:
     return out.read_text()
 
 
+def _as_at_a_terminal() -> None:
+    """SIGINT as a foreground command at a terminal has it: a test run started in the background
+    (``cmd &`` in a script) ignores SIGINT, and its children would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(*args: str, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "tmpjump.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_as_at_a_terminal, **kw)
 
 
 def _wait_until(condition, what: str, process: subprocess.Popen | None = None) -> None:
