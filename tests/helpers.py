@@ -91,3 +91,11 @@ def random_designs(count: int, seed: int, *, crease_laws=("secant", "tangent")) 
 def relative_error(a: float, b: float) -> float:
     """|a - b| / |b|."""
     return abs(a - b) / abs(b)
+
+
+def as_at_a_terminal() -> None:
+    """A subprocess's ``preexec_fn``: SIGINT as a foreground command at a terminal has it (a test run
+    started in the background, ``cmd &`` in a script, ignores SIGINT, and its children inherit that)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -16,13 +16,9 @@ from pathlib import Path
 
 import pytest
 
+from helpers import as_at_a_terminal
+
 pytest.importorskip("distributed")
-
-def _as_at_a_terminal() -> None:
-    """SIGINT as a foreground command at a terminal has it: a test run started in the background
-    (``cmd &`` in a script) ignores SIGINT, and its children would inherit that."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
 
 WAIT = 90.0  # s: the longest the cluster's start and the first chunk may take on a loaded machine
 
@@ -34,7 +30,7 @@ def test_ctrl_c_during_a_local_cluster_sweep_prints_one_line_and_exits_130(tmp_p
                             "--chunk-size", "100", "--engine", "numpy", "--workers", "2", "--no-progress", "--csv", str(tmp_path / "out.csv"),
                             "--checkpoint", str(checkpoint)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                           preexec_fn=_as_at_a_terminal)
+                           preexec_fn=as_at_a_terminal)
     try:
         deadline = time.monotonic() + WAIT
         while not (checkpoint.exists() and len(checkpoint.read_text().splitlines()) >= 2):

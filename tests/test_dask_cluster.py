@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pytest
 
+from helpers import as_at_a_terminal
+
 from tmpjump.cli import main
 from tmpjump.studies.loopback_cluster import LoopbackCluster
 
@@ -45,15 +47,9 @@ def serial_csv(tmp_path_factory) -> str:
     return out.read_text()
 
 
-def _as_at_a_terminal() -> None:
-    """SIGINT as a foreground command at a terminal has it: a test run started in the background
-    (``cmd &`` in a script) ignores SIGINT, and its children would inherit that."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _cli(*args: str, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "tmpjump.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=_as_at_a_terminal, **kw)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=as_at_a_terminal, **kw)
 
 
 def _wait_until(condition, what: str, process: subprocess.Popen | None = None) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 from tmpjump.studies.calibrate import (JUMP_COLUMNS, SPECS, ForceTarget, calibrate, csv_targets, cycle_target,
                                        force_points_target, paper_targets, reproduce_tables)
 from tmpjump.errors import InvalidParameterError, TMPJumpError
-from tmpjump.input_files import checked_input_file
+from tmpjump.input_files import checked_input_file, read_input_bytes
 from tmpjump.file_io import json_text, write_text_atomic
 from tmpjump.commands.design_args import add_design_arguments, design_from_args, jumper_from_args
 from tmpjump.commands.finite_results import require_finite
@@ -21,7 +21,6 @@ from tmpjump.commands.output_files import check_output_file
 from tmpjump.commands.study_args import add_batch_arguments, batch_options, check_count
 from tmpjump.commands.cycle_args import (add_cycle_reading_arguments, analyse_from_args, check_cycle_reading_arguments,
                                          reading_options)
-from tmpjump.input_files import read_input_bytes
 from tmpjump.measurements.cycle import DEFAULT_NOISE_FRACTION, CycleAnalysis, apply_sign, check_not_degenerate, is_cycle
 from tmpjump.measurements.cycle_file import read_cycle_file
 from tmpjump.model.bellow_force import nonlinearity_ratio
@@ -101,7 +100,8 @@ def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis], notes
         design = design_from_args(argparse.Namespace(**{**vars(args), "preset": "nonlinear"}))
         options = {f: getattr(design, f) for dest, f in _OPTION_FIELDS.items() if getattr(args, dest, None) is not None}
         return paper_targets(args.target, options)
-    if _is_jump_table(args.csv):
+    header = _header(args.csv)
+    if all(c in header for c in JUMP_COLUMNS):  # a CSV of jump metrics, not of forces
         return csv_targets(args.csv, jumper_from_args(args))
     # one reader for force points and load-unload cycles, the same as tmpjump cycle's
     data = read_cycle_file(args.csv, options=reading_options(args))
@@ -110,7 +110,7 @@ def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis], notes
         return [cycle_target(analysis[0], jumper_from_args(args), args.branch)]
     if data.u.size > 1 or np.all(data.F == 0):
         check_not_degenerate(data)  # a single nonzero force point may fit one parameter
-    if "F_sd_N" in _first_line(args.csv):
+    if "F_sd_N" in header:
         return csv_targets(args.csv, jumper_from_args(args))  # force points with their spreads
     notes += data.notes
     if data.u.size > 1:
@@ -119,16 +119,11 @@ def _read_targets(args: argparse.Namespace, analysis: list[CycleAnalysis], notes
     return [force_points_target("csv", jumper_from_args(args), data.u, data.F)]
 
 
-def _first_line(path: Path) -> str:
-    """The file's first line that is not a comment (its header, for a plain CSV)."""
+def _header(path: Path) -> list[str]:
+    """The column names of the file's first line that is not a comment (its header, for a plain CSV)."""
     text = read_input_bytes(path, "--csv").decode("latin-1")
-    return next((line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")), "")
-
-
-def _is_jump_table(path: Path) -> bool:
-    """True for a CSV of jump metrics (airtime_s, clearance_m columns), not of forces."""
-    header = [c.strip() for c in _first_line(path).split(",")]
-    return all(c in header for c in JUMP_COLUMNS)
+    line = next((line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")), "")
+    return [c.strip() for c in line.split(",")]
 
 
 def _measured(analysis: CycleAnalysis) -> dict[str, Any]:

@@ -102,7 +102,7 @@ def run_verify(args: argparse.Namespace) -> int:
         if args.case:
             case = xc.check_case_name(args.case)
         elif args.result.parent.name in xc.CASES:
-            case = xc.case_of_folder(args.result.parent)
+            case = xc.CASES[args.result.parent.name]
         else:
             raise xc.CrossCheckError(f"cannot tell the case of {args.result} from its folder's name "
                                      f"{args.result.parent.name!r}: pass --case NAME (one of {', '.join(xc.CASES)})")

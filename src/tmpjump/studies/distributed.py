@@ -120,8 +120,10 @@ the running task's stack every 10 ms, in a thread of its own: on a C-engine swee
 on two cores it cost 30 % of the run's wall time (16,000 designs: 3.47 s with it, 2.66 s without;
 benchmarks/README.md). Workers started by hand can be given the same with the environment variable
 ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``."""
-WORKER_ENVIRONMENT: dict[str, str] = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}
-""":data:`WORKER_CONFIG` as the environment of a ``dask worker`` process."""
+WORKER_ENVIRONMENT: dict[str, str] = {"DASK_" + key.upper().replace(".", "__"): str(value)
+                                      for key, value in WORKER_CONFIG.items()}
+""":data:`WORKER_CONFIG` as the environment of a ``dask worker`` process (dask's naming: ``DASK_``,
+the keys upper case, ``__`` between levels)."""
 
 
 @contextmanager
