@@ -278,7 +278,7 @@ def special_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
     os.mkfifo(fifo)
     oversized = tmp_path / "oversized.csv"
     with open(oversized, "wb") as handle:
-        handle.truncate(1100 * 2**20)  # sparse: no disk used; above 256 MiB (text) and 1 GiB (FMU)
+        handle.truncate(2100 * 2**20)  # sparse: no disk used; above 256 MiB (text) and 2 GiB (an archive)
     folder = tmp_path / "folder.csv"
     folder.mkdir()
     return {"fifo": (fifo, "FIFO"), "device": (Path("/dev/zero"), "character device"),

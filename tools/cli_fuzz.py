@@ -72,8 +72,8 @@ GOOD_CURVE = "u_mm,F_N\n10,0.9\n30,2.3\n50,3.0\n70,3.5\n90,4.1\n110,4.7\n"
 EXPERIMENT_COMMANDS = ("jump", "linearize", "sweep", "optimize", "calibrate")
 OTHER_COMMANDS = ("cycle", "validate", "crosscheck", "ssp", "crease-stiffness")
 """Commands tried only with the input-file, horizon and flag runs."""
-OVERSIZED_BYTES = 1100 * 2**20
-"""A sparse file larger than every input bound (256 MiB for text, 1 GiB for an FMU); no disk used."""
+OVERSIZED_BYTES = 2100 * 2**20
+"""A sparse file larger than every input bound (256 MiB for text, 2 GiB for an FMU or SSP archive); no disk used."""
 
 
 def size_runs() -> list[tuple[str, list[str]]]:

@@ -18,9 +18,6 @@ MAX_TEXT_INPUT_BYTES = 256 * 1024 * 1024
 """The largest CSV / text input read, bytes (256 MiB: a measured cycle of 10 million rows)."""
 
 
-MAX_FMU_INPUT_BYTES = 1024 * 1024 * 1024
-"""The largest FMU (zip archive) opened, bytes (1 GiB: the project's FMUs with binaries for five
-platforms are a few MiB)."""
 
 
 class InputFileError(TMPJumpError):

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi.archive_safety import check_fmu_archive
-from tmpjump.input_files import MAX_FMU_INPUT_BYTES, checked_input_file
+from tmpjump.fmi.archive_safety import MAX_ARCHIVE_BYTES
+from tmpjump.input_files import checked_input_file
 from tmpjump.paths import default_fmu_dir
 from tmpjump.commands.output import print_json
 from tmpjump.commands.output_files import check_output_folder
@@ -36,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _fmus(args: argparse.Namespace) -> list[Path]:
     if args.fmu:
-        found = [checked_input_file(p, "the FMU", MAX_FMU_INPUT_BYTES).resolve() for p in args.fmu]
+        found = [checked_input_file(p, "the FMU", MAX_ARCHIVE_BYTES).resolve() for p in args.fmu]
     else:
         root = default_fmu_dir()
         found = sorted(root.glob("*/*.fmu")) if root.is_dir() else []

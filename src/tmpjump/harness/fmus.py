@@ -22,7 +22,6 @@ from tmpjump.model.jumper import Jumper
 from tmpjump.errors import TMPJumpError
 from tmpjump.fmi import interface
 from tmpjump.fmi.archive_safety import UnsafeFMUError, check_fmu_archive
-from tmpjump.input_files import MAX_FMU_INPUT_BYTES, InputFileError, checked_input_file
 
 MODELS: tuple[str, ...] = tuple(interface.MODELS)
 """The models of the project (the interface table's list)."""
@@ -143,9 +142,8 @@ def inspect_fmu(path: Path | str, models: tuple[str, ...] | None = MODELS) -> FM
     """
     path = Path(path)
     try:
-        checked_input_file(path, "the FMU", MAX_FMU_INPUT_BYTES)  # a FIFO or /dev/zero is never opened
-        check_fmu_archive(path)  # before fmpy or libcosim extract anything
-    except (InputFileError, UnsafeFMUError) as exc:
+        check_fmu_archive(path)  # a regular file of bounded size, checked before fmpy or libcosim extract anything
+    except UnsafeFMUError as exc:
         raise HarnessError(str(exc)) from exc
     check_model_description_root(path)
     try:
